@@ -1,0 +1,153 @@
+//! PROPS and STATEV layout of the user material (see the README tables).
+
+use crate::model::{ParamId, State};
+use std::ffi::CStr;
+
+/// One entry of the PROPS or STATEV tables.
+#[derive(Debug, Clone, Copy)]
+pub struct Entry {
+    /// Short name (also the `*DEPVAR` output name), as a C string.
+    pub name: &'static CStr,
+    /// Unit (SI), as a C string.
+    pub unit: &'static CStr,
+    /// What it is.
+    pub meaning: &'static str,
+}
+
+impl Entry {
+    /// The name as text.
+    pub fn name_str(&self) -> &'static str {
+        self.name.to_str().unwrap_or("?")
+    }
+    /// The unit as text.
+    pub fn unit_str(&self) -> &'static str {
+        self.unit.to_str().unwrap_or("?")
+    }
+}
+
+/// Number of PROPS the material requires.
+pub const NPROPS_REQUIRED: usize = 6;
+/// Number of STATEV the material requires; [`STATEV`] lists the optional ones after them.
+pub const NSTATV_REQUIRED: usize = 6;
+
+/// PROPS, in order (1-based in the documentation: `PROPS(1) = K`).
+pub const PROPS: [Entry; 6] = [
+    Entry {
+        name: c"K",
+        unit: c"Pa",
+        meaning: "bulk modulus, > 0",
+    },
+    Entry {
+        name: c"G",
+        unit: c"Pa",
+        meaning: "shear modulus, > 0",
+    },
+    Entry {
+        name: c"Ec",
+        unit: c"J/m^3",
+        meaning: "critical breakage energy, > 0",
+    },
+    Entry {
+        name: c"M",
+        unit: c"-",
+        meaning: "critical state stress ratio, > 0",
+    },
+    Entry {
+        name: c"omega",
+        unit: c"degrees",
+        meaning: "coupling angle, 0 <= omega < 90",
+    },
+    Entry {
+        name: c"theta",
+        unit: c"-",
+        meaning: "grading index 1 - J2u/J20, 0 < theta < 1",
+    },
+];
+
+/// STATEV, in order. The first [`NSTATV_REQUIRED`] are required; the others are written
+/// when NSTATV is large enough, and any beyond these are left untouched.
+pub const STATEV: [Entry; 9] = [
+    Entry {
+        name: c"B",
+        unit: c"-",
+        meaning: "breakage, in [0, 1)",
+    },
+    Entry {
+        name: c"EVP",
+        unit: c"-",
+        meaning: "accumulated plastic volumetric (compaction) strain",
+    },
+    Entry {
+        name: c"ESP",
+        unit: c"-",
+        meaning: "accumulated plastic shear strain",
+    },
+    Entry {
+        name: c"DB",
+        unit: c"J/m^3",
+        meaning: "breakage dissipation per unit volume",
+    },
+    Entry {
+        name: c"DV",
+        unit: c"J/m^3",
+        meaning: "compaction (rearrangement) dissipation per unit volume",
+    },
+    Entry {
+        name: c"DQ",
+        unit: c"J/m^3",
+        meaning: "frictional dissipation per unit volume",
+    },
+    Entry {
+        name: c"DT",
+        unit: c"J/m^3",
+        meaning: "elastic energy released where the point opened under tension, per unit volume",
+    },
+    Entry {
+        name: c"OPEN",
+        unit: c"-",
+        meaning: "1 where the point is stress free (tension cutoff), else 0",
+    },
+    Entry {
+        name: c"NITER",
+        unit: c"-",
+        meaning: "Newton iterations of the last increment",
+    },
+];
+
+/// Position of the material parameter `id` in PROPS (0-based).
+pub fn props_index(id: ParamId) -> usize {
+    id as usize
+}
+
+/// The model state stored in STATEV (`statev.len() >= NSTATV_REQUIRED`), with the stress
+/// given separately (it is the host's STRESS array).
+pub fn state_from_statev(statev: &[f64], stress: crate::model::Sym) -> State {
+    State {
+        stress,
+        b: statev[0],
+        plastic_vol: statev[1],
+        plastic_shear: statev[2],
+        diss_breakage: statev[3],
+        diss_compaction: statev[4],
+        diss_friction: statev[5],
+        diss_opening: statev.get(6).copied().unwrap_or(0.0),
+    }
+}
+
+/// Writes the state (and the optional diagnostics) into STATEV, as far as it reaches.
+pub fn write_statev(state: &State, open: bool, iterations: usize, statev: &mut [f64]) {
+    let values = [
+        state.b,
+        state.plastic_vol,
+        state.plastic_shear,
+        state.diss_breakage,
+        state.diss_compaction,
+        state.diss_friction,
+        state.diss_opening,
+        if open { 1.0 } else { 0.0 },
+        iterations as f64,
+    ];
+    for (dst, v) in statev.iter_mut().zip(values) {
+        *dst = v;
+    }
+}

@@ -1,0 +1,324 @@
+//! One ABAQUS/Standard (UMAT) material-point update, on safe slices.
+//!
+//! Everything the UMAT contract asks is decided here: which sizes are acceptable, which
+//! inputs are fatal (stop the analysis) and which ask for a smaller increment, plane
+//! stress, the open-point stiffness, SSE and SPD. The `extern "C"` layer only turns
+//! pointers into slices and copies the result out.
+
+use super::convert::{self, Hypothesis};
+use super::layout::{self, NPROPS_REQUIRED, NSTATV_REQUIRED};
+use crate::model::{
+    self, elastic_tangent, integrate, IntegrationError, Outcome, Params, Settings, State, Sym,
+    Tangent, Update,
+};
+use std::fmt;
+
+/// Stiffness returned in DDSDDE for an open (stress-free) point, as a fraction of its
+/// elastic stiffness. The exact tangent there is zero, which would leave the host's global
+/// stiffness singular; this keeps it regular without affecting the converged solution.
+pub const OPEN_STIFFNESS_RATIO: f64 = 1e-6;
+
+/// Where a material point is, for messages (NOEL, NPT; `None` when the host passed NULL).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Where {
+    /// Element number NOEL.
+    pub noel: Option<i32>,
+    /// Integration point NPT.
+    pub npt: Option<i32>,
+}
+
+impl fmt::Display for Where {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let show = |v: Option<i32>| v.map_or_else(|| "?".to_string(), |v| v.to_string());
+        write!(
+            f,
+            "element {}, integration point {}",
+            show(self.noel),
+            show(self.npt)
+        )
+    }
+}
+
+/// Why a call produced no result.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Failure {
+    /// Bad input (properties, sizes, state): the analysis must stop (ABAQUS: XIT).
+    Fatal(String),
+    /// The increment could not be integrated: ask the host for a smaller one (PNEWDT).
+    CutBack(String),
+}
+
+impl Failure {
+    /// The message.
+    pub fn message(&self) -> &str {
+        match self {
+            Failure::Fatal(m) | Failure::CutBack(m) => m,
+        }
+    }
+}
+
+/// Factor by which PNEWDT asks the host to shrink the increment after a failed local solve.
+pub const CUTBACK_FACTOR: f64 = 0.25;
+
+/// The portable PNEWDT update on a failed increment: only ever lowered. ABAQUS starts it
+/// large, CalculiX at -1 (where any positive value requests a cut-back).
+pub fn lowered_pnewdt(incoming: f64) -> f64 {
+    if incoming > 0.0 {
+        incoming.min(CUTBACK_FACTOR)
+    } else {
+        CUTBACK_FACTOR
+    }
+}
+
+fn fatal<T>(at: Where, msg: String) -> Result<T, Failure> {
+    Err(Failure::Fatal(format!("breakage UMAT: {msg} ({at})")))
+}
+
+/// Checks NDI, NSHR, NTENS, NSTATV and NPROPS before anything is read.
+pub fn check_sizes(
+    ndi: i32,
+    nshr: i32,
+    ntens: i32,
+    nstatv: i32,
+    nprops: i32,
+    at: Where,
+) -> Result<Hypothesis, Failure> {
+    let Some(h) = Hypothesis::from_ndi_nshr(ndi, nshr) else {
+        return fatal(
+            at,
+            format!(
+                "NDI = {ndi}, NSHR = {nshr} is not supported: use (3, 3) for 3D solids, (3, 1) \
+                 for plane strain and axisymmetry or (2, 1) for plane stress"
+            ),
+        );
+    };
+    if ntens as i64 != (ndi + nshr) as i64 {
+        return fatal(
+            at,
+            format!("NTENS = {ntens} does not equal NDI + NSHR = {}", ndi + nshr),
+        );
+    }
+    if nstatv < NSTATV_REQUIRED as i32 {
+        return fatal(
+            at,
+            format!(
+                "NSTATV = {nstatv} is too small: the material needs at least {NSTATV_REQUIRED} \
+                 state variables (*DEPVAR, {NSTATV_REQUIRED}; {} with the diagnostics)",
+                layout::STATEV.len()
+            ),
+        );
+    }
+    if nprops < NPROPS_REQUIRED as i32 {
+        return fatal(
+            at,
+            format!(
+                "NPROPS = {nprops} is too small: the material needs {NPROPS_REQUIRED} constants \
+                 (*USER MATERIAL, CONSTANTS={NPROPS_REQUIRED}: K, G, Ec, M, omega, theta)"
+            ),
+        );
+    }
+    Ok(h)
+}
+
+/// Validated material parameters from PROPS.
+pub fn params_from_props(props: &[f64], at: Where) -> Result<Params, Failure> {
+    Params::from_slice(props).or_else(|e| {
+        fatal(
+            at,
+            format!("PROPS({}) = {}", layout::props_index(e.param) + 1, e),
+        )
+    })
+}
+
+/// The result of one UMAT update, in the host's conventions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StandardResult {
+    /// STRESS at the end of the increment (first NTENS entries used).
+    pub stress: [f64; 6],
+    /// The model state at the end (for STATEV).
+    pub state: State,
+    /// Whether the point is open (stress free).
+    pub open: bool,
+    /// Newton iterations (return mapping, summed over the plane-stress iterations).
+    pub iterations: usize,
+    /// DDSDDE, column-major NTENS × NTENS (first NTENS² entries used).
+    pub ddsdde: [f64; 36],
+    /// SSE: free energy per unit volume at the end (J/m³).
+    pub sse: f64,
+    /// SPD: total dissipation per unit volume at the end (J/m³).
+    pub spd: f64,
+}
+
+impl StandardResult {
+    /// Writes STATEV as far as `statev` reaches.
+    pub fn write_statev(&self, statev: &mut [f64]) {
+        layout::write_statev(&self.state, self.open, self.iterations, statev);
+    }
+}
+
+/// One UMAT update. `stress` and `dstran` have NTENS entries (host order, tension positive,
+/// engineering shear in `dstran`), `statev` at least [`NSTATV_REQUIRED`]. Sizes must have
+/// passed [`check_sizes`]. The total strain STRAN is not needed: the elastic strain is
+/// recovered from the stress.
+#[allow(clippy::too_many_arguments)]
+pub fn standard_update(
+    h: Hypothesis,
+    props: &[f64],
+    stress: &[f64],
+    statev: &[f64],
+    dstran: &[f64],
+    settings: &Settings,
+    want_tangent: bool,
+    at: Where,
+) -> Result<StandardResult, Failure> {
+    let par = params_from_props(props, at)?;
+    if let Some(i) = stress.iter().position(|v| !v.is_finite()) {
+        return fatal(
+            at,
+            format!("STRESS({}) = {} is not finite", i + 1, stress[i]),
+        );
+    }
+    if let Some(i) = statev[..NSTATV_REQUIRED]
+        .iter()
+        .position(|v| !v.is_finite())
+    {
+        return fatal(
+            at,
+            format!("STATEV({}) = {} is not finite", i + 1, statev[i]),
+        );
+    }
+    if !(0.0..1.0).contains(&statev[0]) {
+        return fatal(
+            at,
+            format!(
+                "STATEV(1) = B = {} is outside [0, 1): initialise it (0 for unbroken sand)",
+                statev[0]
+            ),
+        );
+    }
+    if let Some(i) = dstran.iter().position(|v| !v.is_finite()) {
+        return Err(Failure::CutBack(format!(
+            "breakage UMAT: DSTRAN({}) = {} is not finite; asking for a smaller increment ({at})",
+            i + 1,
+            dstran[i]
+        )));
+    }
+
+    let state = layout::state_from_statev(statev, convert::stress_from_host(h, stress));
+    let dstrain = convert::strain_from_host(h, dstran);
+    let cut = |e: IntegrationError| {
+        Failure::CutBack(format!(
+            "breakage UMAT: {e}; asking for a smaller increment ({at})"
+        ))
+    };
+    let (update, iterations) = match h {
+        Hypothesis::PlaneStress => plane_stress(&par, &state, dstrain, settings).map_err(cut)?,
+        _ => {
+            let u = integrate(&par, &state, &dstrain, settings, want_tangent).map_err(cut)?;
+            (u, u.iterations)
+        }
+    };
+
+    let mut out = StandardResult {
+        stress: [0.0; 6],
+        state: update.state,
+        open: update.outcome == Outcome::Open,
+        iterations,
+        ddsdde: [0.0; 36],
+        sse: model::free_energy(&par, &update.state.stress, update.state.b),
+        spd: update.state.dissipation(),
+    };
+    convert::stress_to_host(h, &update.state.stress, &mut out.stress);
+    if want_tangent {
+        let c = match (update.outcome, update.tangent) {
+            (Outcome::Open, _) | (_, None) => {
+                OPEN_STIFFNESS_RATIO * elastic_tangent(&par, update.state.b)
+            }
+            (_, Some(c)) => c,
+        };
+        let written = match h {
+            Hypothesis::PlaneStress => convert::plane_stress_tangent(&c, &mut out.ddsdde),
+            _ => {
+                convert::tangent_to_host(h, &c, &mut out.ddsdde);
+                true
+            }
+        };
+        if !written {
+            let soft = OPEN_STIFFNESS_RATIO * elastic_tangent(&par, update.state.b);
+            convert::plane_stress_tangent(&soft, &mut out.ddsdde);
+        }
+    }
+    let n = h.ntens();
+    let finite = out.stress[..n].iter().all(|v| v.is_finite())
+        && out.ddsdde[..n * n].iter().all(|v| v.is_finite())
+        && out.sse.is_finite()
+        && out.spd.is_finite()
+        && out.state.b < 1.0;
+    if !finite {
+        return Err(Failure::CutBack(format!(
+            "breakage UMAT: the update produced a non-finite value; asking for a smaller \
+             increment ({at})"
+        )));
+    }
+    Ok(out)
+}
+
+/// Plane stress: finds the thickness strain increment `Δε33` that makes `σ33 = 0`
+/// (safeguarded Newton on the model's own tangent, bisection when it leaves the bracket;
+/// `σ33` is non-decreasing in `ε33`). Returns the update with its full tangent and the
+/// Newton iterations summed over the local calls.
+pub fn plane_stress(
+    par: &Params,
+    state: &State,
+    mut d: Sym,
+    settings: &Settings,
+) -> Result<(Update, usize), IntegrationError> {
+    // Elastic guess: σ33 = 0 with the degraded (ratio-free) Lamé constants.
+    let lam = par.k - 2.0 / 3.0 * par.g;
+    d[2] = -(state.stress[2] / (1.0 - par.theta * state.b) + lam * (d[0] + d[1]))
+        / (lam + 2.0 * par.g);
+    let scale = state.stress.norm().max(1e-6 * par.crushing_pressure());
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    let mut total_iter = 0;
+    let mut step = d[0].abs().max(d[1].abs()).max(d[5].abs()).max(1e-9);
+    for _ in 0..100 {
+        let u = integrate(par, state, &d, settings, true)?;
+        total_iter += u.iterations;
+        let g = u.state.stress[2];
+        if g.abs() <= 1e-12 * scale.max(u.state.stress.norm()) {
+            return Ok((u, total_iter));
+        }
+        if g > 0.0 {
+            hi = hi.min(d[2]);
+        } else {
+            lo = lo.max(d[2]);
+        }
+        let slope = u.tangent.map_or(0.0, |c: Tangent| c[(2, 2)]);
+        let mut next = if slope > 0.0 {
+            d[2] - g / slope
+        } else {
+            f64::NAN
+        };
+        if !(next > lo && next < hi) {
+            next = match (lo.is_finite(), hi.is_finite()) {
+                (true, true) => 0.5 * (lo + hi),
+                (true, false) => {
+                    step *= 2.0;
+                    lo + step
+                }
+                _ => {
+                    step *= 2.0;
+                    hi - step
+                }
+            };
+        }
+        if lo.is_finite() && hi.is_finite() && (hi - lo) <= 1e-15 * hi.abs().max(lo.abs()) {
+            return Ok((u, total_iter));
+        }
+        d[2] = next;
+    }
+    Err(IntegrationError::NotConverged {
+        iterations: total_iter,
+        residual: f64::NAN,
+    })
+}

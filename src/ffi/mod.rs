@@ -1,0 +1,16 @@
+//! The `extern "C"` entry points, and nothing else: each is a thin wrapper that turns
+//! pointers into slices inside a panic boundary and calls the safe layers.
+//!
+//! | symbol | for |
+//! |---|---|
+//! | [`umat_`] | hosts that call an ABAQUS/Standard UMAT directly (CalculiX, MOOSE, drivers) |
+//! | [`breakage_umat`] | the Fortran shim that ABAQUS compiles; returns a status and a message |
+//! | `breakage_*` | the small C API: one material point, metadata, GSD helpers, version |
+
+mod boundary;
+mod capi;
+mod umat;
+
+pub use boundary::BreakageStatus;
+pub use capi::*;
+pub use umat::{breakage_umat, umat_};

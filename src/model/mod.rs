@@ -1,0 +1,87 @@
+//! The breakage model (Einav 2007; Nguyen & Einav 2009): physics only.
+//!
+//! Compression is positive throughout this module, tensors are Mandel vectors
+//! ([`tensor`]), and nothing here knows about any host's ordering or signs.
+//!
+//! # Equations
+//!
+//! Free energy, with elastic volumetric and shear strains `ε_ve`, `ε_se`:
+//!
+//! ```text
+//! Ψ   = (1 - ϑB) [ ½ K ε_ve² + 3/2 G ε_se² ]
+//! σ   = (1 - ϑB) [ K ε_ve I + 2G e_e ]          p = (1-ϑB) K ε_ve,  q = 3 (1-ϑB) G ε_se
+//! E_B = -∂Ψ/∂B = ϑ [ ½ K ε_ve² + 3/2 G ε_se² ]
+//! y   = (1-B)² E_B / E_c + (q / (M p))² - 1 ≤ 0
+//! ```
+//!
+//! Flow rules with the multiplier `dλ ≥ 0` (here scaled, `λ = dλ / E_c`, dimensionless):
+//!
+//! ```text
+//! dB     = 2 λ (1-B)² cos²ω
+//! dε_vp  = 2 λ (1-B)² E_B sin²ω / p
+//! dε_sp  = 2 λ E_c q / (M p)²
+//! ```
+//!
+//! The plastic deviatoric flow is radial, so the backward-Euler return keeps the direction
+//! `N` of the trial elastic strain deviator and reduces to four scalar unknowns
+//! `X = (ε_ve, ε_se, B, λ)` with the residuals
+//!
+//! ```text
+//! R_v = ε_ve - ε_ve^tr + 2λ(1-B)² E_B sin²ω / ((1-ϑB) K ε_ve)
+//! R_s = ε_se - ε_se^tr + 6λ E_c G ε_se / (M² (1-ϑB) K² ε_ve²)
+//! R_B = B - B_n - 2λ(1-B)² cos²ω
+//! R_y = (1-B)² E_B / E_c + (3 G ε_se / (M K ε_ve))² - 1
+//! ```
+//!
+//! solved by Newton's method with the analytic Jacobian `J = ∂R/∂X`. The consistent
+//! tangent follows from the implicit-function theorem on the same system:
+//! `dX/dε^tr = J⁻¹ ∂(-R)/∂ε^tr`. It is not symmetric, because the flow is not associated.
+//!
+//! Each step dissipates `D = E_B ΔB + p Δε_vp + q Δε_sp = 2 E_c λ (y + 1) = 2 E_c λ`,
+//! reported as breakage, compaction and friction parts.
+//!
+//! Where the elastic trial mean stress is not positive, the point opens: the stress is zero,
+//! `B` is kept, and the elastic (deviatoric) energy stored at the moment the elastic trial
+//! path crosses `p = 0` is released as a fourth, separately reported dissipation.
+
+pub mod integrate;
+pub mod params;
+pub mod tensor;
+
+pub use integrate::{
+    elastic_tangent, integrate, IntegrationError, Outcome, Settings, State, Update,
+};
+pub use params::{ParamError, ParamId, Params};
+pub use tensor::{Sym, Tangent};
+
+/// Free energy per unit volume `Ψ` (J/m³) of a stress state (compression positive) at
+/// breakage `b`.
+pub fn free_energy(par: &Params, sig: &Sym, b: f64) -> f64 {
+    let (p, q) = tensor::stress_invariants(sig);
+    (p * p / par.k + q * q / (3.0 * par.g)) / (2.0 * (1.0 - par.theta * b))
+}
+
+/// Breakage energy `E_B = -∂Ψ/∂B` (J/m³) of a stress state at breakage `b`.
+pub fn breakage_energy(par: &Params, sig: &Sym, b: f64) -> f64 {
+    let w = 1.0 - par.theta * b;
+    par.theta * free_energy(par, sig, b) / w
+}
+
+/// Yield function `y` (dimensionless; `y ≤ 0` is admissible) of a stress state with `p > 0`.
+/// Returns `+∞` for `p ≤ 0` with `q > 0` (outside the cone) and `-1` at the stress-free apex.
+pub fn yield_value(par: &Params, sig: &Sym, b: f64) -> f64 {
+    let (p, q) = tensor::stress_invariants(sig);
+    if p <= 0.0 {
+        return if q > 0.0 { f64::INFINITY } else { -1.0 };
+    }
+    let eb = breakage_energy(par, sig, b);
+    (1.0 - b).powi(2) * eb / par.ec + (q / (par.m * p)).powi(2) - 1.0
+}
+
+/// Elastic strain `ε_e` (compression positive) that carries the stress `sig` at breakage `b`.
+pub fn elastic_strain(par: &Params, sig: &Sym, b: f64) -> Sym {
+    let w = 1.0 - par.theta * b;
+    let p = tensor::trace(sig) / 3.0;
+    let s = tensor::deviator(sig);
+    tensor::identity() * (p / (3.0 * w * par.k)) + s / (2.0 * w * par.g)
+}

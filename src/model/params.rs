@@ -1,0 +1,202 @@
+//! Material parameters of the breakage model and their validation.
+
+use std::fmt;
+
+/// Identifies one material parameter; the discriminant is its position in the canonical
+/// parameter list (the order the hosts' property arrays use).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ParamId {
+    /// Bulk modulus `K` (Pa).
+    K = 0,
+    /// Shear modulus `G` (Pa).
+    G = 1,
+    /// Critical breakage energy `E_c` (J/m³).
+    Ec = 2,
+    /// Critical state stress ratio `M` (-).
+    M = 3,
+    /// Coupling angle `ω` (degrees).
+    Omega = 4,
+    /// Grading index `ϑ` (-).
+    Theta = 5,
+}
+
+impl ParamId {
+    /// All parameters in canonical order.
+    pub const ALL: [ParamId; 6] = [
+        ParamId::K,
+        ParamId::G,
+        ParamId::Ec,
+        ParamId::M,
+        ParamId::Omega,
+        ParamId::Theta,
+    ];
+    /// Short name, as in the documentation tables.
+    pub fn name(self) -> &'static str {
+        ["K", "G", "Ec", "M", "omega", "theta"][self as usize]
+    }
+    /// Unit (SI).
+    pub fn unit(self) -> &'static str {
+        ["Pa", "Pa", "J/m^3", "-", "degrees", "-"][self as usize]
+    }
+    /// What it means.
+    pub fn meaning(self) -> &'static str {
+        [
+            "bulk modulus",
+            "shear modulus",
+            "critical breakage energy",
+            "critical state stress ratio",
+            "coupling angle",
+            "grading index",
+        ][self as usize]
+    }
+    /// Valid range, as text.
+    pub fn valid_range(self) -> &'static str {
+        [
+            "> 0",
+            "> 0",
+            "> 0",
+            "> 0",
+            "0 <= omega < 90",
+            "0 < theta < 1",
+        ][self as usize]
+    }
+    fn admits(self, v: f64) -> bool {
+        v.is_finite()
+            && match self {
+                ParamId::Omega => (0.0..90.0).contains(&v),
+                ParamId::Theta => v > 0.0 && v < 1.0,
+                _ => v > 0.0,
+            }
+    }
+}
+
+/// A parameter outside its valid range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParamError {
+    /// Which parameter.
+    pub param: ParamId,
+    /// The value given.
+    pub value: f64,
+}
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} ({}) = {:e} {} is out of range: valid is {}",
+            self.param.name(),
+            self.param.meaning(),
+            self.value,
+            self.param.unit(),
+            self.param.valid_range()
+        )
+    }
+}
+
+impl std::error::Error for ParamError {}
+
+/// Validated parameters of the breakage model, with the derived constants the
+/// integration needs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Params {
+    /// Bulk modulus `K` (Pa).
+    pub k: f64,
+    /// Shear modulus `G` (Pa).
+    pub g: f64,
+    /// Critical breakage energy `E_c` (J/m³).
+    pub ec: f64,
+    /// Critical state stress ratio `M`.
+    pub m: f64,
+    /// Coupling angle `ω` (degrees).
+    pub omega_deg: f64,
+    /// Grading index `ϑ`.
+    pub theta: f64,
+    /// `cos²ω`.
+    pub cos2: f64,
+    /// `sin²ω`.
+    pub sin2: f64,
+}
+
+impl Params {
+    /// Validates the six parameters (canonical order `K, G, Ec, M, omega, theta`).
+    pub fn new(
+        k: f64,
+        g: f64,
+        ec: f64,
+        m: f64,
+        omega_deg: f64,
+        theta: f64,
+    ) -> Result<Self, ParamError> {
+        Self::from_slice(&[k, g, ec, m, omega_deg, theta])
+    }
+
+    /// Validates parameters given in canonical order; extra entries are ignored.
+    ///
+    /// # Panics
+    /// Never; a slice shorter than six is reported as a missing (NaN) parameter.
+    pub fn from_slice(v: &[f64]) -> Result<Self, ParamError> {
+        let get = |id: ParamId| v.get(id as usize).copied().unwrap_or(f64::NAN);
+        for id in ParamId::ALL {
+            let value = get(id);
+            if !id.admits(value) {
+                return Err(ParamError { param: id, value });
+            }
+        }
+        let omega = get(ParamId::Omega).to_radians();
+        Ok(Params {
+            k: get(ParamId::K),
+            g: get(ParamId::G),
+            ec: get(ParamId::Ec),
+            m: get(ParamId::M),
+            omega_deg: get(ParamId::Omega),
+            theta: get(ParamId::Theta),
+            cos2: omega.cos().powi(2),
+            sin2: omega.sin().powi(2),
+        })
+    }
+
+    /// Illustrative (not calibrated) quartz-sand values of the specification; `ϑ = 0.871`
+    /// is the grading index of the roller-mill feed ([`crate::gsd::Grading::mill_feed`]).
+    pub fn quartz_sand() -> Self {
+        Self::new(3.0e8, 2.0e8, 3.0e5, 1.3, 70.0, 0.871).expect("valid built-in parameters")
+    }
+
+    /// The parameters in canonical order.
+    pub fn to_array(&self) -> [f64; 6] {
+        [self.k, self.g, self.ec, self.m, self.omega_deg, self.theta]
+    }
+
+    /// Comminution pressure `p_cr = sqrt(2 K E_c / ϑ)` (Pa): onset of crushing under
+    /// isotropic compression of unbroken material.
+    pub fn crushing_pressure(&self) -> f64 {
+        (2.0 * self.k * self.ec / self.theta).sqrt()
+    }
+
+    /// Elastic volumetric strain at crushing onset, `p_cr / K`.
+    pub fn crushing_strain(&self) -> f64 {
+        self.crushing_pressure() / self.k
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn each_bad_parameter_is_named() {
+        let good = Params::quartz_sand().to_array();
+        let bad = [-1.0, 0.0, f64::NAN, 0.0, 90.0, 1.0];
+        for id in ParamId::ALL {
+            let mut v = good;
+            v[id as usize] = bad[id as usize];
+            let err = Params::from_slice(&v).unwrap_err();
+            assert_eq!(err.param, id);
+            assert!(err.to_string().starts_with(id.name()));
+        }
+        assert_eq!(
+            Params::from_slice(&good[..5]).unwrap_err().param,
+            ParamId::Theta
+        );
+        assert!(Params::new(1.0, 1.0, 1.0, 1.0, 0.0, 0.5).is_ok());
+    }
+}
