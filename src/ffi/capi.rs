@@ -1,6 +1,6 @@
 //! The small C API for hosts other than ABAQUS: one material point, metadata, GSD helpers.
 //!
-//! Every function returns a [`BreakageStatus`] (or a plain value that cannot fail), writes
+//! Every function returns a `BreakageStatus` (or a plain value that cannot fail), writes
 //! its outputs only on success, and writes a NUL-terminated message into the caller's
 //! buffer (which may be NULL) when it fails.
 
@@ -89,8 +89,8 @@ pub extern "C" fn breakage_statev_unit(i: c_int) -> *const c_char {
 ///   (J/m³) at the end of the increment;
 /// - `message[message_len]`: NULL, or a buffer for the reason of a failure.
 ///
-/// Returns `BreakageOk`, `BreakageCutBack` (the local solve failed: retry with a smaller
-/// increment), `BreakageInvalidInput` or `BreakageInternalError`.
+/// Returns `BREAKAGE_OK`, `BREAKAGE_CUT_BACK` (the local solve failed: retry with a smaller
+/// increment), `BREAKAGE_INVALID_INPUT` or `BREAKAGE_INTERNAL_ERROR`.
 ///
 /// # Safety
 /// Non-NULL pointers must be valid for the sizes given.
@@ -161,7 +161,7 @@ pub struct BreakageGrading(Grading);
 /// Creates a grading from a sieve table (`sizes[n]` in m, increasing; `passing[n]`
 /// fractions from 0 to 1) and a fractal ultimate GSD on `[d_min, d_max]` (m) with fractal
 /// dimension in [2.5, 3]. Returns NULL (and a message) on invalid input. Free it with
-/// [`breakage_grading_free`].
+/// `breakage_grading_free`.
 ///
 /// # Safety
 /// `sizes` and `passing` must hold `n` values; `message` NULL or `message_len` bytes.
@@ -195,7 +195,7 @@ pub unsafe extern "C" fn breakage_grading_new(
 /// Frees a grading (NULL is fine).
 ///
 /// # Safety
-/// `g` must come from [`breakage_grading_new`] and not be used afterwards.
+/// `g` must come from `breakage_grading_new` and not be used afterwards.
 #[no_mangle]
 pub unsafe extern "C" fn breakage_grading_free(g: *mut BreakageGrading) {
     if !g.is_null() {
@@ -203,7 +203,7 @@ pub unsafe extern "C" fn breakage_grading_free(g: *mut BreakageGrading) {
     }
 }
 
-/// Reads a grading, returning `BreakageInvalidInput` for NULL pointers or a value that
+/// Reads a grading, returning `BREAKAGE_INVALID_INPUT` for NULL pointers or a value that
 /// is not finite.
 unsafe fn with_grading(
     g: *const BreakageGrading,
@@ -227,7 +227,7 @@ unsafe fn with_grading(
 /// Grading index `theta = 1 - J2u / J20` into `*theta`.
 ///
 /// # Safety
-/// `g` from [`breakage_grading_new`]; `theta` writable.
+/// `g` from `breakage_grading_new`; `theta` writable.
 #[no_mangle]
 pub unsafe extern "C" fn breakage_grading_index(
     g: *const BreakageGrading,
@@ -239,7 +239,7 @@ pub unsafe extern "C" fn breakage_grading_index(
 /// Passing fraction `F(D, B)` of the current GSD into `*passing`.
 ///
 /// # Safety
-/// `g` from [`breakage_grading_new`]; `passing` writable.
+/// `g` from `breakage_grading_new`; `passing` writable.
 #[no_mangle]
 pub unsafe extern "C" fn breakage_grading_passing(
     g: *const BreakageGrading,
@@ -256,7 +256,7 @@ pub unsafe extern "C" fn breakage_grading_passing(
 /// (e.g. percent = 50 for D50).
 ///
 /// # Safety
-/// `g` from [`breakage_grading_new`]; `size` writable.
+/// `g` from `breakage_grading_new`; `size` writable.
 #[no_mangle]
 pub unsafe extern "C" fn breakage_grading_size(
     g: *const BreakageGrading,
@@ -272,7 +272,7 @@ pub unsafe extern "C" fn breakage_grading_size(
 /// but not both); `solid_density` is the grains' density (kg/m³).
 ///
 /// # Safety
-/// `g` from [`breakage_grading_new`]; outputs NULL or writable.
+/// `g` from `breakage_grading_new`; outputs NULL or writable.
 #[no_mangle]
 pub unsafe extern "C" fn breakage_grading_surface(
     g: *const BreakageGrading,

@@ -166,12 +166,12 @@ pub unsafe extern "C" fn umat_(
 
 /// The UMAT for the Fortran shim: the same 37 arguments (CMNAME as 80 bytes, never read),
 /// then a message buffer and its length (by value). Returns the status instead of stopping:
-/// `BreakageOk`, `BreakageCutBack` (PNEWDT lowered, nothing else written),
-/// `BreakageInvalidInput` (the shim calls STDB_ABQERR and XIT with the message) or
-/// `BreakageInternalError` (PNEWDT lowered, nothing else written).
+/// `BREAKAGE_OK`, `BREAKAGE_CUT_BACK` (PNEWDT lowered, nothing else written),
+/// `BREAKAGE_INVALID_INPUT` (the shim calls STDB_ABQERR and XIT with the message) or
+/// `BREAKAGE_INTERNAL_ERROR` (PNEWDT lowered, nothing else written).
 ///
 /// # Safety
-/// As for [`umat_`]; `msg` must be NULL or hold `msg_len` writable bytes.
+/// As for `umat_`; `msg` must be NULL or hold `msg_len` writable bytes.
 #[no_mangle]
 #[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn breakage_umat(

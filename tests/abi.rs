@@ -1,0 +1,187 @@
+//! The real exported symbols, called from a C program compiled against
+//! `include/breakage.h` and linked to the cdylib, exactly as ABAQUS calls a UMAT.
+
+use breakage::abaqus::standard::{standard_update, Where};
+use breakage::abaqus::Hypothesis;
+use breakage::model::Settings;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+const PROPS: [f64; 6] = [3.0e8, 2.0e8, 3.0e5, 1.3, 70.0, 0.871];
+const NSTEPS: usize = 80;
+const INCREMENT: [f64; 6] = [-1.0e-3, 0.0, 0.0, 2.0e-4, -1.0e-4, 0.5e-4];
+
+/// The directory holding the `libbreakage.so` built with this test binary: `deps/` next
+/// to it. (The copy cargo uplifts to target/<profile>/ is only refreshed by `cargo build`,
+/// so it may be stale while tests run.)
+fn lib_dir() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let dir = exe.parent().unwrap().to_path_buf();
+    assert!(
+        dir.join("libbreakage.so").exists(),
+        "no libbreakage.so in {}",
+        dir.display()
+    );
+    dir
+}
+
+/// Compiles tests/c/umat_host.c once (strict warnings, as errors).
+fn host() -> &'static Path {
+    static HOST: OnceLock<PathBuf> = OnceLock::new();
+    HOST.get_or_init(|| {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("umat_host");
+        let lib = lib_dir();
+        let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+        let status = Command::new(&cc)
+            .args(["-std=c11", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O1"])
+            .arg("-I")
+            .arg(root.join("include"))
+            .arg(root.join("tests/c/umat_host.c"))
+            .arg("-o")
+            .arg(&out)
+            .arg(format!("-L{}", lib.display()))
+            .arg(format!("-Wl,-rpath,{}", lib.display()))
+            .args(["-lbreakage", "-lm"])
+            .status()
+            .unwrap_or_else(|e| panic!("cannot run the C compiler {cc}: {e}"));
+        assert!(status.success(), "the C host did not compile");
+        out
+    })
+}
+
+fn run(mode: &str) -> Output {
+    Command::new(host()).arg(mode).output().unwrap()
+}
+
+fn rows(stdout: &[u8]) -> Vec<Vec<f64>> {
+    String::from_utf8_lossy(stdout)
+        .lines()
+        .filter(|l| l.starts_with(|c: char| c.is_ascii_digit()))
+        .map(|l| l.split_whitespace().skip(1).map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
+/// The same path through the safe Rust API: STRESS(6), STATEV(9), DDSDDE(36), SSE, SPD.
+fn rust_path() -> Vec<Vec<f64>> {
+    let mut stress = [0.0; 6];
+    let mut statev = [0.0; 9];
+    let mut out = Vec::new();
+    for _ in 0..NSTEPS {
+        let r = standard_update(
+            Hypothesis::Tridimensional,
+            &PROPS,
+            &stress,
+            &statev,
+            &INCREMENT,
+            &Settings::default(),
+            true,
+            Where::default(),
+        )
+        .unwrap();
+        stress = r.stress;
+        r.write_statev(&mut statev);
+        let mut row: Vec<f64> = stress.to_vec();
+        row.extend_from_slice(&statev);
+        row.extend_from_slice(&r.ddsdde);
+        row.extend([r.sse, r.spd]);
+        out.push(row);
+    }
+    out
+}
+
+fn assert_same(c: &[Vec<f64>], rust: &[Vec<f64>], what: &str) {
+    assert_eq!(c.len(), rust.len(), "{what}: number of increments");
+    let mut worst: f64 = 0.0;
+    for (k, (a, b)) in c.iter().zip(rust).enumerate() {
+        assert_eq!(a.len(), b.len());
+        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+            let err = (x - y).abs() / y.abs().max(1e-300);
+            assert!(
+                x == y || err < 1e-15,
+                "{what}: increment {k}, value {i}: C {x} vs Rust {y}"
+            );
+            worst = worst.max(if x == y { 0.0 } else { err });
+        }
+    }
+    eprintln!("{what}: worst relative difference C vs Rust {worst:e}");
+}
+
+#[test]
+fn c_host_umat_agrees_with_rust_api() {
+    let out = run("oedometer");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let c = rows(&out.stdout);
+    let rust = rust_path();
+    assert_same(&c, &rust, "umat_");
+    // The path really crushes and shears: B grows, and the tangent is not symmetric.
+    let last = rust.last().unwrap();
+    assert!(last[6] > 0.05, "B at the end = {}", last[6]);
+    let d = &last[15..51];
+    let asym = (0..6)
+        .flat_map(|i| (0..6).map(move |j| (i, j)))
+        .map(|(i, j)| (d[j * 6 + i] - d[i * 6 + j]).abs())
+        .fold(0.0, f64::max);
+    assert!(asym > 1e-3 * d[0].abs(), "DDSDDE unexpectedly symmetric");
+}
+
+#[test]
+fn c_host_capi_agrees_and_reports_errors() {
+    let out = run("capi");
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert_same(&rows(&out.stdout), &rust_path(), "breakage_integrate");
+    assert!(text.contains(&format!("version {}", breakage::VERSION)));
+    assert!(text.contains("prop 0 K Pa") && text.contains("prop 5 theta -"));
+    assert!(text.contains("statev 0 B -") && text.contains("statev 8 NITER -"));
+    let line = |key: &str| {
+        text.lines()
+            .find(|l| l.starts_with(key))
+            .unwrap_or_else(|| panic!("no line {key}"))
+            .to_string()
+    };
+    assert!(line("bad-omega 2").contains("PROPS(5) = omega"));
+    assert!(line("bad-omega").contains("0 <= omega < 90"));
+    assert!(line("bad-nstatv 2").contains("NSTATV = 5"));
+    assert!(line("bad-ndi 2").contains("NDI = 1, NSHR = 0"));
+    assert!(line("null-props 2").contains("props is NULL"));
+    assert!(line("nan-strain 1").contains("DSTRAN(1)"));
+    assert_eq!(line("truncated"), "truncated 2 [breakag]");
+    assert!(line("bad-table null").contains("smallest size must pass 0"));
+    // GSD helpers against the Rust API.
+    let g = breakage::gsd::Grading::mill_feed();
+    let v: Vec<f64> = line("gsd").split_whitespace().skip(1).map(|v| v.parse().unwrap()).collect();
+    assert_eq!(v[0], g.grading_index());
+    assert_eq!(v[1], g.characteristic_size(50.0, 0.5).unwrap());
+    assert!((v[2] - 0.5).abs() < 1e-10);
+    assert_eq!(v[3], g.specific_surface(0.5, 2650.0));
+    assert_eq!(v[4], g.new_surface(0.5, 2650.0));
+}
+
+#[test]
+fn c_host_nan_increment_cuts_back_and_leaves_state() {
+    let out = run("cutback");
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(out.status.success(), "state was modified on a cut-back: {text}");
+    assert!(text.contains("pnewdt 0.25\n"), "{text}");
+    assert!(text.contains("pnewdt-calculix 0.25\n"), "{text}");
+}
+
+#[test]
+fn c_host_fatal_input_stops_with_a_message() {
+    for (mode, expect) in [
+        ("bad-props", "PROPS(1) = K (bulk modulus) = -1e0 Pa is out of range: valid is > 0"),
+        ("bad-nstatv", "NSTATV = 4 is too small"),
+        ("bad-ndi", "NDI = 1, NSHR = 0 is not supported"),
+        ("bad-ntens", "NTENS = 5 does not equal NDI + NSHR = 6"),
+        ("null-props", "PROPS is NULL"),
+    ] {
+        let out = run(mode);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{mode}: {err}");
+        assert!(err.contains(expect), "{mode}: {err}");
+        assert!(err.contains("(element 7, integration point 3)"), "{mode}: {err}");
+        assert!(!String::from_utf8_lossy(&out.stdout).contains("returned"));
+    }
+}
