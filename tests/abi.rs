@@ -35,7 +35,14 @@ fn host() -> &'static Path {
         let lib = lib_dir();
         let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
         let status = Command::new(&cc)
-            .args(["-std=c11", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O1"])
+            .args([
+                "-std=c11",
+                "-Wall",
+                "-Wextra",
+                "-Werror",
+                "-pedantic",
+                "-O1",
+            ])
             .arg("-I")
             .arg(root.join("include"))
             .arg(root.join("tests/c/umat_host.c"))
@@ -59,7 +66,12 @@ fn rows(stdout: &[u8]) -> Vec<Vec<f64>> {
     String::from_utf8_lossy(stdout)
         .lines()
         .filter(|l| l.starts_with(|c: char| c.is_ascii_digit()))
-        .map(|l| l.split_whitespace().skip(1).map(|v| v.parse().unwrap()).collect())
+        .map(|l| {
+            l.split_whitespace()
+                .skip(1)
+                .map(|v| v.parse().unwrap())
+                .collect()
+        })
         .collect()
 }
 
@@ -111,7 +123,11 @@ fn assert_same(c: &[Vec<f64>], rust: &[Vec<f64>], what: &str) {
 #[test]
 fn c_host_umat_agrees_with_rust_api() {
     let out = run("oedometer");
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let c = rows(&out.stdout);
     let rust = rust_path();
     assert_same(&c, &rust, "umat_");
@@ -130,7 +146,11 @@ fn c_host_umat_agrees_with_rust_api() {
 fn c_host_capi_agrees_and_reports_errors() {
     let out = run("capi");
     let text = String::from_utf8_lossy(&out.stdout).to_string();
-    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert_same(&rows(&out.stdout), &rust_path(), "breakage_integrate");
     assert!(text.contains(&format!("version {}", breakage::VERSION)));
     assert!(text.contains("prop 0 K Pa") && text.contains("prop 5 theta -"));
@@ -151,7 +171,11 @@ fn c_host_capi_agrees_and_reports_errors() {
     assert!(line("bad-table null").contains("smallest size must pass 0"));
     // GSD helpers against the Rust API.
     let g = breakage::gsd::Grading::mill_feed();
-    let v: Vec<f64> = line("gsd").split_whitespace().skip(1).map(|v| v.parse().unwrap()).collect();
+    let v: Vec<f64> = line("gsd")
+        .split_whitespace()
+        .skip(1)
+        .map(|v| v.parse().unwrap())
+        .collect();
     assert_eq!(v[0], g.grading_index());
     assert_eq!(v[1], g.characteristic_size(50.0, 0.5).unwrap());
     assert!((v[2] - 0.5).abs() < 1e-10);
@@ -163,7 +187,10 @@ fn c_host_capi_agrees_and_reports_errors() {
 fn c_host_nan_increment_cuts_back_and_leaves_state() {
     let out = run("cutback");
     let text = String::from_utf8_lossy(&out.stdout).to_string();
-    assert!(out.status.success(), "state was modified on a cut-back: {text}");
+    assert!(
+        out.status.success(),
+        "state was modified on a cut-back: {text}"
+    );
     assert!(text.contains("pnewdt 0.25\n"), "{text}");
     assert!(text.contains("pnewdt-calculix 0.25\n"), "{text}");
 }
@@ -171,7 +198,10 @@ fn c_host_nan_increment_cuts_back_and_leaves_state() {
 #[test]
 fn c_host_fatal_input_stops_with_a_message() {
     for (mode, expect) in [
-        ("bad-props", "PROPS(1) = K (bulk modulus) = -1e0 Pa is out of range: valid is > 0"),
+        (
+            "bad-props",
+            "PROPS(1) = K (bulk modulus) = -1e0 Pa is out of range: valid is > 0",
+        ),
         ("bad-nstatv", "NSTATV = 4 is too small"),
         ("bad-ndi", "NDI = 1, NSHR = 0 is not supported"),
         ("bad-ntens", "NTENS = 5 does not equal NDI + NSHR = 6"),
@@ -181,7 +211,10 @@ fn c_host_fatal_input_stops_with_a_message() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{mode}: {err}");
         assert!(err.contains(expect), "{mode}: {err}");
-        assert!(err.contains("(element 7, integration point 3)"), "{mode}: {err}");
+        assert!(
+            err.contains("(element 7, integration point 3)"),
+            "{mode}: {err}"
+        );
         assert!(!String::from_utf8_lossy(&out.stdout).contains("returned"));
     }
 }

@@ -172,6 +172,17 @@ pub fn standard_update(
     at: Where,
 ) -> Result<StandardResult, Failure> {
     let par = params_from_props(props, at)?;
+    if h == Hypothesis::PlaneStress && par.m <= 1.5 {
+        return fatal(
+            at,
+            format!(
+                "PROPS(4) = M = {} is too small for plane stress (NDI = 2): with sigma33 = 0 \
+                 every compressive state has q/p >= 3/2, so a cohesionless material with \
+                 M <= 1.5 carries no load; use plane strain (NDI = 3, NSHR = 1)",
+                par.m
+            ),
+        );
+    }
     if let Some(i) = stress.iter().position(|v| !v.is_finite()) {
         return fatal(
             at,

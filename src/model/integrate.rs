@@ -140,6 +140,9 @@ pub fn elastic_tangent(par: &Params, b: f64) -> Tangent {
         * (par.k * i * i.transpose() + 2.0 * par.g * tensor::deviatoric_projector())
 }
 
+/// Newton iterations from the trial state before the bracketed fallback takes over.
+const FAST_PATH_ITERATIONS: usize = 20;
+
 const R23: f64 = 0.816_496_580_927_726; // sqrt(2/3)
 const R32: f64 = 1.224_744_871_391_589; // sqrt(3/2)
 
@@ -230,8 +233,9 @@ pub fn integrate(
 
     let tangent = if want_tangent {
         let lu = jac.lu();
-        let c0 = lu.solve(&Vector4::new(1.0, 0.0, 0.0, 0.0));
-        let c1 = lu.solve(&Vector4::new(0.0, 1.0, 0.0, 0.0));
+        // dX/dx_tr = -J⁻¹ ∂P/∂x_tr with ∂P/∂x_tr = (-x, 0, 0, 0); likewise for z_tr.
+        let c0 = lu.solve(&Vector4::new(x, 0.0, 0.0, 0.0));
+        let c1 = lu.solve(&Vector4::new(0.0, x * x, 0.0, 0.0));
         match (c0, c1) {
             (Some(c0), Some(c1)) => {
                 // Gradient of unknown k with respect to the total strain.
@@ -301,7 +305,19 @@ fn yield_of_strains(par: &Params, x: f64, z: f64, b: f64) -> f64 {
     a * e / par.ec + (kq * z).powi(2) - 1.0
 }
 
-/// The local backward-Euler system in the unknowns `(ε_ve, ε_se, B, λ)`.
+/// The local backward-Euler system in the unknowns `X = (x, z, B, λ)` with
+/// `x = ε_ve > 0`, `z = ε_se ≥ 0`.
+///
+/// The residuals of the module documentation are multiplied by powers of `x` so that they
+/// are polynomial in `(x, z)` (same roots for `x > 0`, but no `1/x²` singularity for Newton
+/// to trip over when the trial state is far outside the friction cone):
+///
+/// ```text
+/// P_v = x (x - x_tr) + 2λ (1-B)² E_B sin²ω / ((1-ϑB) K)            = x  R_v
+/// P_s = x² (z - z_tr) + 6λ E_c G z / (M² (1-ϑB) K²)                  = x² R_s
+/// P_B = B - B_n - 2λ (1-B)² cos²ω                                     = R_B
+/// P_y = x² ((1-B)² E_B / E_c - 1) + (3 G z / (M K))²                  = x² R_y
+/// ```
 struct Local<'a> {
     par: &'a Params,
     x_tr: f64,
@@ -312,7 +328,7 @@ struct Local<'a> {
 }
 
 impl Local<'_> {
-    /// Residuals and Jacobian at `xs = (x, z, b, λ)`.
+    /// Polynomial residuals `P` and their Jacobian `∂P/∂X` at `xs = (x, z, b, λ)`.
     fn eval(&self, xs: &Vector4<f64>) -> (Vector4<f64>, Matrix4<f64>) {
         let p = self.par;
         let (x, z, b, l) = (xs[0], xs[1], xs[2], xs[3]);
@@ -321,67 +337,106 @@ impl Local<'_> {
         let a = u * u;
         let w = 1.0 - th * b;
         let e = th * (0.5 * p.k * x * x + 1.5 * p.g * z * z);
-        let kq = 3.0 * p.g / (p.m * p.k * x);
-        let rho = (kq * z).powi(2);
-
-        let t0 = 2.0 * a * e * s2 / (w * p.k * x);
-        let t1z = 6.0 * p.ec * p.g / (p.m * p.m * w * p.k * p.k * x * x);
-        let t1 = t1z * z;
+        let (e_x, e_z) = (th * p.k * x, 3.0 * th * p.g * z);
+        let kz = 3.0 * p.g / (p.m * p.k); // (3G/(MK))
+        let cv = 2.0 * s2 / p.k; // P_v flow factor without a/w
+        let cs = 6.0 * p.ec * p.g / (p.m * p.m * p.k * p.k); // P_s flow factor without 1/w
+        let da_w = (-2.0 * u * w + th * a) / (w * w); // d(a/w)/dB
 
         let r = Vector4::new(
-            x - self.x_tr + l * t0,
-            z - self.z_tr + l * t1,
+            x * (x - self.x_tr) + l * cv * a * e / w,
+            x * x * (z - self.z_tr) + l * cs * z / w,
             b - self.b_n - 2.0 * l * a * c2,
-            a * e / p.ec + rho - 1.0,
+            x * x * (a * e / p.ec - 1.0) + (kz * z).powi(2),
         );
         let j = Matrix4::new(
-            1.0 + l * 2.0 * a * s2 / (w * p.k) * (th * p.k - e / (x * x)),
-            l * 2.0 * a * s2 / (w * p.k * x) * 3.0 * th * p.g * z,
-            l * 2.0 * s2 * e / (p.k * x) * (-2.0 * u * w + th * a) / (w * w),
-            t0,
+            2.0 * x - self.x_tr + l * cv * a * e_x / w,
+            l * cv * a * e_z / w,
+            l * cv * e * da_w,
+            cv * a * e / w,
             //
-            -2.0 * l * t1 / x,
-            1.0 + l * t1z,
-            l * t1 * th / w,
-            t1,
+            2.0 * x * (z - self.z_tr),
+            x * x + l * cs / w,
+            l * cs * z * th / (w * w),
+            cs * z / w,
             //
             0.0,
             0.0,
             1.0 + 4.0 * l * u * c2,
             -2.0 * a * c2,
             //
-            a * th * p.k * x / p.ec - 2.0 * rho / x,
-            3.0 * a * th * p.g * z / p.ec + 2.0 * kq * kq * z,
-            -2.0 * u * e / p.ec,
+            2.0 * x * (a * e / p.ec - 1.0) + x * x * a * e_x / p.ec,
+            x * x * a * e_z / p.ec + 2.0 * kz * kz * z,
+            -2.0 * x * x * u * e / p.ec,
             0.0,
         );
         (r, j)
     }
 
-    fn scaled_norm(&self, r: &Vector4<f64>) -> f64 {
-        (r[0] / self.scale)
+    /// Largest residual of the original (unmultiplied) system, strains relative to the
+    /// strain scale: the convergence measure.
+    fn scaled_norm(&self, xs: &Vector4<f64>, r: &Vector4<f64>) -> f64 {
+        let x = xs[0];
+        (r[0] / (x * self.scale))
             .abs()
-            .max((r[1] / self.scale).abs())
+            .max((r[1] / (x * x * self.scale)).abs())
             .max(r[2].abs())
-            .max(r[3].abs())
+            .max((r[3] / (x * x)).abs())
     }
 
     fn merit(&self, r: &Vector4<f64>) -> f64 {
-        (r[0] / self.scale).powi(2) + (r[1] / self.scale).powi(2) + r[2] * r[2] + r[3] * r[3]
+        let s2 = self.scale * self.scale;
+        (r[0] / s2).powi(2) + (r[1] / (s2 * self.scale)).powi(2) + r[2] * r[2] + (r[3] / s2).powi(2)
     }
 
-    /// Safeguarded Newton: steps are shortened to keep `ε_ve > 0`, `ε_se ≥ 0` and `B < 1`,
-    /// then backtracked on the residual merit (Armijo).
+    /// Solves the local system: Newton from the trial state (the fast path); where that
+    /// fails (trial states far outside the cone with large increments), the bracketed
+    /// solve of [`Local::bracketed`], polished by Newton.
     fn solve(
         &self,
         settings: &Settings,
     ) -> Result<(Vector4<f64>, Matrix4<f64>, usize), IntegrationError> {
-        let mut xs = Vector4::new(self.x_tr, self.z_tr, self.b_n, 0.0);
+        let start = Vector4::new(self.x_tr, self.z_tr, self.b_n, 0.0);
+        // Converging cases need at most ~15 iterations; beyond that, fall back early.
+        let fast = Settings {
+            max_iter: settings.max_iter.min(FAST_PATH_ITERATIONS),
+            ..*settings
+        };
+        match self.newton(start, &fast) {
+            Ok(ok) => Ok(ok),
+            Err(first) => {
+                let Some(guess) = self.bracketed() else {
+                    return Err(first);
+                };
+                let (xs, j, it) = self.newton(guess, settings).map_err(|e| match e {
+                    IntegrationError::NotConverged { residual, .. } => {
+                        IntegrationError::NotConverged {
+                            iterations: fast.max_iter + settings.max_iter,
+                            residual,
+                        }
+                    }
+                    e => e,
+                })?;
+                Ok((xs, j, fast.max_iter + it))
+            }
+        }
+    }
+
+    /// Safeguarded Newton from `xs`: steps are shortened to keep `x > 0`, `z ≥ 0` and
+    /// `B < 1`, then backtracked on the residual merit (Armijo).
+    fn newton(
+        &self,
+        mut xs: Vector4<f64>,
+        settings: &Settings,
+    ) -> Result<(Vector4<f64>, Matrix4<f64>, usize), IntegrationError> {
         let (mut r, mut j) = self.eval(&xs);
-        let mut res = self.scaled_norm(&r);
+        let mut res = self.scaled_norm(&xs, &r);
+        let accept = |xs: &Vector4<f64>| {
+            xs[3] >= 0.0 && xs[2] >= self.b_n && xs[2] < 1.0 && xs.iter().all(|v| v.is_finite())
+        };
         for it in 0..settings.max_iter {
             if res <= settings.tol && it > 0 {
-                if xs[3] < 0.0 || !xs.iter().all(|v| v.is_finite()) {
+                if !accept(&xs) {
                     break;
                 }
                 return Ok((xs, j, it));
@@ -410,12 +465,12 @@ impl Local<'_> {
                 }
                 alpha *= 0.5;
             }
-            res = self.scaled_norm(&r);
+            res = self.scaled_norm(&xs, &r);
             if !res.is_finite() {
                 break;
             }
         }
-        if res <= settings.tol && xs[3] >= 0.0 && xs.iter().all(|v| v.is_finite()) {
+        if res <= settings.tol && accept(&xs) {
             return Ok((xs, j, settings.max_iter));
         }
         Err(IntegrationError::NotConverged {
@@ -423,4 +478,133 @@ impl Local<'_> {
             residual: res,
         })
     }
+
+    /// The state reached with multiplier `λ`: `B` from `P_B = 0` in closed form, `x` the
+    /// unique root in `(0, x_tr]` of `P_v / x` with `z = x² z_tr / (x² + κ)` from `P_s = 0`
+    /// (`κ = 6λ E_c G / (M² (1-ϑB) K²)`), by Brent's method. Returns `(x, z, b)`.
+    fn state_at(&self, l: f64) -> Option<(f64, f64, f64)> {
+        let p = self.par;
+        let u_n = 1.0 - self.b_n;
+        let u = 2.0 * u_n / (1.0 + (1.0 + 8.0 * l * p.cos2 * u_n).sqrt());
+        let b = 1.0 - u;
+        let w = 1.0 - p.theta * b;
+        let kappa = l * 6.0 * p.ec * p.g / (p.m * p.m * w * p.k * p.k);
+        let cv = l * 2.0 * p.sin2 * u * u / (w * p.k);
+        let z_of = |x: f64| {
+            if x > 0.0 {
+                x * x * self.z_tr / (x * x + kappa)
+            } else {
+                0.0
+            }
+        };
+        let g = |x: f64| {
+            if x <= 0.0 {
+                return -self.x_tr;
+            }
+            let z = z_of(x);
+            x - self.x_tr + cv * p.theta * (0.5 * p.k * x * x + 1.5 * p.g * z * z) / x
+        };
+        let x = brent(g, 0.0, self.x_tr, 1e-15 * self.x_tr)?;
+        Some((x, z_of(x), b))
+    }
+
+    /// Bracketed solve of the yield condition `y(λ) = 0` along [`Local::state_at`]:
+    /// `y(0) = y_tr > 0` and `y → -1` as `λ → ∞`, so a root is bracketed by growing `λ`.
+    fn bracketed(&self) -> Option<Vector4<f64>> {
+        let y = |l: f64| {
+            let (x, z, b) = self.state_at(l)?;
+            (x > 0.0).then(|| yield_of_strains(self.par, x, z, b))
+        };
+        let mut hi = 1e-12;
+        let mut y_hi = y(hi)?;
+        let mut grow = 0;
+        while y_hi > 0.0 {
+            hi *= 4.0;
+            y_hi = y(hi)?;
+            grow += 1;
+            if grow > 200 {
+                return None;
+            }
+        }
+        let f = |l: f64| {
+            if l == 0.0 {
+                1.0
+            } else {
+                y(l).unwrap_or(f64::NAN)
+            }
+        };
+        let l = brent(f, 0.0, hi, 1e-15 * hi)?;
+        let (x, z, b) = self.state_at(l)?;
+        Some(Vector4::new(x, z, b, l))
+    }
+}
+
+/// Brent's method for a root of `f` in `[a, b]`, where `f(a)` and `f(b)` have opposite
+/// signs (or one is zero). `None` when they do not or `f` is not finite.
+fn brent(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, xtol: f64) -> Option<f64> {
+    let (mut fa, mut fb) = (f(a), f(b));
+    if !(fa.is_finite() && fb.is_finite()) || fa * fb > 0.0 {
+        return None;
+    }
+    if fa == 0.0 {
+        return Some(a);
+    }
+    let (mut c, mut fc) = (a, fa);
+    let (mut d, mut e) = (b - a, b - a);
+    for _ in 0..200 {
+        if fb * fc > 0.0 {
+            c = a;
+            fc = fa;
+            d = b - a;
+            e = d;
+        }
+        if fc.abs() < fb.abs() {
+            a = b;
+            b = c;
+            c = a;
+            fa = fb;
+            fb = fc;
+            fc = fa;
+        }
+        let tol = 2.0 * f64::EPSILON * b.abs() + 0.5 * xtol;
+        let m = 0.5 * (c - b);
+        if m.abs() <= tol || fb == 0.0 {
+            return Some(b);
+        }
+        if e.abs() >= tol && fa.abs() > fb.abs() {
+            let s = fb / fa;
+            let (mut p, mut q) = if a == c {
+                (2.0 * m * s, 1.0 - s)
+            } else {
+                let q = fa / fc;
+                let r = fb / fc;
+                (
+                    s * (2.0 * m * q * (q - r) - (b - a) * (r - 1.0)),
+                    (q - 1.0) * (r - 1.0) * (s - 1.0),
+                )
+            };
+            if p > 0.0 {
+                q = -q;
+            }
+            p = p.abs();
+            if 2.0 * p < (3.0 * m * q - (tol * q).abs()).min((e * q).abs()) {
+                e = d;
+                d = p / q;
+            } else {
+                d = m;
+                e = m;
+            }
+        } else {
+            d = m;
+            e = m;
+        }
+        a = b;
+        fa = fb;
+        b += if d.abs() > tol { d } else { tol * m.signum() };
+        fb = f(b);
+        if !fb.is_finite() {
+            return None;
+        }
+    }
+    None
 }

@@ -1,0 +1,700 @@
+//! The model against independent checks: closed forms, finite-difference tangents,
+//! energy balance, objectivity, admissibility, and every bad-input case.
+
+use breakage::abaqus::standard::{standard_update, Failure, StandardResult, Where};
+use breakage::abaqus::Hypothesis;
+use breakage::model::tensor::{self, Sym};
+use breakage::model::{
+    breakage_energy, elastic_strain, free_energy, integrate, yield_value, Outcome, Params,
+    Settings, State,
+};
+use nalgebra::{Matrix3, Rotation3, Vector3};
+use proptest::prelude::*;
+
+fn sand() -> Params {
+    Params::quartz_sand()
+}
+
+fn iso(dv: f64) -> Sym {
+    tensor::identity() * (dv / 3.0)
+}
+
+// ---------------------------------------------------------------- closed forms
+
+/// Volumetric strain of isotropic compression at breakage B, from the flow rule:
+/// ε_v = ε_ve + ε_vp with ε_ve = p_cr / (K (1-B)) on the cap and
+/// dε_vp = tan²ω E_B dB / p  ⇒  ε_vp = tan²ω E_c / (p_cr (1-ϑ)) ln((1-ϑB)/(1-B)).
+fn iso_volumetric_strain(par: &Params, b: f64) -> f64 {
+    let pcr = par.crushing_pressure();
+    let tan2 = par.sin2 / par.cos2;
+    pcr / (par.k * (1.0 - b))
+        + tan2 * par.ec / (pcr * (1.0 - par.theta)) * ((1.0 - par.theta * b) / (1.0 - b)).ln()
+}
+
+#[test]
+fn isotropic_onset_is_the_comminution_pressure() {
+    let par = sand();
+    let pcr = par.crushing_pressure();
+    assert!((pcr - (2.0 * par.k * par.ec / par.theta).sqrt()).abs() < 1e-9 * pcr);
+    let set = Settings::default();
+    let below = integrate(
+        &par,
+        &State::virgin(),
+        &iso(par.crushing_strain() * (1.0 - 1e-9)),
+        &set,
+        false,
+    )
+    .unwrap();
+    assert_eq!(below.outcome, Outcome::Elastic);
+    assert_eq!(below.state.b, 0.0);
+    let above = integrate(
+        &par,
+        &State::virgin(),
+        &iso(par.crushing_strain() * (1.0 + 1e-6)),
+        &set,
+        false,
+    )
+    .unwrap();
+    assert_eq!(above.outcome, Outcome::Plastic);
+    assert!(above.state.b > 0.0 && above.state.b < 1e-5);
+    let (p, q) = tensor::stress_invariants(&above.state.stress);
+    assert!((p / pcr - 1.0).abs() < 2e-6, "p = {p}, p_cr = {pcr}");
+    assert!(q.abs() < 1e-6);
+}
+
+/// Runs isotropic compression to ε_v = 0.2 in steps `dv`, returns (worst |p/p(B)-1|,
+/// worst |ε_v/ε_v(B)-1| over the plastic steps).
+fn isotropic_errors(par: &Params, dv: f64) -> (f64, f64) {
+    let (mut st, mut ev) = (State::virgin(), 0.0);
+    let (mut ep, mut evr) = (0.0f64, 0.0f64);
+    let pcr = par.crushing_pressure();
+    let n = (0.2 / dv).round() as usize;
+    for _ in 0..n {
+        let u = integrate(par, &st, &iso(dv), &Settings::default(), false).unwrap();
+        st = u.state;
+        ev += dv;
+        if u.outcome == Outcome::Plastic {
+            let (p, _) = tensor::stress_invariants(&st.stress);
+            let b = st.b;
+            ep = ep.max((p / (pcr * (1.0 - par.theta * b) / (1.0 - b)) - 1.0).abs());
+            evr = evr.max((ev / iso_volumetric_strain(par, b) - 1.0).abs());
+        }
+    }
+    assert!(st.b > 0.3, "the path must crush well (B = {})", st.b);
+    (ep, evr)
+}
+
+#[test]
+fn isotropic_crushing_follows_the_closed_forms() {
+    for par in [sand(), Params::new(1e9, 5e8, 1e6, 1.1, 40.0, 0.6).unwrap()] {
+        let (ep_coarse, ev_coarse) = isotropic_errors(&par, 4e-3);
+        let (ep_fine, ev_fine) = isotropic_errors(&par, 1e-3);
+        let (ep_finest, ev_finest) = isotropic_errors(&par, 2.5e-4);
+        eprintln!(
+            "isotropic: p(B) error {ep_finest:.1e}; eps_v error {ev_coarse:.2e} {ev_fine:.2e} {ev_finest:.2e}"
+        );
+        // The yield condition holds at the end of each step: p(B) to round-off.
+        assert!(ep_coarse.max(ep_fine).max(ep_finest) < 1e-10);
+        // ε_v(B) is integrated by backward Euler: first order, to the closed form.
+        assert!(ev_finest < 2e-3, "eps_v error {ev_finest}");
+        let (r1, r2) = (ev_coarse / ev_fine, ev_fine / ev_finest);
+        assert!(
+            r1 > 3.0 && r1 < 5.0 && r2 > 3.0 && r2 < 5.0,
+            "order ratios {r1} {r2}"
+        );
+    }
+}
+
+#[test]
+fn gsd_grading_index_of_the_mill_feed_is_the_builtin_theta() {
+    let g = breakage::gsd::Grading::mill_feed();
+    assert!((g.grading_index() - sand().theta).abs() < 5e-4);
+}
+
+// ---------------------------------------------------------------- consistent tangent
+
+/// The host components of a 3D vector in ABAQUS order (11, 22, 33, 12, 13, 23).
+fn voigt(h: Hypothesis, v: &[f64]) -> Vec<f64> {
+    match h {
+        Hypothesis::PlaneStress => vec![v[0], v[1], v[3]],
+        _ => v[..h.ntens()].to_vec(),
+    }
+}
+
+struct Host {
+    h: Hypothesis,
+    props: Vec<f64>,
+    stress: Vec<f64>,
+    statev: Vec<f64>,
+}
+
+impl Host {
+    fn new(h: Hypothesis, props: &[f64]) -> Self {
+        Host {
+            h,
+            props: props.to_vec(),
+            stress: vec![0.0; h.ntens()],
+            statev: vec![0.0; 9],
+        }
+    }
+    fn call(&self, d: &[f64], set: &Settings) -> Result<StandardResult, Failure> {
+        standard_update(
+            self.h,
+            &self.props,
+            &self.stress,
+            &self.statev,
+            d,
+            set,
+            true,
+            Where::default(),
+        )
+    }
+    fn step(&mut self, d: &[f64]) -> StandardResult {
+        let r = self.call(d, &Settings::default()).unwrap();
+        self.stress = r.stress[..self.h.ntens()].to_vec();
+        r.write_statev(&mut self.statev);
+        r
+    }
+    /// Worst entry error of DDSDDE against central differences of the stress update.
+    fn tangent_error(&self, d: &[f64]) -> (f64, StandardResult) {
+        let n = self.h.ntens();
+        let r = self.call(d, &Settings::default()).unwrap();
+        let scale = r.ddsdde[..n * n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let hstep = 1e-8;
+        let mut worst: f64 = 0.0;
+        for j in 0..n {
+            let (mut dp, mut dm) = (d.to_vec(), d.to_vec());
+            dp[j] += hstep;
+            dm[j] -= hstep;
+            let sp = self.call(&dp, &Settings::default()).unwrap().stress;
+            let sm = self.call(&dm, &Settings::default()).unwrap().stress;
+            for i in 0..n {
+                let fd = (sp[i] - sm[i]) / (2.0 * hstep);
+                worst = worst.max((fd - r.ddsdde[j * n + i]).abs() / scale);
+            }
+        }
+        (worst, r)
+    }
+}
+
+/// Which part of the yield surface a plastic state is on: the share of the cone term.
+fn cone_share(par: &Params, r: &StandardResult) -> f64 {
+    let (p, q) = tensor::stress_invariants(&r.state.stress);
+    let cone = (q / (par.m * p)).powi(2);
+    let cap = (1.0 - r.state.b).powi(2) * breakage_energy(par, &r.state.stress, r.state.b) / par.ec;
+    cone / (cone + cap)
+}
+
+#[test]
+fn consistent_tangent_matches_finite_differences() {
+    let mut worst_all: f64 = 0.0;
+    // Plane stress needs M > 1.5 (see the plane-stress guard); the others use the sand.
+    let steep = [3.0e8, 2.0e8, 3.0e5, 2.5, 70.0, 0.871];
+    let cases: [(Hypothesis, &[f64]); 3] = [
+        (Hypothesis::Tridimensional, &sand().to_array()),
+        (Hypothesis::PlaneStrain, &sand().to_array()),
+        (Hypothesis::PlaneStress, &steep),
+    ];
+    for (h, props) in cases {
+        let par = Params::from_slice(props).unwrap();
+        let all = [-1.0e-3, -0.7e-3, -0.8e-3, 0.3e-3, -0.2e-3, 0.25e-3];
+        // (a) elastic: a small unloading after some loading.
+        // (b) crushing cap: mostly volumetric compression past p_cr.
+        // (c) friction cone: shear at moderate pressure.
+        let cap_path = [-4e-3, -4e-3, -4e-3, 0.1e-3, 0.05e-3, -0.05e-3];
+        let mut kinds = Vec::new();
+        {
+            let mut host = Host::new(h, props);
+            for _ in 0..6 {
+                host.step(&voigt(h, &cap_path));
+            }
+            let unload: Vec<f64> = voigt(h, &all).iter().map(|v| -0.2 * v).collect();
+            let (e, r) = host.tangent_error(&unload);
+            assert_eq!(r.iterations, 0, "{h:?}: the unloading step must be elastic");
+            kinds.push(("elastic", e));
+            let (e, r) = host.tangent_error(&voigt(h, &cap_path));
+            assert!(
+                r.iterations > 0 && r.state.b > 0.0,
+                "{h:?}: cap step must crush"
+            );
+            if h != Hypothesis::PlaneStress {
+                assert!(
+                    cone_share(&par, &r) < 0.3,
+                    "{h:?}: not on the cap: {}",
+                    cone_share(&par, &r)
+                );
+            }
+            let (p, _) = tensor::stress_invariants(&r.state.stress);
+            assert!(
+                p > 0.5 * par.crushing_pressure(),
+                "{h:?}: cap state not loaded, p = {p}"
+            );
+            kinds.push(("cap", e));
+        }
+        {
+            let mut host = Host::new(h, props);
+            let pre = [-2e-3, -2e-3, -2e-3, 0.0, 0.0, 0.0];
+            host.step(&voigt(h, &pre));
+            // Plane stress keeps some biaxial compression so the point stays loaded.
+            let shear = match h {
+                Hypothesis::PlaneStress => [-0.5e-3, -0.4e-3, 0.0, 1.2e-3, 0.0, 0.0],
+                _ => [-0.3e-3, 0.2e-3, 0.05e-3, 2e-3, 1e-3, -1.5e-3],
+            };
+            // Shear until the point yields, then one step more onto the cone.
+            let mut yielded = false;
+            for _ in 0..30 {
+                if host.step(&voigt(h, &shear)).iterations > 0 {
+                    yielded = true;
+                    break;
+                }
+            }
+            assert!(yielded, "{h:?}: the shear path never yields");
+            host.step(&voigt(h, &shear));
+            let (e, r) = host.tangent_error(&voigt(h, &shear));
+            assert!(r.iterations > 0, "{h:?}: cone step must be plastic");
+            assert!(
+                cone_share(&par, &r) > 0.7,
+                "{h:?}: not on the cone: {}",
+                cone_share(&par, &r)
+            );
+            let (p, _) = tensor::stress_invariants(&r.state.stress);
+            assert!(
+                p > 0.02 * par.crushing_pressure(),
+                "{h:?}: degenerate cone state, p = {p}"
+            );
+            kinds.push(("cone", e));
+        }
+        for (kind, e) in kinds {
+            eprintln!("tangent {h:?} {kind}: worst entry error {e:.2e} (relative to max |DDSDDE|)");
+            assert!(e < 1e-6, "{h:?} {kind}: tangent error {e}");
+            worst_all = worst_all.max(e);
+        }
+    }
+    eprintln!("tangent: worst over all cases {worst_all:.2e}");
+}
+
+#[test]
+fn plane_stress_keeps_sigma33_zero_and_agrees_with_3d() {
+    // The plane-stress layer against an independent solve: a 3D host whose thickness
+    // strain increment is found here by bisection on its own sigma33.
+    let props = [3.0e8, 2.0e8, 3.0e5, 2.5, 70.0, 0.871];
+    let mut ps = Host::new(Hypothesis::PlaneStress, &props);
+    let mut solid = Host::new(Hypothesis::Tridimensional, &props);
+    let inc = [-1e-3, -0.6e-3, 0.4e-3];
+    let mut worst: f64 = 0.0;
+    for _ in 0..40 {
+        let r = ps.step(&inc);
+        assert!(r.state.stress[2].abs() < 1e-9 * r.state.stress.norm().max(1.0));
+        let s33 = |d33: f64| {
+            let d = [inc[0], inc[1], d33, inc[2], 0.0, 0.0];
+            solid.call(&d, &Settings::default()).unwrap().stress[2]
+        };
+        // Tension positive: sigma33 grows with d33, and is zero once the point opens.
+        let (mut lo, mut hi) = (-0.05, 0.05);
+        assert!(s33(lo) < 0.0 && s33(hi) == 0.0);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if s33(mid) < 0.0 {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        let r3 = solid.step(&[inc[0], inc[1], 0.5 * (lo + hi), inc[2], 0.0, 0.0]);
+        for (a, b) in [
+            (r.stress[0], r3.stress[0]),
+            (r.stress[1], r3.stress[1]),
+            (r.stress[2], r3.stress[3]),
+        ] {
+            worst = worst
+                .max((a - b).abs() / r3.stress[..6].iter().fold(1.0f64, |m, v| m.max(v.abs())));
+        }
+        assert!((ps.statev[0] - solid.statev[0]).abs() < 1e-8);
+    }
+    eprintln!(
+        "plane stress vs 3D with bisected thickness strain: worst stress difference {worst:.1e}"
+    );
+    assert!(worst < 1e-7);
+    assert!(
+        ps.statev[0] > 0.01,
+        "the plane-stress path must crush (B = {})",
+        ps.statev[0]
+    );
+}
+
+// ---------------------------------------------------------------- energy
+
+/// Runs a compressive path; returns (trapezoidal work, change of Ψ, total dissipation,
+/// worst violation of the discrete backward-Euler energy identity).
+fn energy_path(par: &Params, incs: &[Sym], substeps: usize) -> (f64, f64, f64, f64) {
+    let set = Settings::default();
+    let mut st = State::virgin();
+    let (mut work, mut identity_err) = (0.0, 0.0f64);
+    let psi0 = free_energy(par, &st.stress, st.b);
+    for inc in incs {
+        let d = inc / substeps as f64;
+        for _ in 0..substeps {
+            let u = integrate(par, &st, &d, &set, false).unwrap();
+            let new = u.state;
+            work += 0.5 * (st.stress + new.stress).dot(&d);
+            if u.outcome != Outcome::Open {
+                // σ_{n+1}:Δε = ΔΨ + ΔD + (E_B,n - E_B,n+1) ΔB + ½ (1-ϑB_{n+1}) Δε_e:C0:Δε_e
+                let (bn, b1) = (st.b, new.b);
+                let de = elastic_strain(par, &new.stress, b1) - elastic_strain(par, &st.stress, bn);
+                let (dev, des) = tensor::strain_invariants(&de);
+                let quad = (1.0 - par.theta * b1) * (par.k * dev * dev + 3.0 * par.g * des * des);
+                let lhs = new.stress.dot(&d);
+                let rhs = free_energy(par, &new.stress, b1) - free_energy(par, &st.stress, bn)
+                    + new.dissipation()
+                    - st.dissipation()
+                    + (breakage_energy(par, &st.stress, bn)
+                        - breakage_energy(par, &new.stress, b1))
+                        * (b1 - bn)
+                    + 0.5 * quad;
+                let scale = new.stress.norm() * d.norm() + 1e-30;
+                identity_err = identity_err.max((lhs - rhs).abs() / scale);
+            }
+            st = new;
+        }
+    }
+    (
+        work,
+        free_energy(par, &st.stress, st.b) - psi0,
+        st.dissipation(),
+        identity_err,
+    )
+}
+
+fn compressive_path(seed: &[f64], n: usize, size: f64) -> Vec<Sym> {
+    (0..n)
+        .map(|k| {
+            let r = |i: usize| seed[(k * 6 + i) % seed.len()];
+            // Volumetric compression with random deviatoric parts of similar size.
+            iso(size * (1.0 + r(0)))
+                + Sym::new(r(1), r(2), -r(1) - r(2), r(3), r(4), r(5)) * (0.6 * size)
+        })
+        .collect()
+}
+
+#[test]
+fn energy_balance_converges_to_zero_with_the_step() {
+    let par = sand();
+    let seed: Vec<f64> = (0..60).map(|i| (i * 37 % 17) as f64 / 8.5 - 1.0).collect();
+    let incs = compressive_path(&seed, 60, 2e-3);
+    let mut errs = Vec::new();
+    for sub in [1, 4, 16] {
+        let (w, dpsi, d, ident) = energy_path(&par, &incs, sub);
+        let err = (w - dpsi - d).abs() / w.abs();
+        eprintln!("energy: substeps {sub}: work {w:.4e} J/m3, dPsi {dpsi:.4e}, D {d:.4e}, balance error {err:.2e}, BE identity {ident:.1e}");
+        assert!(d > 0.2 * w, "the path must dissipate (D = {d}, W = {w})");
+        assert!(ident < 1e-9, "discrete energy identity violated: {ident}");
+        errs.push(err);
+    }
+    assert!(errs[2] < 2e-3, "balance error {errs:?}");
+    assert!(
+        errs[0] / errs[1] > 2.5 && errs[1] / errs[2] > 2.5,
+        "not converging: {errs:?}"
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 96,
+        failure_persistence: Some(Box::new(proptest::test_runner::FileFailurePersistence::Direct(
+            "tests/proptest-regressions/model.txt",
+        ))),
+        ..ProptestConfig::default()
+    })]
+
+    /// Random compressive paths: work = ΔΨ + the three dissipations (to the integration
+    /// error), each dissipation and B non-decreasing, B < 1, y ≤ tol after each return,
+    /// and the discrete backward-Euler energy identity to round-off.
+    #[test]
+    fn random_paths_balance_energy(seed in prop::collection::vec(-1.0f64..1.0, 6..120), size in 2e-4f64..3e-3) {
+        let par = sand();
+        let incs = compressive_path(&seed, 40, size);
+        let set = Settings::default();
+        let mut st = State::virgin();
+        for inc in &incs {
+            for _ in 0..8 {
+                let u = integrate(&par, &st, &(inc / 8.0), &set, false).unwrap();
+                let new = u.state;
+                prop_assert!(new.b >= st.b && new.b < 1.0);
+                prop_assert!(new.diss_breakage >= st.diss_breakage);
+                prop_assert!(new.diss_compaction >= st.diss_compaction);
+                prop_assert!(new.diss_friction >= st.diss_friction);
+                prop_assert!(new.stress.iter().all(|v| v.is_finite()));
+                if u.outcome == Outcome::Plastic {
+                    prop_assert!(yield_value(&par, &new.stress, new.b).abs() < 1e-9);
+                }
+                st = new;
+            }
+        }
+        let (w, dpsi, d, ident) = energy_path(&par, &incs, 8);
+        prop_assert!(ident < 1e-8, "identity {}", ident);
+        prop_assert!((w - dpsi - d).abs() <= 2e-2 * w.abs() + 1e-9, "W {} dPsi {} D {}", w, dpsi, d);
+    }
+
+    /// Any path, tension included, increments up to 10% strain: every increment converges,
+    /// no NaN, B in [0, 1) and non-decreasing, the energy released at openings
+    /// non-negative, stress zero where open, y <= tol elsewhere.
+    #[test]
+    fn any_path_stays_admissible(seed in prop::collection::vec(-1.0f64..1.0, 6..60), log_size in -5.0f64..-1.0, m in 0.5f64..2.5) {
+        let size = 10f64.powf(log_size);
+        let par = Params::new(3e8, 2e8, 3e5, m, 70.0, 0.871).unwrap();
+        let set = Settings::default();
+        let mut st = State::virgin();
+        for k in 0..30 {
+            let r = |i: usize| seed[(k * 6 + i) % seed.len()];
+            let d = Sym::new(r(0), r(1), r(2), r(3), r(4), r(5)) * size;
+            match integrate(&par, &st, &d, &set, true) {
+                Ok(u) => {
+                    prop_assert!(u.state.b >= st.b && u.state.b < 1.0);
+                    prop_assert!(u.state.diss_opening >= st.diss_opening);
+                    prop_assert!(u.state.stress.iter().all(|v| v.is_finite()));
+                    prop_assert!(u.tangent.unwrap().iter().all(|v| v.is_finite()));
+                    if u.outcome == Outcome::Open {
+                        prop_assert!(u.state.stress.norm() == 0.0);
+                    } else {
+                        prop_assert!(yield_value(&par, &u.state.stress, u.state.b) < 1e-9);
+                    }
+                    st = u.state;
+                }
+                Err(e) => prop_assert!(false, "increment {} did not integrate: {}", k, e),
+            }
+        }
+    }
+}
+
+/// Regression: a large increment whose trial state lies far outside the friction cone
+/// made Newton from the trial state stall (λ < 0, B < B_n); the bracketed fallback must
+/// take over and converge.
+#[test]
+fn large_increment_far_outside_the_cone_converges() {
+    let par = sand();
+    let set = Settings::default();
+    let pre = integrate(
+        &par,
+        &State::virgin(),
+        &(Sym::new(0.014, 0.0135, 0.0145, 0.0005, 0.0, 0.0008) * 0.2),
+        &set,
+        false,
+    )
+    .unwrap();
+    assert_eq!(pre.outcome, Outcome::Elastic);
+    let d = Sym::new(0.2, -0.6, 0.4, 0.8, -0.6, 1.0) * 0.04 + tensor::identity() * 0.004;
+    let u = integrate(&par, &pre.state, &d, &set, true).unwrap();
+    assert_eq!(u.outcome, Outcome::Plastic);
+    assert!(
+        u.iterations > 20,
+        "expected the fallback to be needed ({} iterations)",
+        u.iterations
+    );
+    assert!(yield_value(&par, &u.state.stress, u.state.b).abs() < 1e-9);
+    assert!(u.tangent.unwrap().iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn opening_releases_the_deviatoric_energy_at_p_zero() {
+    let par = sand();
+    let set = Settings::default();
+    // Elastic state with some shear, then a large extension: the trial path crosses p = 0.
+    let st = integrate(
+        &par,
+        &State::virgin(),
+        &Sym::new(2e-3, 1e-3, 1e-3, 0.0, 0.0, 1e-4),
+        &set,
+        false,
+    )
+    .unwrap()
+    .state;
+    let d = Sym::new(-6e-3, -3e-3, -3e-3, 0.0, 0.0, 2e-4);
+    let u = integrate(&par, &st, &d, &set, false).unwrap();
+    assert_eq!(u.outcome, Outcome::Open);
+    // Closed form: trial ε_v(α) = 4e-3 - 12e-3 α hits 0 at α = 1/3; the deviator there is
+    // e(1/3) of ε_n + d/3 and the released energy G e:e (B = 0).
+    let e = tensor::deviator(&(elastic_strain(&par, &st.stress, 0.0) + d / 3.0));
+    assert!((u.state.diss_opening - par.g * e.dot(&e)).abs() < 1e-9 * u.state.diss_opening);
+    assert_eq!(u.state.b, st.b);
+}
+
+// ---------------------------------------------------------------- objectivity
+
+#[test]
+fn rotated_path_gives_rotated_stress() {
+    let par = sand();
+    let set = Settings::default();
+    let rot = Rotation3::from_axis_angle(
+        &nalgebra::Unit::new_normalize(Vector3::new(0.3, -0.5, 0.8)),
+        0.9,
+    );
+    let q: Matrix3<f64> = *rot.matrix();
+    let rotate = |a: &Sym| tensor::from_matrix(&(q * tensor::to_matrix(a) * q.transpose()));
+    let inc = Sym::new(1.5e-3, 0.4e-3, 0.9e-3, 0.3e-3, -0.2e-3, 0.5e-3);
+    let (mut a, mut b) = (State::virgin(), State::virgin());
+    for _ in 0..60 {
+        a = integrate(&par, &a, &inc, &set, false).unwrap().state;
+        b = integrate(&par, &b, &rotate(&inc), &set, false)
+            .unwrap()
+            .state;
+        let diff = (rotate(&a.stress) - b.stress).norm();
+        assert!(diff < 1e-8 * a.stress.norm().max(1.0), "diff {diff}");
+        assert!((a.b - b.b).abs() < 1e-12);
+    }
+    assert!(a.b > 0.05, "the path must crush (B = {})", a.b);
+}
+
+// ---------------------------------------------------------------- Newton statistics
+
+#[test]
+fn newton_converges_quadratically_in_few_iterations() {
+    let par = sand();
+    let set = Settings::default();
+    let mut hist = [0usize; 61];
+    for (dir, size) in [
+        (iso(1.0), 1e-3),
+        (Sym::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0), 4e-3),
+        (Sym::new(0.3, 0.3, 0.3, 0.0, 0.0, 0.9), 2e-3),
+        (Sym::new(1.0, 0.2, 0.0, 0.4, 0.3, 0.2), 2e-2),
+    ] {
+        let mut st = State::virgin();
+        for _ in 0..(0.25 / size) as usize {
+            let u = integrate(&par, &st, &(dir * size), &set, false).unwrap();
+            hist[u.iterations] += 1;
+            st = u.state;
+        }
+    }
+    let plastic: usize = hist[1..].iter().sum();
+    let worst = hist.iter().rposition(|&c| c > 0).unwrap();
+    let typical = (1..61).max_by_key(|&i| hist[i]).unwrap();
+    eprintln!("newton: {plastic} plastic steps; typical {typical} iterations, worst {worst}; histogram {:?}", &hist[..=worst]);
+    assert!(worst <= 10, "worst {worst}");
+    assert!(typical <= 5);
+}
+
+// ---------------------------------------------------------------- bad input
+
+fn call(
+    h: Hypothesis,
+    props: &[f64],
+    statev: &[f64],
+    d: &[f64],
+) -> Result<StandardResult, Failure> {
+    let at = Where {
+        noel: Some(12),
+        npt: Some(4),
+    };
+    standard_update(
+        h,
+        props,
+        &vec![0.0; h.ntens()],
+        statev,
+        d,
+        &Settings::default(),
+        true,
+        at,
+    )
+}
+
+#[test]
+fn each_bad_input_is_fatal_and_named() {
+    use breakage::abaqus::standard::check_sizes;
+    let good = sand().to_array();
+    let at = Where {
+        noel: Some(12),
+        npt: Some(4),
+    };
+    fn fatal<T: std::fmt::Debug>(r: Result<T, Failure>) -> String {
+        match r {
+            Err(Failure::Fatal(m)) => m,
+            other => panic!("expected a fatal error, got {other:?}"),
+        }
+    }
+    let suffix = "(element 12, integration point 4)";
+    let bad = [
+        (0, -1.0, "PROPS(1) = K"),
+        (1, 0.0, "PROPS(2) = G"),
+        (2, f64::NAN, "PROPS(3) = Ec"),
+        (3, -2.0, "PROPS(4) = M"),
+        (4, 90.0, "PROPS(5) = omega"),
+        (5, 1.0, "PROPS(6) = theta"),
+    ];
+    for (i, v, name) in bad {
+        let mut p = good;
+        p[i] = v;
+        let m = fatal(call(Hypothesis::Tridimensional, &p, &[0.0; 6], &[-1e-4; 6]));
+        assert!(
+            m.contains(name) && m.contains("valid is") && m.ends_with(suffix),
+            "{m}"
+        );
+    }
+    let m = fatal(check_sizes(3, 3, 6, 5, 6, at).map(|_| ()));
+    assert!(
+        m.contains("NSTATV = 5 is too small") && m.ends_with(suffix),
+        "{m}"
+    );
+    let m = fatal(check_sizes(3, 3, 6, 6, 5, at).map(|_| ()));
+    assert!(m.contains("NPROPS = 5 is too small"), "{m}");
+    let m = fatal(check_sizes(1, 2, 3, 6, 6, at).map(|_| ()));
+    assert!(m.contains("NDI = 1, NSHR = 2 is not supported"), "{m}");
+    let m = fatal(check_sizes(3, 1, 6, 6, 6, at).map(|_| ()));
+    assert!(m.contains("NTENS = 6 does not equal NDI + NSHR = 4"), "{m}");
+    assert!(check_sizes(2, 1, 3, 6, 6, at).is_ok() && check_sizes(3, 1, 4, 9, 7, at).is_ok());
+    let m = fatal(call(
+        Hypothesis::Tridimensional,
+        &good,
+        &[1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        &[0.0; 6],
+    ));
+    assert!(m.contains("STATEV(1) = B = 1"), "{m}");
+    let m = fatal(call(
+        Hypothesis::Tridimensional,
+        &good,
+        &[0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0],
+        &[0.0; 6],
+    ));
+    assert!(m.contains("STATEV(3) = NaN is not finite"), "{m}");
+    let m = fatal(standard_update(
+        Hypothesis::PlaneStrain,
+        &good,
+        &[0.0, f64::INFINITY, 0.0, 0.0],
+        &[0.0; 6],
+        &[0.0; 4],
+        &Settings::default(),
+        true,
+        at,
+    ));
+    assert!(m.contains("STRESS(2) = inf is not finite"), "{m}");
+    let m = fatal(call(Hypothesis::PlaneStress, &good, &[0.0; 6], &[-1e-4; 3]));
+    assert!(m.contains("too small for plane stress"), "{m}");
+}
+
+#[test]
+fn failed_increments_ask_for_a_cut_back() {
+    let good = sand().to_array();
+    let mut d = [-1e-4; 6];
+    d[4] = f64::NAN;
+    match call(Hypothesis::Tridimensional, &good, &[0.0; 6], &d) {
+        Err(Failure::CutBack(m)) => assert!(m.contains("DSTRAN(5) = NaN"), "{m}"),
+        other => panic!("{other:?}"),
+    }
+    // A local solve that cannot converge (an unreachable tolerance) is a cut-back.
+    let tight = Settings {
+        tol: 0.0,
+        max_iter: 3,
+    };
+    let r = standard_update(
+        Hypothesis::Tridimensional,
+        &good,
+        &[0.0; 6],
+        &[0.0; 6],
+        &[-0.1, -0.1, -0.1, 0.0, 0.0, 0.0],
+        &tight,
+        true,
+        Where::default(),
+    );
+    match r {
+        Err(Failure::CutBack(m)) => assert!(m.contains("did not converge"), "{m}"),
+        other => panic!("{other:?}"),
+    }
+}
