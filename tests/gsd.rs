@@ -37,7 +37,10 @@ fn sieve_table_moments_match_quadrature() {
         // Quadrature segment by segment (the density jumps at sieve sizes).
         let q: f64 = sizes.windows(2).map(|w| quad(&t, k, w[0], w[1], 400)).sum();
         let m = t.moment(k);
-        assert!((m / q - 1.0).abs() < 1e-10, "k = {k}: closed form {m}, quadrature {q}");
+        assert!(
+            (m / q - 1.0).abs() < 1e-10,
+            "k = {k}: closed form {m}, quadrature {q}"
+        );
     }
     assert!((t.moment(0.0) - 1.0).abs() < 1e-15);
     // Linear in log D between sieves: the passing fraction at the geometric mean.
@@ -91,10 +94,17 @@ fn fractal_closed_forms_are_continuous_at_dimension_three() {
 fn grading_index_of_a_sieve_table() {
     let g = Grading::new(lab_table(), Fractal::new(1e-6, 2.36e-3, 2.7).unwrap());
     let sizes = g.initial.sizes().to_vec();
-    let j20: f64 = sizes.windows(2).map(|w| quad(&g.initial, 2.0, w[0], w[1], 400)).sum();
+    let j20: f64 = sizes
+        .windows(2)
+        .map(|w| quad(&g.initial, 2.0, w[0], w[1], 400))
+        .sum();
     let j2u = quad(&g.ultimate, 2.0, 1e-6, 2.36e-3, 4000);
     let theta = 1.0 - j2u / j20;
-    assert!((g.grading_index() - theta).abs() < 1e-9, "{} vs {theta}", g.grading_index());
+    assert!(
+        (g.grading_index() - theta).abs() < 1e-9,
+        "{} vs {theta}",
+        g.grading_index()
+    );
     assert!(theta > 0.0 && theta < 1.0);
     // The roller-mill feed (0.6 to 1.18 mm, log-uniform; a = 3 down to 1 µm), by hand:
     // J20 = (D2² - D1²) / (2 ln(D2/D1)), J2u = (DM² - Dm²) / (2 ln(DM/Dm)).
@@ -118,10 +128,15 @@ fn current_gsd_sizes_and_surfaces() {
         assert!((s - g.specific_surface(0.0, rho) - g.new_surface(b, rho)).abs() < 1e-12 * s);
     }
     // Breakage makes the sand finer: D50 falls and the surface grows with B.
-    let d50: Vec<f64> = [0.0, 0.3, 0.6, 0.9].iter().map(|&b| g.characteristic_size(50.0, b).unwrap()).collect();
+    let d50: Vec<f64> = [0.0, 0.3, 0.6, 0.9]
+        .iter()
+        .map(|&b| g.characteristic_size(50.0, b).unwrap())
+        .collect();
     assert!(d50.windows(2).all(|w| w[1] < w[0]), "{d50:?}");
     // Unbroken feed: specific surface of log-uniform spheres 0.6–1.18 mm, by hand.
     let jm1 = (1.0 / 0.6e-3 - 1.0 / 1.18e-3) / (1.18f64 / 0.6).ln();
     assert!((g.specific_surface(0.0, rho) - 6.0 * jm1 / rho).abs() < 1e-12);
-    assert!(g.characteristic_size(0.0, 0.5).is_none() && g.characteristic_size(50.0, 1.5).is_none());
+    assert!(
+        g.characteristic_size(0.0, 0.5).is_none() && g.characteristic_size(50.0, 1.5).is_none()
+    );
 }

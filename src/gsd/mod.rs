@@ -298,7 +298,7 @@ impl Grading {
     /// Characteristic size `D_x` (m): `F(D_x, B) = x/100`, for `x` in `(0, 100)`.
     /// Solved by bisection in `log D` (F is monotone), to a relative size tolerance of 1e-12.
     pub fn characteristic_size(&self, percent: f64, b: f64) -> Option<f64> {
-        if !(percent > 0.0 && percent < 100.0) || !(0.0..=1.0).contains(&b) {
+        if !(percent > 0.0 && percent < 100.0 && (0.0..=1.0).contains(&b)) {
             return None;
         }
         let target = percent / 100.0;
