@@ -143,6 +143,94 @@ fn c_host_umat_agrees_with_rust_api() {
 }
 
 #[test]
+fn unused_arguments_may_be_null() {
+    let out = run("nulls");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_same(&rows(&out.stdout), &rust_path(), "umat_ with NULLs");
+}
+
+/// One oedometric path through the exported `umat_`, with its own increment scale.
+fn umat_path(scale: f64) -> Vec<f64> {
+    let (mut stress, mut statev, mut ddsdde) = ([0.0f64; 6], [0.0f64; 9], [0.0f64; 36]);
+    let (mut sse, mut spd, mut pnewdt) = (0.0, 0.0, 1e36);
+    let (ndi, nshr, ntens, nstatv, nprops) = (3, 3, 6, 9, 6);
+    let d: Vec<f64> = INCREMENT.iter().map(|v| v * scale).collect();
+    let null = std::ptr::null_mut::<f64>();
+    let cnull = std::ptr::null::<f64>();
+    let inull = std::ptr::null::<i32>();
+    let mut out = Vec::new();
+    for _ in 0..NSTEPS {
+        // SAFETY: the arrays have the sizes the UMAT contract gives for NTENS = 6.
+        unsafe {
+            breakage::ffi::umat_(
+                stress.as_mut_ptr(),
+                statev.as_mut_ptr(),
+                ddsdde.as_mut_ptr(),
+                &mut sse,
+                &mut spd,
+                null,
+                null,
+                null,
+                null,
+                null,
+                cnull,
+                d.as_ptr(),
+                cnull,
+                cnull,
+                cnull,
+                cnull,
+                cnull,
+                cnull,
+                std::ptr::null(),
+                &ndi,
+                &nshr,
+                &ntens,
+                &nstatv,
+                PROPS.as_ptr(),
+                &nprops,
+                cnull,
+                cnull,
+                &mut pnewdt,
+                cnull,
+                cnull,
+                cnull,
+                inull,
+                inull,
+                inull,
+                inull,
+                inull,
+                inull,
+            );
+        }
+        out.extend_from_slice(&stress);
+        out.extend_from_slice(&statev);
+        out.extend_from_slice(&ddsdde);
+    }
+    assert_eq!(pnewdt, 1e36);
+    out
+}
+
+#[test]
+fn concurrent_umat_calls_match_serial_bit_for_bit() {
+    let scales: Vec<f64> = (0..16).map(|i| 0.5 + 0.1 * i as f64).collect();
+    let serial: Vec<Vec<f64>> = scales.iter().map(|&s| umat_path(s)).collect();
+    let parallel: Vec<Vec<f64>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = scales
+            .iter()
+            .map(|&s| scope.spawn(move || umat_path(s)))
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (a, b) in serial.iter().zip(&parallel) {
+        assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()));
+    }
+}
+
+#[test]
 fn c_host_capi_agrees_and_reports_errors() {
     let out = run("capi");
     let text = String::from_utf8_lossy(&out.stdout).to_string();
@@ -206,6 +294,7 @@ fn c_host_fatal_input_stops_with_a_message() {
         ("bad-ndi", "NDI = 1, NSHR = 0 is not supported"),
         ("bad-ntens", "NTENS = 5 does not equal NDI + NSHR = 6"),
         ("null-props", "PROPS is NULL"),
+        ("huge-nstatv", "STATEV: length 1073741824 is not plausible"),
     ] {
         let out = run(mode);
         let err = String::from_utf8_lossy(&out.stderr);

@@ -6,7 +6,9 @@
  *   umat_host oedometer     oedometric compression with shear, one line per increment
  *   umat_host capi          the same path through breakage_integrate, plus metadata/GSD
  *   umat_host cutback       a NaN strain increment: PNEWDT lowered, state untouched
- *   umat_host bad-props|bad-nstatv|bad-ndi|bad-ntens|null-props
+ *   umat_host nulls         the oedometer path with NULL for every argument the model
+ *                           does not use (as MTest passes them), printed like `oedometer`
+ *   umat_host bad-props|bad-nstatv|bad-ndi|bad-ntens|huge-nstatv|null-props
  *                           fatal input: umat_ must stop the process with a message
  */
 #include "breakage.h"
@@ -76,6 +78,21 @@ static int oedometer(void) {
       fprintf(stderr, "unexpected cut-back at increment %d\n", k);
       return 1;
     }
+    print_point(k, &pt);
+  }
+  return 0;
+}
+
+static int nulls(void) {
+  Point pt;
+  int k, ndi = 3, nshr = 3, ntens = 6, nstatv = 9, nprops = 6;
+  memset(&pt, 0, sizeof pt);
+  for (k = 0; k < NSTEPS; k++) {
+    double d[6];
+    increment(k, d);
+    umat_(pt.stress, pt.statev, pt.ddsdde, &pt.sse, &pt.spd, NULL, NULL, NULL, NULL, NULL, NULL,
+          d, NULL, NULL, NULL, NULL, NULL, NULL, NULL, &ndi, &nshr, &ntens, &nstatv, PROPS,
+          &nprops, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL, NULL);
     print_point(k, &pt);
   }
   return 0;
@@ -198,6 +215,7 @@ static int fatal(const char *which) {
     ntens = 1;
   }
   if (strcmp(which, "bad-ntens") == 0) ntens = 5;
+  if (strcmp(which, "huge-nstatv") == 0) nstatv = 1 << 30; /* garbage from a sloppy host */
   if (strcmp(which, "null-props") == 0) {
     call_umat(&pt, NULL, 6, ndi, nshr, ntens, nstatv, d, 7, 3);
   } else {
@@ -212,5 +230,6 @@ int main(int argc, char **argv) {
   if (strcmp(argv[1], "oedometer") == 0) return oedometer();
   if (strcmp(argv[1], "capi") == 0) return capi();
   if (strcmp(argv[1], "cutback") == 0) return cutback();
+  if (strcmp(argv[1], "nulls") == 0) return nulls();
   return fatal(argv[1]);
 }
