@@ -5,7 +5,7 @@
 //! buffer (which may be NULL) when it fails.
 
 use super::boundary::{guard, slice, slice_mut, write_message, BreakageStatus};
-use crate::abaqus::layout::{NPROPS_REQUIRED, NSTATV_REQUIRED, PROPS, STATEV};
+use crate::abaqus::layout::{Entry, NPROPS_REQUIRED, NSTATV_REQUIRED, PROPS, STATEV};
 use crate::abaqus::standard::{self, check_sizes, Failure, Where};
 use crate::gsd::{Fractal, Grading, SieveTable};
 use crate::model::Settings;
@@ -41,40 +41,40 @@ pub extern "C" fn breakage_nstatev() -> c_int {
     STATEV.len() as c_int
 }
 
+/// A field of table entry `i`, or NULL when `i` is out of range.
+fn table_field(
+    table: &[Entry],
+    i: c_int,
+    field: impl Fn(&Entry) -> &'static CStr,
+) -> *const c_char {
+    usize::try_from(i)
+        .ok()
+        .and_then(|i| table.get(i))
+        .map_or(std::ptr::null(), |e| field(e).as_ptr())
+}
+
 /// Name of property `i` (0-based), or NULL when out of range.
 #[no_mangle]
 pub extern "C" fn breakage_prop_name(i: c_int) -> *const c_char {
-    usize::try_from(i)
-        .ok()
-        .and_then(|i| PROPS.get(i))
-        .map_or(std::ptr::null(), |e| e.name.as_ptr())
+    table_field(&PROPS, i, |e| e.name)
 }
 
 /// SI unit of property `i` (0-based), or NULL when out of range.
 #[no_mangle]
 pub extern "C" fn breakage_prop_unit(i: c_int) -> *const c_char {
-    usize::try_from(i)
-        .ok()
-        .and_then(|i| PROPS.get(i))
-        .map_or(std::ptr::null(), |e| e.unit.as_ptr())
+    table_field(&PROPS, i, |e| e.unit)
 }
 
 /// Name of state variable `i` (0-based), or NULL when out of range.
 #[no_mangle]
 pub extern "C" fn breakage_statev_name(i: c_int) -> *const c_char {
-    usize::try_from(i)
-        .ok()
-        .and_then(|i| STATEV.get(i))
-        .map_or(std::ptr::null(), |e| e.name.as_ptr())
+    table_field(&STATEV, i, |e| e.name)
 }
 
 /// SI unit of state variable `i` (0-based), or NULL when out of range.
 #[no_mangle]
 pub extern "C" fn breakage_statev_unit(i: c_int) -> *const c_char {
-    usize::try_from(i)
-        .ok()
-        .and_then(|i| STATEV.get(i))
-        .map_or(std::ptr::null(), |e| e.unit.as_ptr())
+    table_field(&STATEV, i, |e| e.unit)
 }
 
 /// Integrates one material point over one strain increment, in the ABAQUS/Standard
@@ -113,7 +113,8 @@ pub unsafe extern "C" fn breakage_integrate(
 ) -> BreakageStatus {
     let run = || -> Result<(), Failure> {
         let bad = |m: String| Failure::Fatal(format!("breakage_integrate: {m}"));
-        let h = check_sizes(ndi, nshr, ndi + nshr, nstatv, nprops, Where::default())?;
+        let ntens = ndi.saturating_add(nshr);
+        let h = check_sizes(ndi, nshr, ntens, nstatv, nprops, Where::default())?;
         let n = h.ntens() as c_int;
         let props = slice(props, nprops, "props").map_err(bad)?;
         let stress_in = slice(stress, n, "stress").map_err(bad)?;
