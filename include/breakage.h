@@ -12,6 +12,12 @@
 #define BREAKAGE_H
 
 #include <stddef.h>
+/* The ABAQUS-named entry points umat_ and vumat_ are in the default build (cargo feature
+ * direct-abi). The ABAQUS kit's library is built without them; define
+ * BREAKAGE_NO_DIRECT_ABI before including this header to hide their prototypes. */
+#ifndef BREAKAGE_NO_DIRECT_ABI
+#define BREAKAGE_DIRECT_ABI
+#endif
 
 /*
  Status returned by the C API and by `breakage_umat`.
@@ -190,9 +196,12 @@ enum BreakageStatus breakage_grading_surface(const struct BreakageGrading *g,
                                              double *surface,
                                              double *new_surface);
 
+#if defined(BREAKAGE_DIRECT_ABI)
 /*
  ABAQUS/Standard UMAT with the exact argument list (37 arguments by reference). The
- hidden length of CMNAME that Fortran callers may append is never read.
+ hidden length of CMNAME that Fortran callers may append is never read. Exported with the
+ `direct-abi` feature (on by default); the ABAQUS kit builds without it, since there the
+ Fortran shim's `UMAT` owns this symbol.
 
  On success STRESS, STATEV, DDSDDE (full NTENS², non-symmetric: use `UNSYMM`), SSE and
  SPD are written. A local solve that fails, or a non-finite DSTRAN, lowers PNEWDT and
@@ -242,6 +251,7 @@ void umat_(double *stress,
            const int *_kspt,
            const int *_jstep,
            const int *_kinc);
+#endif
 
 /*
  The UMAT for the Fortran shim: the same 37 arguments (CMNAME as 80 bytes, never read),

@@ -13,4 +13,6 @@ mod umat;
 
 pub use boundary::BreakageStatus;
 pub use capi::*;
-pub use umat::{breakage_umat, umat_};
+pub use umat::breakage_umat;
+#[cfg(feature = "direct-abi")]
+pub use umat::umat_;

@@ -90,7 +90,9 @@ macro_rules! umat_args {
 }
 
 /// ABAQUS/Standard UMAT with the exact argument list (37 arguments by reference). The
-/// hidden length of CMNAME that Fortran callers may append is never read.
+/// hidden length of CMNAME that Fortran callers may append is never read. Exported with the
+/// `direct-abi` feature (on by default); the ABAQUS kit builds without it, since there the
+/// Fortran shim's `UMAT` owns this symbol.
 ///
 /// On success STRESS, STATEV, DDSDDE (full NTENS², non-symmetric: use `UNSYMM`), SSE and
 /// SPD are written. A local solve that fails, or a non-finite DSTRAN, lowers PNEWDT and
@@ -102,6 +104,7 @@ macro_rules! umat_args {
 /// # Safety
 /// The pointers must be valid for the sizes the call declares, as in any UMAT call; NULL is
 /// accepted for every argument the material does not use.
+#[cfg(feature = "direct-abi")]
 #[no_mangle]
 #[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn umat_(
