@@ -58,8 +58,15 @@ fn host() -> &'static Path {
     })
 }
 
+/// Runs the C host on the library of this build. LD_LIBRARY_PATH is pinned: cargo's own
+/// value lists target/<profile>/ first, whose uplifted copy may be stale or another variant,
+/// and it would take precedence over the host's RUNPATH.
 fn run(mode: &str) -> Output {
-    Command::new(host()).arg(mode).output().unwrap()
+    Command::new(host())
+        .arg(mode)
+        .env("LD_LIBRARY_PATH", lib_dir())
+        .output()
+        .unwrap()
 }
 
 fn rows(stdout: &[u8]) -> Vec<Vec<f64>> {
