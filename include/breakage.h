@@ -303,6 +303,144 @@ enum BreakageStatus breakage_umat(double *stress,
                                   char *msg,
                                   int msg_len);
 
+#if defined(BREAKAGE_DIRECT_ABI)
+/*
+ ABAQUS/Explicit VUMAT with the exact argument list, double precision. The hidden length
+ of CMNAME is never read; CMNAME is read up to 80 bytes or a NUL. A material name ending
+ in `PSTRESS` makes 2D calls plane stress. Every output is written for every point.
+ Fatal input (bad props, nstatev < 6, nprops < 6, unsupported ndir/nshr, a non-positive
+ density, a corrupt state, a NULL array) prints a message on standard error and stops the
+ process with exit status 2, as XPLB_EXIT does. A point that cannot be integrated keeps
+ its stress and state, with a warning on standard error. Exported with the `direct-abi`
+ feature (on by default).
+
+ # Safety
+ The pointers must be valid for the sizes the call declares, as in any VUMAT call; NULL
+ is accepted for every argument the material does not use.
+ */
+void vumat_(const int *nblock,
+            const int *ndir,
+            const int *nshr,
+            const int *nstatev,
+            const int *_nfieldv,
+            const int *nprops,
+            const int *lanneal,
+            const double *step_time,
+            const double *total_time,
+            const double *_dt,
+            const char *cmname,
+            const double *_coord_mp,
+            const double *_char_length,
+            const double *props,
+            const double *density,
+            double *strain_inc,
+            const double *_rel_spin_inc,
+            const double *_temp_old,
+            const double *_stretch_old,
+            const double *_defgrad_old,
+            const double *_field_old,
+            const double *stress_old,
+            const double *state_old,
+            const double *ener_intern_old,
+            const double *ener_inelas_old,
+            const double *_temp_new,
+            const double *_stretch_new,
+            const double *_defgrad_new,
+            const double *_field_new,
+            double *stress_new,
+            double *state_new,
+            double *ener_intern_new,
+            double *ener_inelas_new);
+#endif
+
+/*
+ The VUMAT for the Fortran shim compiled in double precision: the same 33 arguments, then
+ a message buffer and its length (by value). Returns `BREAKAGE_OK`, `BREAKAGE_CUT_BACK`
+ (some points kept their old stress and state: warn), `BREAKAGE_INVALID_INPUT` (call
+ XPLB_ABQERR and XPLB_EXIT with the message) or `BREAKAGE_INTERNAL_ERROR`.
+
+ # Safety
+ As for `vumat_`; `msg` must be NULL or hold `msg_len` writable bytes.
+ */
+enum BreakageStatus breakage_vumat_f64(const int *nblock,
+                                       const int *ndir,
+                                       const int *nshr,
+                                       const int *nstatev,
+                                       const int *_nfieldv,
+                                       const int *nprops,
+                                       const int *lanneal,
+                                       const double *step_time,
+                                       const double *total_time,
+                                       const double *_dt,
+                                       const char *cmname,
+                                       const double *_coord_mp,
+                                       const double *_char_length,
+                                       const double *props,
+                                       const double *density,
+                                       double *strain_inc,
+                                       const double *_rel_spin_inc,
+                                       const double *_temp_old,
+                                       const double *_stretch_old,
+                                       const double *_defgrad_old,
+                                       const double *_field_old,
+                                       const double *stress_old,
+                                       const double *state_old,
+                                       const double *ener_intern_old,
+                                       const double *ener_inelas_old,
+                                       const double *_temp_new,
+                                       const double *_stretch_new,
+                                       const double *_defgrad_new,
+                                       const double *_field_new,
+                                       double *stress_new,
+                                       double *state_new,
+                                       double *ener_intern_new,
+                                       double *ener_inelas_new,
+                                       char *msg,
+                                       int msg_len);
+
+/*
+ The VUMAT for the Fortran shim compiled in single precision (ABAQUS/Explicit's default):
+ as `breakage_vumat_f64` with `float` reals. The kernel computes in double precision.
+
+ # Safety
+ As for `vumat_`; `msg` must be NULL or hold `msg_len` writable bytes.
+ */
+enum BreakageStatus breakage_vumat_f32(const int *nblock,
+                                       const int *ndir,
+                                       const int *nshr,
+                                       const int *nstatev,
+                                       const int *_nfieldv,
+                                       const int *nprops,
+                                       const int *lanneal,
+                                       const float *step_time,
+                                       const float *total_time,
+                                       const float *_dt,
+                                       const char *cmname,
+                                       const float *_coord_mp,
+                                       const float *_char_length,
+                                       const float *props,
+                                       const float *density,
+                                       float *strain_inc,
+                                       const float *_rel_spin_inc,
+                                       const float *_temp_old,
+                                       const float *_stretch_old,
+                                       const float *_defgrad_old,
+                                       const float *_field_old,
+                                       const float *stress_old,
+                                       const float *state_old,
+                                       const float *ener_intern_old,
+                                       const float *ener_inelas_old,
+                                       const float *_temp_new,
+                                       const float *_stretch_new,
+                                       const float *_defgrad_new,
+                                       const float *_field_new,
+                                       float *stress_new,
+                                       float *state_new,
+                                       float *ener_intern_new,
+                                       float *ener_inelas_new,
+                                       char *msg,
+                                       int msg_len);
+
 #ifdef __cplusplus
 }  // extern "C"
 #endif  // __cplusplus

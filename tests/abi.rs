@@ -1,72 +1,26 @@
 //! The real exported symbols, called from a C program compiled against
 //! `include/breakage.h` and linked to the cdylib, exactly as ABAQUS calls a UMAT.
 
+mod common;
+
 use breakage::abaqus::standard::{standard_update, Where};
 use breakage::abaqus::Hypothesis;
 use breakage::model::Settings;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 use std::sync::OnceLock;
 
 const PROPS: [f64; 6] = [3.0e8, 2.0e8, 3.0e5, 1.3, 70.0, 0.871];
 const NSTEPS: usize = 80;
 const INCREMENT: [f64; 6] = [-1.0e-3, 0.0, 0.0, 2.0e-4, -1.0e-4, 0.5e-4];
 
-/// The directory holding the `libbreakage.so` built with this test binary: `deps/` next
-/// to it. (The copy cargo uplifts to target/<profile>/ is only refreshed by `cargo build`,
-/// so it may be stale while tests run.)
-fn lib_dir() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let dir = exe.parent().unwrap().to_path_buf();
-    assert!(
-        dir.join("libbreakage.so").exists(),
-        "no libbreakage.so in {}",
-        dir.display()
-    );
-    dir
-}
-
-/// Compiles tests/c/umat_host.c once (strict warnings, as errors).
 fn host() -> &'static Path {
     static HOST: OnceLock<PathBuf> = OnceLock::new();
-    HOST.get_or_init(|| {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-        let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("umat_host");
-        let lib = lib_dir();
-        let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-        let status = Command::new(&cc)
-            .args([
-                "-std=c11",
-                "-Wall",
-                "-Wextra",
-                "-Werror",
-                "-pedantic",
-                "-O1",
-            ])
-            .arg("-I")
-            .arg(root.join("include"))
-            .arg(root.join("tests/c/umat_host.c"))
-            .arg("-o")
-            .arg(&out)
-            .arg(format!("-L{}", lib.display()))
-            .arg(format!("-Wl,-rpath,{}", lib.display()))
-            .args(["-lbreakage", "-lm"])
-            .status()
-            .unwrap_or_else(|e| panic!("cannot run the C compiler {cc}: {e}"));
-        assert!(status.success(), "the C host did not compile");
-        out
-    })
+    HOST.get_or_init(|| common::compile("umat_host"))
 }
 
-/// Runs the C host on the library of this build. LD_LIBRARY_PATH is pinned: cargo's own
-/// value lists target/<profile>/ first, whose uplifted copy may be stale or another variant,
-/// and it would take precedence over the host's RUNPATH.
 fn run(mode: &str) -> Output {
-    Command::new(host())
-        .arg(mode)
-        .env("LD_LIBRARY_PATH", lib_dir())
-        .output()
-        .unwrap()
+    common::run(host(), mode)
 }
 
 fn rows(stdout: &[u8]) -> Vec<Vec<f64>> {

@@ -58,36 +58,84 @@ impl Hypothesis {
     }
 }
 
+/// Host vector (tension positive) to model Mandel vector (compression positive), for a host
+/// whose component `i` is Mandel component `idx[i]`, the first `ndi` direct; a shear value
+/// is multiplied by `shear` (√2 for a tensor component, 1/√2 for an engineering strain).
+fn gather(idx: &[usize], ndi: usize, v: &[f64], shear: f64) -> Sym {
+    let mut m = Sym::zeros();
+    for (i, &k) in idx.iter().enumerate() {
+        m[k] = -v[i] * if i >= ndi { shear } else { 1.0 };
+    }
+    m
+}
+
+/// The inverse of [`gather`], into `out[..idx.len()]`.
+fn scatter(idx: &[usize], ndi: usize, m: &Sym, shear: f64, out: &mut [f64]) {
+    for (i, &k) in idx.iter().enumerate() {
+        out[i] = -m[k] / if i >= ndi { shear } else { 1.0 };
+    }
+}
+
 /// Host stress (tension positive, tensor shear) to model stress (compression positive).
 /// Components the host does not carry are zero.
 pub fn stress_from_host(h: Hypothesis, s: &[f64]) -> Sym {
-    let mut m = Sym::zeros();
-    for (i, &k) in h.mandel_indices().iter().enumerate() {
-        m[k] = -s[i] * if h.is_shear(i) { SQRT2 } else { 1.0 };
-    }
-    m
+    gather(h.mandel_indices(), h.ndi(), s, SQRT2)
 }
 
 /// Model stress to host stress, written into `out[..ntens]`.
 pub fn stress_to_host(h: Hypothesis, m: &Sym, out: &mut [f64]) {
-    for (i, &k) in h.mandel_indices().iter().enumerate() {
-        out[i] = -m[k] / if h.is_shear(i) { SQRT2 } else { 1.0 };
-    }
+    scatter(h.mandel_indices(), h.ndi(), m, SQRT2, out)
 }
 
 /// Host strain (tension positive, engineering shear) to model strain.
 pub fn strain_from_host(h: Hypothesis, e: &[f64]) -> Sym {
-    let mut m = Sym::zeros();
-    for (i, &k) in h.mandel_indices().iter().enumerate() {
-        m[k] = -e[i] / if h.is_shear(i) { SQRT2 } else { 1.0 };
-    }
-    m
+    gather(h.mandel_indices(), h.ndi(), e, 1.0 / SQRT2)
 }
 
 /// Model strain to host strain (engineering shear), written into `out[..ntens]`.
 pub fn strain_to_host(h: Hypothesis, m: &Sym, out: &mut [f64]) {
-    for (i, &k) in h.mandel_indices().iter().enumerate() {
-        out[i] = -m[k] * if h.is_shear(i) { SQRT2 } else { 1.0 };
+    scatter(h.mandel_indices(), h.ndi(), m, 1.0 / SQRT2, out)
+}
+
+/// ABAQUS/Explicit (VUMAT) layouts: order 11, 22, 33, 12, 23, 31 in 3D and 11, 22, 33, 12
+/// in 2D; tensor shear for stresses and strains alike.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExplicitLayout {
+    /// (ndir, nshr) = (3, 3).
+    Tridimensional,
+    /// (ndir, nshr) = (3, 1): plane strain, axisymmetry, or plane stress (chosen by name).
+    TwoDimensional,
+}
+
+const VUMAT_3D: [usize; 6] = [0, 1, 2, 5, 3, 4];
+const VUMAT_2D: [usize; 4] = [0, 1, 2, 5];
+
+impl ExplicitLayout {
+    /// From ndir and nshr; `None` when unsupported.
+    pub fn from_ndir_nshr(ndir: i32, nshr: i32) -> Option<Self> {
+        match (ndir, nshr) {
+            (3, 3) => Some(ExplicitLayout::Tridimensional),
+            (3, 1) => Some(ExplicitLayout::TwoDimensional),
+            _ => None,
+        }
+    }
+    /// ndir + nshr.
+    pub fn ncomp(self) -> usize {
+        self.indices().len()
+    }
+    fn indices(self) -> &'static [usize] {
+        match self {
+            ExplicitLayout::Tridimensional => &VUMAT_3D,
+            ExplicitLayout::TwoDimensional => &VUMAT_2D,
+        }
+    }
+    /// Host stress or strain (tension positive, tensor shear) to the model.
+    pub fn to_model(self, v: &[f64]) -> Sym {
+        gather(self.indices(), 3, v, SQRT2)
+    }
+    /// Model stress or strain to the host, into `out[..ncomp]`.
+    pub fn from_model(self, m: &Sym, out: &mut [f64]) {
+        scatter(self.indices(), 3, m, SQRT2, out)
     }
 }
 
@@ -184,5 +232,24 @@ mod tests {
         let m = strain_from_host(Hypothesis::Tridimensional, &[1.0, 0.0, 0.0, 2.0, 0.0, 0.0]);
         assert_eq!(m[0], -1.0);
         assert!((m[5] + SQRT2).abs() < 1e-15); // √2 ε12 with ε12 = -1 in compression sign
+    }
+
+    #[test]
+    fn explicit_order_and_tensor_shear() {
+        // VUMAT 3D order 11, 22, 33, 12, 23, 31 with tensor shear; UMAT 11, 22, 33, 12, 13, 23
+        // with engineering shear: the same tensor must map to the same model vector.
+        let vumat = [1.0, 2.0, 3.0, 0.4, 0.5, 0.6]; // ε12 = 0.4, ε23 = 0.5, ε31 = 0.6
+        let umat = [1.0, 2.0, 3.0, 0.8, 1.2, 1.0]; // γ12, γ13, γ23
+        let a = ExplicitLayout::Tridimensional.to_model(&vumat);
+        let b = strain_from_host(Hypothesis::Tridimensional, &umat);
+        assert!((a - b).norm() < 1e-15);
+        let mut back = [0.0; 6];
+        ExplicitLayout::Tridimensional.from_model(&a, &mut back);
+        assert!(back.iter().zip(&vumat).all(|(x, y)| (x - y).abs() < 1e-15));
+        assert_eq!(
+            ExplicitLayout::from_ndir_nshr(3, 1),
+            Some(ExplicitLayout::TwoDimensional)
+        );
+        assert_eq!(ExplicitLayout::from_ndir_nshr(2, 1), None);
     }
 }

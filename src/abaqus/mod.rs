@@ -4,9 +4,10 @@
 //! Mandel vectors; everything here converts to and from it.
 
 pub mod convert;
+pub mod explicit;
 pub mod layout;
 pub mod standard;
 
-pub use convert::Hypothesis;
+pub use convert::{ExplicitLayout, Hypothesis};
 pub use layout::{PROPS, STATEV};
 pub use standard::{standard_update, Failure, StandardResult, Where};

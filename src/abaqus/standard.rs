@@ -223,7 +223,10 @@ pub fn standard_update(
         ))
     };
     let (update, iterations) = match h {
-        Hypothesis::PlaneStress => plane_stress(&par, &state, dstrain, settings).map_err(cut)?,
+        Hypothesis::PlaneStress => {
+            let (u, it, _) = plane_stress(&par, &state, dstrain, settings).map_err(cut)?;
+            (u, it)
+        }
         _ => {
             let u = integrate(&par, &state, &dstrain, settings, want_tangent).map_err(cut)?;
             (u, u.iterations)
@@ -276,14 +279,14 @@ pub fn standard_update(
 
 /// Plane stress: finds the thickness strain increment `Δε33` that makes `σ33 = 0`
 /// (safeguarded Newton on the model's own tangent, bisection when it leaves the bracket;
-/// `σ33` is non-decreasing in `ε33`). Returns the update with its full tangent and the
-/// Newton iterations summed over the local calls.
+/// `σ33` is non-decreasing in `ε33`). Returns the update with its full tangent, the
+/// Newton iterations summed over the local calls, and the `Δε33` found (model convention).
 pub fn plane_stress(
     par: &Params,
     state: &State,
     mut d: Sym,
     settings: &Settings,
-) -> Result<(Update, usize), IntegrationError> {
+) -> Result<(Update, usize, f64), IntegrationError> {
     // Elastic guess: σ33 = 0 with the degraded (ratio-free) Lamé constants.
     let lam = par.k - 2.0 / 3.0 * par.g;
     d[2] = -(state.stress[2] / (1.0 - par.theta * state.b) + lam * (d[0] + d[1]))
@@ -297,7 +300,7 @@ pub fn plane_stress(
         total_iter += u.iterations;
         let g = u.state.stress[2];
         if g.abs() <= 1e-12 * scale.max(u.state.stress.norm()) {
-            return Ok((u, total_iter));
+            return Ok((u, total_iter, d[2]));
         }
         if g > 0.0 {
             hi = hi.min(d[2]);
@@ -324,7 +327,7 @@ pub fn plane_stress(
             };
         }
         if lo.is_finite() && hi.is_finite() && (hi - lo) <= 1e-15 * hi.abs().max(lo.abs()) {
-            return Ok((u, total_iter));
+            return Ok((u, total_iter, d[2]));
         }
         d[2] = next;
     }

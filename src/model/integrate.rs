@@ -608,3 +608,50 @@ fn brent(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, xtol: f64) -> Option<f6
     }
     None
 }
+
+/// Integrates `dstrain` without a tangent, in `2^k` equal sub-increments for the smallest
+/// `k <= max_halvings` at which every sub-increment converges: the fallback for hosts that
+/// cannot be asked for a smaller increment (explicit dynamics). Returns the update (its
+/// outcome is that of the last sub-increment, its iterations the sum) and the number of
+/// sub-increments used.
+pub fn integrate_split(
+    par: &Params,
+    state: &State,
+    dstrain: &Sym,
+    settings: &Settings,
+    max_halvings: u32,
+) -> Result<(Update, usize), IntegrationError> {
+    let mut last_err = IntegrationError::NotConverged {
+        iterations: 0,
+        residual: f64::NAN,
+    };
+    'split: for k in 0..=max_halvings {
+        let pieces = 1usize << k;
+        let d = dstrain / pieces as f64;
+        let mut st = *state;
+        let mut total = 0;
+        let mut outcome = Outcome::Elastic;
+        for _ in 0..pieces {
+            match integrate(par, &st, &d, settings, false) {
+                Ok(u) => {
+                    st = u.state;
+                    total += u.iterations;
+                    outcome = u.outcome;
+                }
+                Err(e @ IntegrationError::NotConverged { .. }) => {
+                    last_err = e;
+                    continue 'split;
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        let update = Update {
+            state: st,
+            tangent: None,
+            outcome,
+            iterations: total,
+        };
+        return Ok((update, pieces));
+    }
+    Err(last_err)
+}

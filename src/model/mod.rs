@@ -49,7 +49,7 @@ pub mod params;
 pub mod tensor;
 
 pub use integrate::{
-    elastic_tangent, integrate, IntegrationError, Outcome, Settings, State, Update,
+    elastic_tangent, integrate, integrate_split, IntegrationError, Outcome, Settings, State, Update,
 };
 pub use params::{ParamError, ParamId, Params};
 pub use tensor::{Sym, Tangent};

@@ -1,0 +1,303 @@
+//! One ABAQUS/Explicit (VUMAT) block update, on safe slices, in single or double precision.
+//!
+//! Arrays are Fortran `(nblock, ncomp)`, column-major: point `i`, component `k` at
+//! `i + k * nblock`. Stresses and strains are in the corotational frame the host provides;
+//! the model's state is scalar, so nothing needs rotating. The packaging call
+//! (stepTime = totalTime = 0) answers elastically with the undamaged moduli and leaves the
+//! state alone; no tangent is ever computed; elastic points take the model's fast path; no
+//! heap allocation happens unless a message is formatted.
+
+use super::convert::ExplicitLayout;
+use super::layout::{self, NPROPS_REQUIRED, NSTATV_REQUIRED};
+use super::standard::{self, Failure};
+use crate::model::{
+    self, elastic_tangent, integrate_split, IntegrationError, Params, Settings, State, Sym,
+};
+
+/// A floating-point type of the host (ABAQUS/Explicit runs in single precision unless the
+/// job asks for `double`).
+pub trait Real: Copy {
+    /// To `f64`.
+    fn get(self) -> f64;
+    /// From `f64` (rounded for `f32`).
+    fn put(v: f64) -> Self;
+}
+
+impl Real for f64 {
+    #[inline]
+    fn get(self) -> f64 {
+        self
+    }
+    #[inline]
+    fn put(v: f64) -> Self {
+        v
+    }
+}
+
+impl Real for f32 {
+    #[inline]
+    fn get(self) -> f64 {
+        self as f64
+    }
+    #[inline]
+    fn put(v: f64) -> Self {
+        v as f32
+    }
+}
+
+/// Largest number of halvings of a strain increment before a point is given up.
+pub const MAX_HALVINGS: u32 = 8;
+
+/// The arrays of a VUMAT call that the material reads or writes.
+pub struct Block<'a, R: Real> {
+    /// Points in the block.
+    pub nblock: usize,
+    /// Component layout.
+    pub layout: ExplicitLayout,
+    /// Plane stress (2D layout only): σ33 = 0 enforced, thickness strain written back.
+    pub plane_stress: bool,
+    /// NSTATEV.
+    pub nstatev: usize,
+    /// PROPS (at least 6).
+    pub props: &'a [R],
+    /// The packaging call (stepTime = totalTime = 0), or annealing: elastic, state kept.
+    pub packaging: bool,
+    /// Density per point (kg/m³).
+    pub density: &'a [R],
+    /// Strain increments (tensor shear); in plane stress component 3 is written.
+    pub strain_inc: &'a mut [R],
+    /// Stresses at the start.
+    pub stress_old: &'a [R],
+    /// State at the start.
+    pub state_old: &'a [R],
+    /// Internal energy per unit mass at the start (J/kg).
+    pub ener_intern_old: &'a [R],
+    /// Dissipated energy per unit mass at the start (J/kg).
+    pub ener_inelas_old: &'a [R],
+    /// Stresses at the end.
+    pub stress_new: &'a mut [R],
+    /// State at the end.
+    pub state_new: &'a mut [R],
+    /// Internal energy per unit mass at the end.
+    pub ener_intern_new: &'a mut [R],
+    /// Dissipated energy per unit mass at the end.
+    pub ener_inelas_new: &'a mut [R],
+}
+
+/// What a block update did.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BlockReport {
+    /// Points whose increment could not be integrated even when split; they kept their old
+    /// stress and state.
+    pub failed: usize,
+    /// The first such point (0-based) and why.
+    pub first_failure: Option<(usize, IntegrationError)>,
+    /// Points whose increment had to be split.
+    pub split: usize,
+}
+
+/// Checks the sizes of a VUMAT call.
+pub fn check_sizes(
+    ndir: i32,
+    nshr: i32,
+    nstatev: i32,
+    nprops: i32,
+) -> Result<ExplicitLayout, Failure> {
+    let fatal = |m: String| Err(Failure::Fatal(format!("breakage VUMAT: {m}")));
+    let Some(layout) = ExplicitLayout::from_ndir_nshr(ndir, nshr) else {
+        return fatal(format!(
+            "ndir = {ndir}, nshr = {nshr} is not supported: use (3, 3) for 3D solids or (3, 1) \
+             for plane strain, axisymmetry and plane stress"
+        ));
+    };
+    if nstatev < NSTATV_REQUIRED as i32 {
+        return fatal(format!(
+            "nstatev = {nstatev} is too small: the material needs at least {NSTATV_REQUIRED} \
+             state variables (*DEPVAR)"
+        ));
+    }
+    if nprops < NPROPS_REQUIRED as i32 {
+        return fatal(format!(
+            "nprops = {nprops} is too small: the material needs {NPROPS_REQUIRED} constants \
+             (*USER MATERIAL, CONSTANTS={NPROPS_REQUIRED})"
+        ));
+    }
+    Ok(layout)
+}
+
+/// Whether a material name asks for plane stress: its trimmed, upper-cased form ends in
+/// `PSTRESS` (e.g. `SAND_PSTRESS`).
+pub fn name_is_plane_stress(name: &[u8]) -> bool {
+    let end = name
+        .iter()
+        .rposition(|&c| c != b' ' && c != 0)
+        .map_or(0, |p| p + 1);
+    let trimmed = &name[..end];
+    trimmed.len() >= 7 && trimmed[end - 7..].eq_ignore_ascii_case(b"PSTRESS")
+}
+
+/// Updates a block. Fatal input (parameters, density, a corrupt state) returns
+/// `Err(Failure::Fatal)` before anything is written; otherwise every output is written for
+/// every point, and points that could not be integrated keep their old stress and state
+/// (counted in the report).
+pub fn explicit_update<R: Real>(
+    b: &mut Block<'_, R>,
+    settings: &Settings,
+) -> Result<BlockReport, Failure> {
+    let n = b.nblock;
+    let nc = b.layout.ncomp();
+    let ns = b.nstatev;
+    let mut props = [0.0; NPROPS_REQUIRED];
+    for (p, v) in props.iter_mut().zip(b.props) {
+        *p = v.get();
+    }
+    let par = Params::from_slice(&props).map_err(|e| {
+        Failure::Fatal(format!(
+            "breakage VUMAT: props({}) = {e}",
+            layout::props_index(e.param) + 1
+        ))
+    })?;
+    if b.plane_stress && (b.layout != ExplicitLayout::TwoDimensional || par.m <= 1.5) {
+        return Err(Failure::Fatal(format!(
+            "breakage VUMAT: plane stress needs the 2D layout (ndir = 3, nshr = 1) and M > 1.5 \
+             (got M = {}): with sigma33 = 0 every compressive state has q/p >= 3/2",
+            par.m
+        )));
+    }
+    // Validate every point before writing anything.
+    for i in 0..n {
+        let rho = b.density[i].get();
+        if !(rho.is_finite() && rho > 0.0) {
+            return Err(Failure::Fatal(format!(
+                "breakage VUMAT: density({}) = {rho} kg/m^3 must be positive (block point {})",
+                i + 1,
+                i + 1
+            )));
+        }
+        let bi = b.state_old[i].get();
+        if !(0.0..1.0).contains(&bi) {
+            return Err(Failure::Fatal(format!(
+                "breakage VUMAT: stateOld({}, 1) = B = {bi} is outside [0, 1) (block point {})",
+                i + 1,
+                i + 1
+            )));
+        }
+        for k in 0..nc {
+            if !b.stress_old[i + k * n].get().is_finite() {
+                return Err(Failure::Fatal(format!(
+                    "breakage VUMAT: stressOld({}, {}) is not finite (block point {})",
+                    i + 1,
+                    k + 1,
+                    i + 1
+                )));
+            }
+        }
+        for j in 0..NSTATV_REQUIRED {
+            if !b.state_old[i + j * n].get().is_finite() {
+                return Err(Failure::Fatal(format!(
+                    "breakage VUMAT: stateOld({}, {}) is not finite (block point {})",
+                    i + 1,
+                    j + 1,
+                    i + 1
+                )));
+            }
+        }
+    }
+
+    let c0 = elastic_tangent(&par, 0.0);
+    let mut report = BlockReport::default();
+    for i in 0..n {
+        let mut buf = [0.0; 6];
+        for (k, v) in buf.iter_mut().enumerate().take(nc) {
+            *v = b.stress_old[i + k * n].get();
+        }
+        let sig_old = b.layout.to_model(&buf[..nc]);
+        for (k, v) in buf.iter_mut().enumerate().take(nc) {
+            *v = b.strain_inc[i + k * n].get();
+        }
+        let mut d = b.layout.to_model(&buf[..nc]);
+        let rho = b.density[i].get();
+        let mut statev = [0.0; 9];
+        for (j, v) in statev.iter_mut().enumerate().take(ns.min(9)) {
+            *v = b.state_old[i + j * n].get();
+        }
+        let state = layout::state_from_statev(&statev[..ns.min(9)], sig_old);
+
+        let result = if b.packaging {
+            let mut s = state;
+            s.stress = sig_old + c0 * d;
+            Ok((s, false, 0))
+        } else {
+            point_update(&par, &state, &mut d, b.plane_stress, settings, &mut report)
+        };
+        let (new, open, iters) = match result {
+            Ok(r) => r,
+            Err(e) => {
+                if report.failed == 0 {
+                    report.first_failure = Some((i, e));
+                }
+                report.failed += 1;
+                (state, false, 0)
+            }
+        };
+
+        b.layout.from_model(&new.stress, &mut buf[..nc]);
+        for (k, v) in buf.iter().enumerate().take(nc) {
+            b.stress_new[i + k * n] = R::put(*v);
+        }
+        if b.plane_stress && !b.packaging {
+            let mut e = [0.0; 6];
+            b.layout.from_model(&d, &mut e[..nc]);
+            b.strain_inc[i + 2 * n] = R::put(e[2]);
+        }
+        if b.packaging {
+            for j in 0..ns {
+                b.state_new[i + j * n] = b.state_old[i + j * n];
+            }
+        } else {
+            let mut out = [0.0; 9];
+            layout::write_statev(&new, open, iters, &mut out);
+            for j in 0..ns {
+                b.state_new[i + j * n] = if j < 9 {
+                    R::put(out[j])
+                } else {
+                    b.state_old[i + j * n]
+                };
+            }
+        }
+        let work = if d.iter().all(|v| v.is_finite()) {
+            0.5 * (sig_old + new.stress).dot(&d)
+        } else {
+            0.0
+        };
+        let ei = b.ener_intern_old[i].get() + if b.packaging { 0.0 } else { work / rho };
+        let ed = b.ener_inelas_old[i].get() + (new.dissipation() - state.dissipation()) / rho;
+        b.ener_intern_new[i] = R::put(ei);
+        b.ener_inelas_new[i] = R::put(ed);
+    }
+    Ok(report)
+}
+
+/// One point: plane stress when asked (its `Δε33` is written into `d`), otherwise the
+/// split-increment integration.
+fn point_update(
+    par: &Params,
+    state: &State,
+    d: &mut Sym,
+    plane_stress: bool,
+    settings: &Settings,
+    report: &mut BlockReport,
+) -> Result<(State, bool, usize), IntegrationError> {
+    let (u, iterations) = if plane_stress {
+        let (u, it, d33) = standard::plane_stress(par, state, *d, settings)?;
+        d[2] = d33;
+        (u, it)
+    } else {
+        let (u, pieces) = integrate_split(par, state, d, settings, MAX_HALVINGS)?;
+        if pieces > 1 {
+            report.split += 1;
+        }
+        (u, u.iterations)
+    };
+    Ok((u.state, u.outcome == model::Outcome::Open, iterations))
+}
