@@ -250,19 +250,15 @@ pub fn explicit_update<R: Real>(
             b.layout.from_model(&d, &mut e[..nc]);
             b.strain_inc[i + 2 * n] = R::put(e[2]);
         }
-        if b.packaging {
-            for j in 0..ns {
-                b.state_new[i + j * n] = b.state_old[i + j * n];
-            }
-        } else {
+        // State variables the model does not own (beyond the ninth) are copied through.
+        for j in 0..ns {
+            b.state_new[i + j * n] = b.state_old[i + j * n];
+        }
+        if !b.packaging {
             let mut out = [0.0; 9];
             layout::write_statev(&new, open, iters, &mut out);
-            for j in 0..ns {
-                b.state_new[i + j * n] = if j < 9 {
-                    R::put(out[j])
-                } else {
-                    b.state_old[i + j * n]
-                };
+            for (j, v) in out.iter().enumerate().take(ns) {
+                b.state_new[i + j * n] = R::put(*v);
             }
         }
         let work = if d.iter().all(|v| v.is_finite()) {
