@@ -3,16 +3,12 @@
 
 mod common;
 
-use breakage::abaqus::standard::{standard_update, Where};
-use breakage::abaqus::Hypothesis;
-use breakage::model::Settings;
+use common::assert_same;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 use std::sync::OnceLock;
 
-const PROPS: [f64; 6] = [3.0e8, 2.0e8, 3.0e5, 1.3, 70.0, 0.871];
-const NSTEPS: usize = 80;
-const INCREMENT: [f64; 6] = [-1.0e-3, 0.0, 0.0, 2.0e-4, -1.0e-4, 0.5e-4];
+use common::{rows, rust_path, INCREMENT, NSTEPS, PROPS};
 
 fn host() -> &'static Path {
     static HOST: OnceLock<PathBuf> = OnceLock::new();
@@ -21,64 +17,6 @@ fn host() -> &'static Path {
 
 fn run(mode: &str) -> Output {
     common::run(host(), mode)
-}
-
-fn rows(stdout: &[u8]) -> Vec<Vec<f64>> {
-    String::from_utf8_lossy(stdout)
-        .lines()
-        .filter(|l| l.starts_with(|c: char| c.is_ascii_digit()))
-        .map(|l| {
-            l.split_whitespace()
-                .skip(1)
-                .map(|v| v.parse().unwrap())
-                .collect()
-        })
-        .collect()
-}
-
-/// The same path through the safe Rust API: STRESS(6), STATEV(9), DDSDDE(36), SSE, SPD.
-fn rust_path() -> Vec<Vec<f64>> {
-    let mut stress = [0.0; 6];
-    let mut statev = [0.0; 9];
-    let mut out = Vec::new();
-    for _ in 0..NSTEPS {
-        let r = standard_update(
-            Hypothesis::Tridimensional,
-            &PROPS,
-            &stress,
-            &statev,
-            &INCREMENT,
-            &Settings::default(),
-            true,
-            Where::default(),
-        )
-        .unwrap();
-        stress = r.stress;
-        r.write_statev(&mut statev);
-        let mut row: Vec<f64> = stress.to_vec();
-        row.extend_from_slice(&statev);
-        row.extend_from_slice(&r.ddsdde);
-        row.extend([r.sse, r.spd]);
-        out.push(row);
-    }
-    out
-}
-
-fn assert_same(c: &[Vec<f64>], rust: &[Vec<f64>], what: &str) {
-    assert_eq!(c.len(), rust.len(), "{what}: number of increments");
-    let mut worst: f64 = 0.0;
-    for (k, (a, b)) in c.iter().zip(rust).enumerate() {
-        assert_eq!(a.len(), b.len());
-        for (i, (x, y)) in a.iter().zip(b).enumerate() {
-            let err = (x - y).abs() / y.abs().max(1e-300);
-            assert!(
-                x == y || err < 1e-15,
-                "{what}: increment {k}, value {i}: C {x} vs Rust {y}"
-            );
-            worst = worst.max(if x == y { 0.0 } else { err });
-        }
-    }
-    eprintln!("{what}: worst relative difference C vs Rust {worst:e}");
 }
 
 #[test]

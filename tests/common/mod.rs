@@ -59,3 +59,78 @@ pub fn run(exe: &Path, mode: &str) -> Output {
         .output()
         .unwrap()
 }
+
+/// The material of the host programs' paths (illustrative quartz sand).
+pub const PROPS: [f64; 6] = [3.0e8, 2.0e8, 3.0e5, 1.3, 70.0, 0.871];
+/// Increments of the hosts' oedometric path.
+pub const NSTEPS: usize = 80;
+/// The hosts' UMAT strain increment: axial compression with all three engineering shears.
+pub const INCREMENT: [f64; 6] = [-1.0e-3, 0.0, 0.0, 2.0e-4, -1.0e-4, 0.5e-4];
+
+/// Rows `k v1 v2 ...` of a host's output (lines starting with a digit), without `k`.
+pub fn rows(stdout: &[u8]) -> Vec<Vec<f64>> {
+    String::from_utf8_lossy(stdout)
+        .lines()
+        .filter(|l| l.starts_with(|c: char| c.is_ascii_digit()))
+        .map(|l| {
+            l.split_whitespace()
+                .skip(1)
+                .map(|v| v.parse().unwrap())
+                .collect()
+        })
+        .collect()
+}
+
+/// The hosts' oedometric path through the safe Rust API: per increment STRESS(6),
+/// STATEV(9), DDSDDE(36), SSE, SPD.
+pub fn rust_path() -> Vec<Vec<f64>> {
+    use breakage::abaqus::standard::{standard_update, Where};
+    use breakage::abaqus::Hypothesis;
+    use breakage::model::Settings;
+    let mut stress = [0.0; 6];
+    let mut statev = [0.0; 9];
+    let mut out = Vec::new();
+    for _ in 0..NSTEPS {
+        let r = standard_update(
+            Hypothesis::Tridimensional,
+            &PROPS,
+            &stress,
+            &statev,
+            &INCREMENT,
+            &Settings::default(),
+            true,
+            Where::default(),
+        )
+        .unwrap();
+        stress = r.stress;
+        r.write_statev(&mut statev);
+        let mut row: Vec<f64> = stress.to_vec();
+        row.extend_from_slice(&statev);
+        row.extend_from_slice(&r.ddsdde);
+        row.extend([r.sse, r.spd]);
+        out.push(row);
+    }
+    out
+}
+
+/// Asserts two tables agree to round-off (relative 1e-15), reporting the worst difference.
+pub fn assert_same(c: &[Vec<f64>], rust: &[Vec<f64>], what: &str) {
+    assert_eq!(c.len(), rust.len(), "{what}: number of rows");
+    let mut worst: f64 = 0.0;
+    for (k, (a, b)) in c.iter().zip(rust).enumerate() {
+        assert_eq!(a.len(), b.len(), "{what}: row {k} length");
+        for (i, (x, y)) in a.iter().zip(b).enumerate() {
+            let err = if x == y {
+                0.0
+            } else {
+                (x - y).abs() / y.abs().max(1e-300)
+            };
+            assert!(
+                err < 1e-15,
+                "{what}: row {k}, value {i}: host {x} vs Rust {y}"
+            );
+            worst = worst.max(err);
+        }
+    }
+    eprintln!("{what}: worst relative difference host vs Rust {worst:e}");
+}
