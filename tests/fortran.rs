@@ -206,7 +206,7 @@ fn rust_vumat_block(step_time: f64, steps: usize, rho: f64) -> Vec<Vec<f64>> {
         vec![0.0; NB],
     );
     let props = common::PROPS;
-    let dens = vec![rho; NB];
+    let dens = [rho; NB];
     let (nb, ndir, nshr, ns, nf, np, la) = (NB as i32, 3, 3, 9, 1, 6, 0);
     let dt = 1e-7;
     for _ in 0..steps {
