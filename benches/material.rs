@@ -1,0 +1,225 @@
+//! Material-point throughput through the exported entry points: `umat_` (one point with
+//! its tangent) and `vumat_` / `breakage_vumat_f32` (blocks of 136 points, no tangent),
+//! each for an elastic and a crushing increment. Run with `cargo bench --bench material`.
+
+use breakage::ffi::{breakage_vumat_f32, umat_, vumat_};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use std::hint::black_box;
+use std::ptr::{null, null_mut};
+
+const PROPS: [f64; 6] = [3.0e8, 2.0e8, 3.0e5, 1.3, 70.0, 0.871];
+const NB: usize = 136;
+
+/// A prestressed state (VUMAT order, tension positive) and an increment: elastic
+/// unloading, or further crushing compression.
+fn case(crushing: bool) -> ([f64; 6], [f64; 9], [f64; 6]) {
+    // Isotropic precompression past p_cr (B about 0.1), computed once through the UMAT.
+    let (mut s, mut v) = ([0.0; 6], [0.0; 9]);
+    for _ in 0..20 {
+        umat_call(&mut s, &mut v, &[-3e-3, -3e-3, -3e-3, 0.0, 0.0, 0.0]);
+    }
+    let d = if crushing {
+        [-1e-4, -0.8e-4, -0.9e-4, 2e-5, -1e-5, 1.5e-5]
+    } else {
+        [1e-5, 0.5e-5, 0.8e-5, 1e-6, 0.0, -1e-6]
+    };
+    (s, v, d)
+}
+
+fn umat_call(s: &mut [f64; 6], v: &mut [f64; 9], d: &[f64; 6]) {
+    let (ndi, nshr, ntens, nstatv, nprops) = (3, 3, 6, 9, 6);
+    let (mut ddsdde, mut sse, mut spd, mut pnewdt) = ([0.0; 36], 0.0, 0.0, 1e36);
+    // SAFETY: arrays sized for NTENS = 6, NSTATV = 9.
+    unsafe {
+        umat_(
+            s.as_mut_ptr(),
+            v.as_mut_ptr(),
+            ddsdde.as_mut_ptr(),
+            &mut sse,
+            &mut spd,
+            null_mut(),
+            null_mut(),
+            null_mut(),
+            null_mut(),
+            null_mut(),
+            null(),
+            d.as_ptr(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            &ndi,
+            &nshr,
+            &ntens,
+            &nstatv,
+            PROPS.as_ptr(),
+            &nprops,
+            null(),
+            null(),
+            &mut pnewdt,
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+        );
+    }
+}
+
+fn bench_umat(c: &mut Criterion) {
+    let mut g = c.benchmark_group("umat_");
+    g.throughput(Throughput::Elements(1));
+    for crushing in [false, true] {
+        let (s0, v0, d) = case(crushing);
+        let name = if crushing { "crushing" } else { "elastic" };
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let (mut s, mut v) = (s0, v0);
+                umat_call(&mut s, &mut v, black_box(&d));
+                black_box(s)
+            })
+        });
+    }
+    g.finish();
+}
+
+/// Column-major (136, n) block of a per-point vector.
+fn tile<const N: usize>(x: &[f64; N]) -> Vec<f64> {
+    (0..N * NB).map(|j| x[j / NB]).collect()
+}
+
+fn bench_vumat(c: &mut Criterion) {
+    let mut g = c.benchmark_group("vumat_136");
+    g.throughput(Throughput::Elements(NB as u64));
+    let (nb, ndir, nshr, ns, nf, np, la) = (NB as i32, 3, 3, 9, 0, 6, 0);
+    for crushing in [false, true] {
+        let (s, v, d) = case(crushing);
+        let vd = [d[0], d[1], d[2], d[3] / 2.0, d[5] / 2.0, d[4] / 2.0]; // tensor shear, VUMAT order
+        let vs = [s[0], s[1], s[2], s[3], s[5], s[4]];
+        let (so, vo, dd) = (tile(&vs), tile(&v), tile(&vd));
+        let rho = vec![1590.0; NB];
+        let (ei, ed) = (vec![0.0; NB], vec![0.0; NB]);
+        let name = if crushing { "crushing" } else { "elastic" };
+        let (mut sn, mut vn, mut ein, mut edn) = (
+            vec![0.0; 6 * NB],
+            vec![0.0; 9 * NB],
+            vec![0.0; NB],
+            vec![0.0; NB],
+        );
+        let mut inc = dd.clone();
+        let t = 1.0;
+        g.bench_function(BenchmarkId::new("f64", name), |b| {
+            b.iter(|| unsafe {
+                inc.copy_from_slice(&dd);
+                vumat_(
+                    &nb,
+                    &ndir,
+                    &nshr,
+                    &ns,
+                    &nf,
+                    &np,
+                    &la,
+                    &t,
+                    &t,
+                    &t,
+                    null(),
+                    null(),
+                    null(),
+                    PROPS.as_ptr(),
+                    rho.as_ptr(),
+                    inc.as_mut_ptr(),
+                    null(),
+                    null(),
+                    null(),
+                    null(),
+                    null(),
+                    so.as_ptr(),
+                    vo.as_ptr(),
+                    ei.as_ptr(),
+                    ed.as_ptr(),
+                    null(),
+                    null(),
+                    null(),
+                    null(),
+                    sn.as_mut_ptr(),
+                    vn.as_mut_ptr(),
+                    ein.as_mut_ptr(),
+                    edn.as_mut_ptr(),
+                );
+                black_box(&sn);
+            })
+        });
+        let f = |x: &[f64]| x.iter().map(|&v| v as f32).collect::<Vec<f32>>();
+        let (so32, vo32, dd32, rho32, ei32, ed32) =
+            (f(&so), f(&vo), f(&dd), f(&rho), f(&ei), f(&ed));
+        let props32: Vec<f32> = PROPS.iter().map(|&v| v as f32).collect();
+        let (mut sn32, mut vn32, mut ein32, mut edn32) = (
+            vec![0f32; 6 * NB],
+            vec![0f32; 9 * NB],
+            vec![0f32; NB],
+            vec![0f32; NB],
+        );
+        let mut inc32 = dd32.clone();
+        let t32 = 1.0f32;
+        g.bench_function(BenchmarkId::new("f32", name), |b| {
+            b.iter(|| unsafe {
+                inc32.copy_from_slice(&dd32);
+                let st = breakage_vumat_f32(
+                    &nb,
+                    &ndir,
+                    &nshr,
+                    &ns,
+                    &nf,
+                    &np,
+                    &la,
+                    &t32,
+                    &t32,
+                    &t32,
+                    null(),
+                    null(),
+                    null(),
+                    props32.as_ptr(),
+                    rho32.as_ptr(),
+                    inc32.as_mut_ptr(),
+                    null(),
+                    null(),
+                    null(),
+                    null(),
+                    null(),
+                    so32.as_ptr(),
+                    vo32.as_ptr(),
+                    ei32.as_ptr(),
+                    ed32.as_ptr(),
+                    null(),
+                    null(),
+                    null(),
+                    null(),
+                    sn32.as_mut_ptr(),
+                    vn32.as_mut_ptr(),
+                    ein32.as_mut_ptr(),
+                    edn32.as_mut_ptr(),
+                    null_mut(),
+                    0,
+                );
+                black_box((st, &sn32));
+            })
+        });
+        // Sanity: the crushing block really crushes, the elastic one does not.
+        assert_eq!(vn[..NB].iter().all(|&b| b > v[0]), crushing);
+    }
+    g.finish();
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().measurement_time(std::time::Duration::from_secs(3)).warm_up_time(std::time::Duration::from_secs(1));
+    targets = bench_umat, bench_vumat
+}
+criterion_main!(benches);
