@@ -1,0 +1,60 @@
+//! The breakage driver: a single-material-point driver for any ABAQUS UMAT (the built-in
+//! breakage material by default), driven by TOML scenes.
+
+pub mod output;
+pub mod plots;
+pub mod run;
+pub mod scene;
+pub mod umat;
+
+use std::path::{Path, PathBuf};
+
+/// What a finished point run wrote.
+pub struct PointOutput {
+    /// The CSV table.
+    pub csv: PathBuf,
+    /// The report (also printed).
+    pub report: String,
+    /// The plots.
+    pub plots: Vec<PathBuf>,
+    /// The rows.
+    pub rows: Vec<run::Row>,
+    /// The counts.
+    pub stats: run::RunStats,
+}
+
+/// Runs `scene` through `umat` and writes `point.csv`, `report.txt` and the plots into
+/// `dir`. Nothing is written unless the whole run succeeds; the CSV is written to a
+/// temporary name and renamed.
+pub fn run_point(
+    scene: &scene::Scene,
+    umat: &umat::Umat,
+    opts: &run::RunOptions,
+    dir: &Path,
+    plots: bool,
+) -> Result<PointOutput, String> {
+    let t0 = std::time::Instant::now();
+    let (rows, stats) = run::run(scene, umat, opts, |_, _| {})?;
+    let seconds = t0.elapsed().as_secs_f64();
+    let report = output::report(scene, &rows, &stats, &umat.origin, seconds);
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let csv = dir.join("point.csv");
+    let tmp = dir.join("point.csv.partial");
+    std::fs::write(&tmp, output::csv(scene, &rows))
+        .map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, &csv).map_err(|e| format!("cannot write {}: {e}", csv.display()))?;
+    std::fs::write(dir.join("report.txt"), &report)
+        .map_err(|e| format!("cannot write the report: {e}"))?;
+    let plots = if plots {
+        plots::write_all(dir, scene, &rows)?
+    } else {
+        Vec::new()
+    };
+    Ok(PointOutput {
+        csv,
+        report,
+        plots,
+        rows,
+        stats,
+    })
+}

@@ -1,0 +1,318 @@
+//! The material-point driver: presets against closed forms and their constraints, the
+//! run-time loaded UMAT path, a foreign UMAT with PNEWDT cut-backs, malformed scenes.
+
+use breakage_driver::output::derived;
+use breakage_driver::run::{run, Row, RunOptions};
+use breakage_driver::scene::Scene;
+use breakage_driver::umat::Umat;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn example(name: &str) -> Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../examples")
+        .join(name);
+    Scene::from_toml(&std::fs::read_to_string(&path).unwrap()).unwrap()
+}
+
+fn rows_of(scene: &Scene, umat: &Umat, check: bool) -> (Vec<Row>, breakage_driver::run::RunStats) {
+    run(
+        scene,
+        umat,
+        &RunOptions {
+            check_tangent: check,
+        },
+        |_, _| {},
+    )
+    .unwrap()
+}
+
+#[test]
+fn every_example_scene_runs_admissibly() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let path = e.unwrap().path();
+        if path.extension().is_some_and(|x| x == "toml") {
+            let scene = Scene::from_toml(&std::fs::read_to_string(&path).unwrap()).unwrap();
+            let (rows, stats) = rows_of(&scene, &Umat::builtin(), true);
+            let c = breakage_driver::output::checks(&scene, &rows).unwrap();
+            let name = path.display();
+            assert!(c.breakage_ok && c.dissipation_ok, "{name}");
+            assert!(c.worst_yield < 1e-8, "{name}: y = {}", c.worst_yield);
+            assert!(
+                c.balance_error < 5e-3,
+                "{name}: balance {}",
+                c.balance_error
+            );
+            assert!(
+                stats.tangent_worst.unwrap().0 < 1e-5,
+                "{name}: {:?}",
+                stats.tangent_worst
+            );
+            assert!(
+                rows.last().unwrap().statev[0] > 0.05,
+                "{name}: the scene should crush"
+            );
+            n += 1;
+        }
+    }
+    assert_eq!(n, 6);
+}
+
+#[test]
+fn isotropic_preset_follows_the_closed_form() {
+    let scene = example("point_isotropic.toml");
+    let par = scene.params.unwrap();
+    let (rows, _) = rows_of(&scene, &Umat::builtin(), false);
+    let pcr = par.crushing_pressure();
+    let mut crushed = 0;
+    for r in &rows {
+        let d = derived(r);
+        let b = r.statev[0];
+        // The pressure is prescribed (mixed control) and reached to the tolerance.
+        assert!(d.q.abs() < 1e-3, "q = {}", d.q);
+        if b > 0.0 {
+            let p_b = pcr * (1.0 - par.theta * b) / (1.0 - b);
+            assert!((d.p / p_b - 1.0).abs() < 1e-9, "p {} vs p(B) {p_b}", d.p);
+            crushed += 1;
+        } else {
+            assert!(d.p <= pcr * (1.0 + 1e-12));
+        }
+    }
+    assert!(crushed > 200);
+    assert!((derived(rows.last().unwrap()).p - 40e6).abs() < 1e-2);
+}
+
+#[test]
+fn oedometric_preset_keeps_the_lateral_strain_zero() {
+    let scene = Scene::builtin_default();
+    let (rows, _) = rows_of(&scene, &Umat::builtin(), false);
+    for r in &rows {
+        assert_eq!(&r.strain[1..], &[0.0; 5]);
+    }
+    assert!((rows[200].strain[0] + 0.2).abs() < 1e-12);
+}
+
+#[test]
+fn drained_triaxial_keeps_the_cell_pressure() {
+    let scene = example("point_triaxial_drained.toml");
+    let (rows, stats) = rows_of(&scene, &Umat::builtin(), false);
+    let tol = scene.tolerances;
+    let shearing: Vec<&Row> = rows.iter().filter(|r| r.stage == 1).collect();
+    assert_eq!(shearing.len(), 250);
+    for r in shearing {
+        let scale = r.stress.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for i in [1, 2] {
+            assert!(
+                (r.stress[i] + 10e6).abs() <= tol.stress + tol.relative * scale,
+                "s{i} = {}",
+                r.stress[i]
+            );
+        }
+    }
+    let (typical, worst) = stats.newton_summary().unwrap();
+    assert!(typical <= 3 && worst <= 6, "{typical} {worst}");
+}
+
+#[test]
+fn undrained_triaxial_keeps_the_volume() {
+    let scene = example("point_triaxial_undrained.toml");
+    let (rows, _) = rows_of(&scene, &Umat::builtin(), false);
+    let start = rows.iter().rposition(|r| r.stage == 0).unwrap();
+    let v0: f64 = rows[start].strain[..3].iter().sum();
+    for r in rows.iter().filter(|r| r.stage == 1) {
+        let v: f64 = r.strain[..3].iter().sum();
+        assert!((v - v0).abs() < 1e-15, "volume changed by {}", v - v0);
+    }
+}
+
+/// This build's libbreakage.so (next to the test executable).
+fn built_library() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let lib = exe.parent().unwrap().join("libbreakage.so");
+    assert!(lib.exists(), "no {}", lib.display());
+    lib
+}
+
+#[test]
+fn runtime_loaded_library_gives_the_builtin_results() {
+    let scene = example("point_triaxial_drained.toml");
+    let loaded = Umat::load(&built_library(), "umat_").unwrap();
+    let (a, _) = rows_of(&scene, &Umat::builtin(), false);
+    let (b, _) = rows_of(&scene, &loaded, false);
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x.stress, y.stress);
+        assert_eq!(x.statev, y.statev);
+    }
+    assert!(Umat::load(&built_library(), "no_such_symbol").is_err());
+}
+
+fn linear_umat() -> PathBuf {
+    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("liblinear_umat.so");
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c/linear_umat.c");
+    let ok = Command::new(std::env::var("CC").unwrap_or_else(|_| "cc".into()))
+        .args([
+            "-shared", "-fPIC", "-O1", "-Wall", "-Wextra", "-Werror", "-o",
+        ])
+        .arg(&out)
+        .arg(&src)
+        .arg("-lm")
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok, "the test UMAT did not compile");
+    out
+}
+
+#[test]
+fn foreign_umat_with_pnewdt_cutbacks_matches_linear_elasticity() {
+    let umat = Umat::load(&linear_umat(), "umat_").unwrap();
+    let (e, nu) = (1.0e8, 0.25);
+    // Drained triaxial on an elastic material: the stage's increments (1e-2 axial) are
+    // ten times what the UMAT accepts, so the driver must cut each one back.
+    let scene = Scene::from_toml(&format!(
+        "[material]\nprops = [{e}, {nu}]\nnstatv = 1\n\
+         [[stage]]\npreset = \"isotropic\"\npressure = 1.0e5\nincrements = 10\n\
+         [[stage]]\npreset = \"drained_triaxial\"\naxial_strain = 0.05\ncell_pressure = 1.0e5\nincrements = 5\n"
+    ))
+    .unwrap();
+    assert!(
+        scene.params.is_none(),
+        "two PROPS are not the breakage model's"
+    );
+    let (rows, stats) = rows_of(&scene, &umat, true);
+    assert!(
+        stats.pnewdt_cuts > 0 && stats.cuts >= stats.pnewdt_cuts,
+        "{stats:?}"
+    );
+    let last = rows.last().unwrap();
+    // Closed form: lateral stresses held at -1e5; axial stress -1e5 + E * axial strain
+    // increment beyond the isotropic stage.
+    let iso_strain = -1e5 * (1.0 - 2.0 * nu) / e;
+    let axial = last.strain[0] - iso_strain;
+    assert!((axial + 0.05).abs() < 1e-12);
+    assert!(
+        (last.stress[0] - (-1e5 + e * axial)).abs() < 1e-3,
+        "{}",
+        last.stress[0]
+    );
+    assert!((last.stress[1] + 1e5).abs() < 1e-3 && (last.stress[2] + 1e5).abs() < 1e-3);
+    assert!((last.strain[1] - (iso_strain - nu * axial)).abs() < 1e-12);
+    let (err, _, _) = stats.tangent_worst.unwrap();
+    assert!(err < 1e-6, "tangent check on a linear UMAT: {err}");
+    assert!(breakage_driver::output::checks(&scene, &rows).is_none());
+}
+
+fn cli(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_breakage"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn malformed_scenes_are_named_and_write_nothing() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad_scenes");
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = "[material]\nK = 3e8\nG = 2e8\nEc = 3e5\nM = 1.3\nomega = 70\ntheta = 0.871\n";
+    let stage = "[[stage]]\npreset = \"oedometric\"\naxial_strain = 0.1\nincrements = 10\n";
+    let cases = [
+        ("unknown_key", format!("{base}colour = 3\n{stage}"), "line 8"),
+        ("unknown_key2", format!("{base}{stage}axial_strian = 0.2\n"), "unknown field `axial_strian`"),
+        ("missing", format!("[material]\nK = 3e8\nG = 2e8\nM = 1.3\nomega = 70\ntheta = 0.871\n{stage}"), "material.Ec is missing"),
+        ("bad_value", format!("{}{stage}", base.replace("M = 1.3", "M = -1.3")), "material.M (critical state stress ratio) = -1.3e0"),
+        ("both", format!("{base}[[stage]]\nincrements = 5\nstrain = {{ e11 = -0.01, e22 = 0, e33 = 0, e12 = 0, e13 = 0, e23 = 0 }}\nstress = {{ s11 = -1e6 }}\n"), "component 1 is given as both strain (e11) and stress (s11)"),
+        ("missing_component", format!("{base}[[stage]]\nincrements = 5\nstrain = {{ e11 = -0.01, e22 = 0, e33 = 0, e12 = 0, e13 = 0 }}\n"), "component 6 is not controlled"),
+        ("preset_key", format!("{base}[[stage]]\npreset = \"oedometric\"\ncell_pressure = 1e6\naxial_strain = 0.1\nincrements = 5\n"), "cell_pressure does not apply to preset oedometric"),
+        ("syntax", format!("{base}[[stage]\n"), "line 8"),
+    ];
+    for (name, text, expect) in cases {
+        let scene = dir.join(format!("{name}.toml"));
+        std::fs::write(&scene, text).unwrap();
+        let out_dir = dir.join(format!("{name}_out"));
+        let _ = std::fs::remove_dir_all(&out_dir);
+        let out = cli(&[
+            "point",
+            scene.to_str().unwrap(),
+            "--out",
+            out_dir.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{name}: {err}");
+        assert!(
+            err.contains(expect),
+            "{name}: expected {expect:?} in:\n{err}"
+        );
+        assert!(
+            err.contains(&format!("{name}.toml")),
+            "{name}: the file is not named: {err}"
+        );
+        assert!(!out_dir.exists(), "{name}: something was written");
+    }
+}
+
+#[test]
+fn default_scene_writes_the_csv_and_the_plots() {
+    let out_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("default_scene");
+    let _ = std::fs::remove_dir_all(&out_dir);
+    let out = cli(&["point", "--out", out_dir.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(out_dir.join("point.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        header[..7],
+        ["time_s", "e11", "e22", "e33", "e12", "e13", "e23"]
+    );
+    assert!(header.contains(&"D50_m") && header.contains(&"diss_breakage_J_m3"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 221);
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+    // Full precision: the values round-trip to the run's numbers.
+    let scene = Scene::builtin_default();
+    let (mem, _) = rows_of(&scene, &Umat::builtin(), false);
+    let s11 = header.iter().position(|h| *h == "s11_Pa").unwrap();
+    assert_eq!(rows[150][s11].parse::<f64>().unwrap(), mem[150].stress[0]);
+    for plot in [
+        "q_axial_strain.svg",
+        "p_eps_v.svg",
+        "B_p.svg",
+        "energy_split.svg",
+        "gsd.svg",
+    ] {
+        let svg = std::fs::read_to_string(out_dir.join(plot)).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("polyline"),
+            "{plot}"
+        );
+    }
+    let report = std::fs::read_to_string(out_dir.join("report.txt")).unwrap();
+    assert!(
+        report.contains("B in [0, 1) and non-decreasing: ok"),
+        "{report}"
+    );
+    // Soil notation flips the signs of the strain and stress columns only.
+    let soil_dir = out_dir.with_file_name("default_scene_soil");
+    let out = cli(&[
+        "point",
+        "--soil",
+        "--no-plots",
+        "--out",
+        soil_dir.to_str().unwrap(),
+    ]);
+    assert!(out.status.success());
+    let soil = std::fs::read_to_string(soil_dir.join("point.csv")).unwrap();
+    let r150: Vec<&str> = soil.lines().nth(151).unwrap().split(',').collect();
+    assert_eq!(r150[s11].parse::<f64>().unwrap(), -mem[150].stress[0]);
+    assert_eq!(
+        r150[s11 + 6],
+        rows[150][s11 + 6],
+        "p is compression positive in both"
+    );
+}
