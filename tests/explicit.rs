@@ -4,7 +4,9 @@
 
 mod common;
 
-use breakage::ffi::{umat_, vumat_};
+use common::VumatBlock;
+
+use breakage::ffi::umat_;
 use std::path::{Path, PathBuf};
 use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
@@ -102,74 +104,9 @@ fn non_positive_density_is_fatal() {
     assert!(!String::from_utf8_lossy(&out.stdout).contains("returned"));
 }
 
-/// One VUMAT point over one increment (in-process, through the exported symbol).
-struct Vpt {
-    stress: Vec<f64>,
-    state: [f64; 9],
-    ei: f64,
-    ed: f64,
-}
-
-impl Vpt {
-    fn new(ncomp: usize) -> Self {
-        Vpt {
-            stress: vec![0.0; ncomp],
-            state: [0.0; 9],
-            ei: 0.0,
-            ed: 0.0,
-        }
-    }
-    fn step(&mut self, props: &[f64], nshr: i32, name: &str, d: &mut [f64], rho: f64) {
-        let (nblock, ndir, nstatev, nfieldv, nprops, lanneal) = (1, 3, 9, 0, props.len() as i32, 0);
-        let (t, dt) = (1.0, 1e-6);
-        let mut cm = [b' ' as i8; 80];
-        for (c, b) in cm.iter_mut().zip(name.bytes()) {
-            *c = b as i8;
-        }
-        let (mut sn, mut vn, mut ein, mut edn) = (vec![0.0; d.len()], [0.0; 9], 0.0, 0.0);
-        // SAFETY: arrays sized for nblock = 1, ncomp = d.len(), nstatev = 9.
-        unsafe {
-            vumat_(
-                &nblock,
-                &ndir,
-                &nshr,
-                &nstatev,
-                &nfieldv,
-                &nprops,
-                &lanneal,
-                &t,
-                &t,
-                &dt,
-                cm.as_ptr(),
-                null(),
-                null(),
-                props.as_ptr(),
-                &rho,
-                d.as_mut_ptr(),
-                null(),
-                null(),
-                null(),
-                null(),
-                null(),
-                self.stress.as_ptr(),
-                self.state.as_ptr(),
-                &self.ei,
-                &self.ed,
-                null(),
-                null(),
-                null(),
-                null(),
-                sn.as_mut_ptr(),
-                vn.as_mut_ptr(),
-                &mut ein,
-                &mut edn,
-            );
-        }
-        self.stress = sn;
-        self.state = vn;
-        self.ei = ein;
-        self.ed = edn;
-    }
+/// One VUMAT point (a block of one).
+fn vpt(ncomp: usize) -> VumatBlock {
+    VumatBlock::new(1, ncomp)
 }
 
 /// One UMAT point (in-process, through the exported symbol).
@@ -241,12 +178,12 @@ fn vumat_and_umat_give_the_same_stress_and_breakage() {
         2.0 * vinc[5],
         2.0 * vinc[4],
     ];
-    let mut v = Vpt::new(6);
+    let mut v = vpt(6);
     let (mut s, mut st) = (vec![0.0; 6], [0.0; 9]);
     let mut worst: f64 = 0.0;
     for _ in 0..80 {
         let mut d = vinc;
-        v.step(&PROPS, 3, "SAND", &mut d, 1590.0);
+        v.step(&PROPS, "SAND", 1.0, &[1590.0], &mut d);
         umat_step(&PROPS, 3, 3, &mut s, &mut st, &uinc);
         let u_as_v = [s[0], s[1], s[2], s[3], s[5], s[4]];
         let scale = s.iter().fold(0.0f64, |m, x| m.max(x.abs()));
@@ -265,11 +202,11 @@ fn vumat_and_umat_give_the_same_stress_and_breakage() {
 #[test]
 fn plane_stress_by_name_enforces_sigma33_zero_like_the_umat() {
     let props = [3.0e8, 2.0e8, 3.0e5, 2.5, 70.0, 0.871];
-    let mut v = Vpt::new(4);
+    let mut v = vpt(4);
     let (mut s, mut st) = (vec![0.0; 3], [0.0; 9]);
     for _ in 0..40 {
         let mut d = [-1e-3, -0.6e-3, 0.0, 0.2e-3];
-        v.step(&props, 1, "sand_pstress", &mut d, 1590.0);
+        v.step(&props, "sand_pstress", 1.0, &[1590.0], &mut d);
         assert!(v.stress[2].abs() < 1e-6 * v.stress[0].abs().max(1.0));
         assert!(
             d[2] > 0.0,
@@ -287,16 +224,16 @@ fn plane_stress_by_name_enforces_sigma33_zero_like_the_umat() {
     }
     assert!(st[0] > 0.01);
     // Without the name, the same 2D call is plane strain: sigma33 is not zero.
-    let mut pe = Vpt::new(4);
+    let mut pe = vpt(4);
     let mut d = [-1e-3, -0.6e-3, 0.0, 0.2e-3];
-    pe.step(&props, 1, "SAND", &mut d, 1590.0);
+    pe.step(&props, "SAND", 1.0, &[1590.0], &mut d);
     assert!(pe.stress[2] < -1e5 && d[2] == 0.0);
 }
 
 #[test]
 fn energies_are_per_unit_mass() {
     let rho = 1590.0;
-    let mut v = Vpt::new(6);
+    let mut v = vpt(6);
     let mut work = 0.0;
     for k in 0..60 {
         let mut d = [-1.5e-3, -0.3e-3, -0.3e-3, 0.2e-3, 0.1e-3, -0.1e-3];
@@ -304,7 +241,7 @@ fn energies_are_per_unit_mass() {
             d.iter_mut().for_each(|x| *x = -*x * 0.3); // some unloading
         }
         let old = v.stress.clone();
-        v.step(&PROPS, 3, "SAND", &mut d, rho);
+        v.step(&PROPS, "SAND", 1.0, &[rho], &mut d);
         // Stress power with tensor shears counted twice.
         work += (0..6)
             .map(|i| 0.5 * (old[i] + v.stress[i]) * d[i] * if i < 3 { 1.0 } else { 2.0 })
@@ -313,31 +250,23 @@ fn energies_are_per_unit_mass() {
     let dissipation: f64 = v.state[3..7].iter().sum();
     assert!(dissipation > 0.0);
     assert!(
-        (v.ed * rho - dissipation).abs() < 1e-9 * dissipation,
+        (v.ed[0] * rho - dissipation).abs() < 1e-9 * dissipation,
         "{} vs {dissipation}",
-        v.ed * rho
+        v.ed[0] * rho
     );
     assert!(
-        (v.ei * rho - work).abs() < 1e-9 * work.abs(),
+        (v.ei[0] * rho - work).abs() < 1e-9 * work.abs(),
         "{} vs {work}",
-        v.ei * rho
+        v.ei[0] * rho
     );
 }
 
 /// A block of `n` points with distinct increments, through `vumat_`, 30 increments.
 fn block_run(n: usize, seed: f64) -> Vec<f64> {
-    let nc = 6;
-    let (mut s, mut v, mut ei, mut ed) = (
-        vec![0.0; n * nc],
-        vec![0.0; n * 9],
-        vec![0.0; n],
-        vec![0.0; n],
-    );
+    let mut b = VumatBlock::new(n, 6);
     let rho = vec![1590.0; n];
-    let (ndir, nshr, nstatev, nfieldv, nprops, lanneal, nb) = (3, 3, 9, 0, 6, 0, n as i32);
-    let (t, dt) = (1.0, 1e-6);
     for _ in 0..30 {
-        let mut d: Vec<f64> = (0..n * nc)
+        let mut d: Vec<f64> = (0..n * 6)
             .map(|j| {
                 let (i, c) = (j % n, j / n);
                 let x = ((i * 7 + c * 3) as f64 * 0.37 + seed).sin();
@@ -348,53 +277,9 @@ fn block_run(n: usize, seed: f64) -> Vec<f64> {
                 }
             })
             .collect();
-        let (mut sn, mut vn, mut ein, mut edn) = (
-            vec![0.0; n * nc],
-            vec![0.0; n * 9],
-            vec![0.0; n],
-            vec![0.0; n],
-        );
-        // SAFETY: arrays sized (n, 6) and (n, 9).
-        unsafe {
-            vumat_(
-                &nb,
-                &ndir,
-                &nshr,
-                &nstatev,
-                &nfieldv,
-                &nprops,
-                &lanneal,
-                &t,
-                &t,
-                &dt,
-                null(),
-                null(),
-                null(),
-                PROPS.as_ptr(),
-                rho.as_ptr(),
-                d.as_mut_ptr(),
-                null(),
-                null(),
-                null(),
-                null(),
-                null(),
-                s.as_ptr(),
-                v.as_ptr(),
-                ei.as_ptr(),
-                ed.as_ptr(),
-                null(),
-                null(),
-                null(),
-                null(),
-                sn.as_mut_ptr(),
-                vn.as_mut_ptr(),
-                ein.as_mut_ptr(),
-                edn.as_mut_ptr(),
-            );
-        }
-        (s, v, ei, ed) = (sn, vn, ein, edn);
+        b.step(&PROPS, "", 1.0, &rho, &mut d);
     }
-    [s, v, ei, ed].concat()
+    [b.stress, b.state, b.ei, b.ed].concat()
 }
 
 #[test]

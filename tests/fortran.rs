@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{assert_same, rows, rust_path};
+use common::{assert_same, rows, rust_path, VumatBlock};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
@@ -189,7 +189,6 @@ fn shim_umat_fatal_input_reaches_xit_with_the_message() {
 /// The hosts' VUMAT block (7 points, 30 increments) through the in-process `vumat_` in
 /// double precision: per point stress(6), state(9), enerIntern, enerInelas.
 fn rust_vumat_block(step_time: f64, steps: usize, rho: f64) -> Vec<Vec<f64>> {
-    use std::ptr::null;
     const NB: usize = 7;
     let inc = |i: usize, c: usize| -> f64 {
         // i, c are 1-based as in the Fortran host.
@@ -199,69 +198,16 @@ fn rust_vumat_block(step_time: f64, steps: usize, rho: f64) -> Vec<Vec<f64>> {
             (((i * 5 + c) % 9) as f64 - 4.0) / 16384.0
         }
     };
-    let (mut s, mut v, mut ei, mut ed) = (
-        vec![0.0; NB * 6],
-        vec![0.0; NB * 9],
-        vec![0.0; NB],
-        vec![0.0; NB],
-    );
-    let props = common::PROPS;
-    let dens = [rho; NB];
-    let (nb, ndir, nshr, ns, nf, np, la) = (NB as i32, 3, 3, 9, 1, 6, 0);
-    let dt = 1e-7;
+    let mut b = VumatBlock::new(NB, 6);
     for _ in 0..steps {
         let mut d: Vec<f64> = (0..NB * 6).map(|j| inc(j % NB + 1, j / NB + 1)).collect();
-        let (mut sn, mut vn, mut ein, mut edn) = (
-            vec![0.0; NB * 6],
-            vec![0.0; NB * 9],
-            vec![0.0; NB],
-            vec![0.0; NB],
-        );
-        // SAFETY: arrays sized (7, 6) and (7, 9).
-        unsafe {
-            breakage::ffi::vumat_(
-                &nb,
-                &ndir,
-                &nshr,
-                &ns,
-                &nf,
-                &np,
-                &la,
-                &step_time,
-                &step_time,
-                &dt,
-                null(),
-                null(),
-                null(),
-                props.as_ptr(),
-                dens.as_ptr(),
-                d.as_mut_ptr(),
-                null(),
-                null(),
-                null(),
-                null(),
-                null(),
-                s.as_ptr(),
-                v.as_ptr(),
-                ei.as_ptr(),
-                ed.as_ptr(),
-                null(),
-                null(),
-                null(),
-                null(),
-                sn.as_mut_ptr(),
-                vn.as_mut_ptr(),
-                ein.as_mut_ptr(),
-                edn.as_mut_ptr(),
-            );
-        }
-        (s, v, ei, ed) = (sn, vn, ein, edn);
+        b.step(&common::PROPS, "", step_time, &[rho; NB], &mut d);
     }
     (0..NB)
         .map(|i| {
-            let mut row: Vec<f64> = (0..6).map(|c| s[i + c * NB]).collect();
-            row.extend((0..9).map(|c| v[i + c * NB]));
-            row.extend([ei[i], ed[i]]);
+            let mut row: Vec<f64> = (0..6).map(|c| b.stress[i + c * NB]).collect();
+            row.extend((0..9).map(|c| b.state[i + c * NB]));
+            row.extend([b.ei[i], b.ed[i]]);
             row
         })
         .collect()

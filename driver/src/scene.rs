@@ -452,14 +452,15 @@ fn expand(s: &StageSpec, k: usize, sign: f64) -> Result<Vec<Stage>, String> {
             )),
         },
         "oedometric" => {
-            let axial =
-                match (s.axial_strain, s.axial_stress) {
-                    (Some(e), None) => Strain(-e),
-                    (None, Some(sv)) => Stress(-positive(sv, &format!("{at}.axial_stress"))?),
-                    _ => return err(format!(
+            let axial = match (s.axial_strain, s.axial_stress) {
+                (Some(e), None) => Strain(-e),
+                (None, Some(sv)) => Stress(-positive(sv, &format!("{at}.axial_stress"))?),
+                _ => {
+                    return err(format!(
                         "{at}: preset oedometric needs exactly one of axial_strain, axial_stress"
-                    )),
-                };
+                    ))
+                }
+            };
             one(with([axial, Strain(0.0), Strain(0.0)], zero_shear))
         }
         "drained_triaxial" => {

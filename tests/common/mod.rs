@@ -134,3 +134,96 @@ pub fn assert_same(c: &[Vec<f64>], rust: &[Vec<f64>], what: &str) {
     }
     eprintln!("{what}: worst relative difference host vs Rust {worst:e}");
 }
+
+/// A block of VUMAT points called through the exported `vumat_` (double precision), with
+/// nstatev = 9: old values in, new values out, one call per [`VumatBlock::step`].
+pub struct VumatBlock {
+    /// Points.
+    pub nblock: usize,
+    /// ndir + nshr (6 in 3D, 4 in 2D).
+    pub ncomp: usize,
+    /// Stresses (nblock, ncomp), column-major.
+    pub stress: Vec<f64>,
+    /// State (nblock, 9), column-major.
+    pub state: Vec<f64>,
+    /// Internal energy per unit mass.
+    pub ei: Vec<f64>,
+    /// Dissipated energy per unit mass.
+    pub ed: Vec<f64>,
+}
+
+impl VumatBlock {
+    /// A stress-free, unbroken block.
+    pub fn new(nblock: usize, ncomp: usize) -> Self {
+        VumatBlock {
+            nblock,
+            ncomp,
+            stress: vec![0.0; nblock * ncomp],
+            state: vec![0.0; nblock * 9],
+            ei: vec![0.0; nblock],
+            ed: vec![0.0; nblock],
+        }
+    }
+
+    /// One `vumat_` call at step time = total time = `t` (0 is the packaging call), with
+    /// material name `name`; `strain_inc` may be written (plane stress).
+    pub fn step(
+        &mut self,
+        props: &[f64],
+        name: &str,
+        t: f64,
+        density: &[f64],
+        strain_inc: &mut [f64],
+    ) {
+        use std::ptr::null;
+        let n = self.nblock;
+        assert_eq!(strain_inc.len(), n * self.ncomp);
+        assert_eq!(density.len(), n);
+        let (nb, ndir, nshr) = (n as i32, 3, if self.ncomp == 6 { 3 } else { 1 });
+        let (nstatev, nfieldv, nprops, lanneal, dt) = (9, 0, props.len() as i32, 0, 1e-6);
+        let mut cm = [b' ' as std::ffi::c_char; 80];
+        for (c, b) in cm.iter_mut().zip(name.bytes()) {
+            *c = b as std::ffi::c_char;
+        }
+        let mut out = VumatBlock::new(n, self.ncomp);
+        // SAFETY: every array is sized (nblock, ncomp), (nblock, 9) or (nblock).
+        unsafe {
+            breakage::ffi::vumat_(
+                &nb,
+                &ndir,
+                &nshr,
+                &nstatev,
+                &nfieldv,
+                &nprops,
+                &lanneal,
+                &t,
+                &t,
+                &dt,
+                cm.as_ptr(),
+                null(),
+                null(),
+                props.as_ptr(),
+                density.as_ptr(),
+                strain_inc.as_mut_ptr(),
+                null(),
+                null(),
+                null(),
+                null(),
+                null(),
+                self.stress.as_ptr(),
+                self.state.as_ptr(),
+                self.ei.as_ptr(),
+                self.ed.as_ptr(),
+                null(),
+                null(),
+                null(),
+                null(),
+                out.stress.as_mut_ptr(),
+                out.state.as_mut_ptr(),
+                out.ei.as_mut_ptr(),
+                out.ed.as_mut_ptr(),
+            );
+        }
+        *self = out;
+    }
+}
