@@ -2,7 +2,10 @@
 //! its tangent) and `vumat_` / `breakage_vumat_f32` (blocks of 136 points, no tangent),
 //! each for an elastic and a crushing increment. Run with `cargo bench --bench material`.
 
-use breakage::ffi::{breakage_vumat_f32, umat_, vumat_};
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use breakage::ffi::{breakage_vumat_f32, vumat_};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use std::hint::black_box;
 use std::ptr::{null, null_mut};
@@ -27,50 +30,8 @@ fn case(crushing: bool) -> ([f64; 6], [f64; 9], [f64; 6]) {
 }
 
 fn umat_call(s: &mut [f64; 6], v: &mut [f64; 9], d: &[f64; 6]) {
-    let (ndi, nshr, ntens, nstatv, nprops) = (3, 3, 6, 9, 6);
-    let (mut ddsdde, mut sse, mut spd, mut pnewdt) = ([0.0; 36], 0.0, 0.0, 1e36);
-    // SAFETY: arrays sized for NTENS = 6, NSTATV = 9.
-    unsafe {
-        umat_(
-            s.as_mut_ptr(),
-            v.as_mut_ptr(),
-            ddsdde.as_mut_ptr(),
-            &mut sse,
-            &mut spd,
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null(),
-            d.as_ptr(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            &ndi,
-            &nshr,
-            &ntens,
-            &nstatv,
-            PROPS.as_ptr(),
-            &nprops,
-            null(),
-            null(),
-            &mut pnewdt,
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-        );
-    }
+    let mut ddsdde = [0.0; 36];
+    common::umat_call(&PROPS, 3, 3, s, v, d, &mut ddsdde);
 }
 
 fn bench_umat(c: &mut Criterion) {

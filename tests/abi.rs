@@ -55,61 +55,15 @@ fn unused_arguments_may_be_null() {
 /// One oedometric path through the exported `umat_`, with its own increment scale.
 fn umat_path(scale: f64) -> Vec<f64> {
     let (mut stress, mut statev, mut ddsdde) = ([0.0f64; 6], [0.0f64; 9], [0.0f64; 36]);
-    let (mut sse, mut spd, mut pnewdt) = (0.0, 0.0, 1e36);
-    let (ndi, nshr, ntens, nstatv, nprops) = (3, 3, 6, 9, 6);
     let d: Vec<f64> = INCREMENT.iter().map(|v| v * scale).collect();
-    let null = std::ptr::null_mut::<f64>();
-    let cnull = std::ptr::null::<f64>();
-    let inull = std::ptr::null::<i32>();
     let mut out = Vec::new();
     for _ in 0..NSTEPS {
-        // SAFETY: the arrays have the sizes the UMAT contract gives for NTENS = 6.
-        unsafe {
-            breakage::ffi::umat_(
-                stress.as_mut_ptr(),
-                statev.as_mut_ptr(),
-                ddsdde.as_mut_ptr(),
-                &mut sse,
-                &mut spd,
-                null,
-                null,
-                null,
-                null,
-                null,
-                cnull,
-                d.as_ptr(),
-                cnull,
-                cnull,
-                cnull,
-                cnull,
-                cnull,
-                cnull,
-                std::ptr::null(),
-                &ndi,
-                &nshr,
-                &ntens,
-                &nstatv,
-                PROPS.as_ptr(),
-                &nprops,
-                cnull,
-                cnull,
-                &mut pnewdt,
-                cnull,
-                cnull,
-                cnull,
-                inull,
-                inull,
-                inull,
-                inull,
-                inull,
-                inull,
-            );
-        }
+        let pnewdt = common::umat_call(&PROPS, 3, 3, &mut stress, &mut statev, &d, &mut ddsdde);
+        assert_eq!(pnewdt, 1e36);
         out.extend_from_slice(&stress);
         out.extend_from_slice(&statev);
         out.extend_from_slice(&ddsdde);
     }
-    assert_eq!(pnewdt, 1e36);
     out
 }
 

@@ -6,9 +6,7 @@ mod common;
 
 use common::VumatBlock;
 
-use breakage::ffi::umat_;
 use std::path::{Path, PathBuf};
-use std::ptr::{null, null_mut};
 use std::sync::OnceLock;
 
 const PROPS: [f64; 6] = [3.0e8, 2.0e8, 3.0e5, 1.3, 70.0, 0.871];
@@ -118,52 +116,11 @@ fn umat_step(
     statev: &mut [f64; 9],
     dstran: &[f64],
 ) {
-    let n = stress.len();
-    let (ntens, nstatv, nprops) = (n as i32, 9, props.len() as i32);
-    let (mut ddsdde, mut sse, mut spd, mut pnewdt) = (vec![0.0; n * n], 0.0, 0.0, 1e36);
-    // SAFETY: arrays sized for NTENS = n.
-    unsafe {
-        umat_(
-            stress.as_mut_ptr(),
-            statev.as_mut_ptr(),
-            ddsdde.as_mut_ptr(),
-            &mut sse,
-            &mut spd,
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null_mut(),
-            null(),
-            dstran.as_ptr(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            &ndi,
-            &nshr,
-            &ntens,
-            &nstatv,
-            props.as_ptr(),
-            &nprops,
-            null(),
-            null(),
-            &mut pnewdt,
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-        );
-    }
-    assert_eq!(pnewdt, 1e36);
+    let mut ddsdde = vec![0.0; stress.len() * stress.len()];
+    assert_eq!(
+        common::umat_call(props, ndi, nshr, stress, statev, dstran, &mut ddsdde),
+        1e36
+    );
 }
 
 #[test]

@@ -227,3 +227,65 @@ impl VumatBlock {
         *self = out;
     }
 }
+
+/// One call of the exported `umat_` as ABAQUS makes it (NULL for every argument the
+/// material does not use). `stress`, `dstran` have NDI + NSHR entries, `ddsdde` their
+/// square; returns PNEWDT (1e36 unless the material asked for a smaller increment).
+pub fn umat_call(
+    props: &[f64],
+    ndi: i32,
+    nshr: i32,
+    stress: &mut [f64],
+    statev: &mut [f64],
+    dstran: &[f64],
+    ddsdde: &mut [f64],
+) -> f64 {
+    use std::ptr::{null, null_mut};
+    let n = (ndi + nshr) as usize;
+    assert!(stress.len() == n && dstran.len() == n && ddsdde.len() == n * n);
+    let (ntens, nstatv, nprops) = (n as i32, statev.len() as i32, props.len() as i32);
+    let (mut sse, mut spd, mut pnewdt) = (0.0, 0.0, 1e36);
+    // SAFETY: the arrays have the sizes the UMAT contract gives for NTENS = n.
+    unsafe {
+        breakage::ffi::umat_(
+            stress.as_mut_ptr(),
+            statev.as_mut_ptr(),
+            ddsdde.as_mut_ptr(),
+            &mut sse,
+            &mut spd,
+            null_mut(),
+            null_mut(),
+            null_mut(),
+            null_mut(),
+            null_mut(),
+            null(),
+            dstran.as_ptr(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            &ndi,
+            &nshr,
+            &ntens,
+            &nstatv,
+            props.as_ptr(),
+            &nprops,
+            null(),
+            null(),
+            &mut pnewdt,
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+        );
+    }
+    pnewdt
+}
