@@ -64,13 +64,13 @@ fn isotropic_onset_is_the_comminution_pressure() {
 
 /// Runs isotropic compression to ε_v = 0.2 in steps `dv`, returns (worst |p/p(B)-1|,
 /// worst |ε_v/ε_v(B)-1| over the plastic steps).
-fn isotropic_errors(par: &Params, dv: f64) -> (f64, f64) {
+fn isotropic_errors(par: &Params, dv: f64, set: &Settings) -> (f64, f64) {
     let (mut st, mut ev) = (State::virgin(), 0.0);
     let (mut ep, mut evr) = (0.0f64, 0.0f64);
     let pcr = par.crushing_pressure();
     let n = (0.2 / dv).round() as usize;
     for _ in 0..n {
-        let u = integrate(par, &st, &iso(dv), &Settings::default(), false).unwrap();
+        let u = integrate(par, &st, &iso(dv), set, false).unwrap();
         st = u.state;
         ev += dv;
         if u.outcome == Outcome::Plastic {
@@ -87,9 +87,10 @@ fn isotropic_errors(par: &Params, dv: f64) -> (f64, f64) {
 #[test]
 fn isotropic_crushing_follows_the_closed_forms() {
     for par in [sand(), Params::new(1e9, 5e8, 1e6, 1.1, 40.0, 0.6).unwrap()] {
-        let (ep_coarse, ev_coarse) = isotropic_errors(&par, 4e-3);
-        let (ep_fine, ev_fine) = isotropic_errors(&par, 1e-3);
-        let (ep_finest, ev_finest) = isotropic_errors(&par, 2.5e-4);
+        let be = Settings::backward_euler();
+        let (ep_coarse, ev_coarse) = isotropic_errors(&par, 4e-3, &be);
+        let (ep_fine, ev_fine) = isotropic_errors(&par, 1e-3, &be);
+        let (ep_finest, ev_finest) = isotropic_errors(&par, 2.5e-4, &be);
         eprintln!(
             "isotropic: p(B) error {ep_finest:.1e}; eps_v error {ev_coarse:.2e} {ev_fine:.2e} {ev_finest:.2e}"
         );
@@ -103,6 +104,31 @@ fn isotropic_crushing_follows_the_closed_forms() {
             "order ratios {r1} {r2}"
         );
     }
+}
+
+#[test]
+fn default_scheme_converges_faster_than_first_order_to_the_closed_form() {
+    // Richardson-extrapolated backward Euler with the error control switched off (a loose
+    // accuracy), so that the order shows.
+    let par = sand();
+    let loose = Settings {
+        accuracy: 1.0,
+        ..Settings::default()
+    };
+    let (p1, e1) = isotropic_errors(&par, 4e-3, &loose);
+    let (p2, e2) = isotropic_errors(&par, 1e-3, &loose);
+    eprintln!("Richardson isotropic: eps_v error {e1:.2e} at 4e-3, {e2:.2e} at 1e-3 (ratio {:.1}); p(B) error {p1:.1e}, {p2:.1e}", e1 / e2);
+    // An extrapolated state may lie just inside the yield surface: p(B) then holds to the
+    // scheme's accuracy, converging at second order, rather than to round-off.
+    assert!(p1 < 1e-3 && p2 < p1 / 10.0, "p(B) errors {p1} {p2}");
+    // Order about 1.5 over the path (the elastic-plastic kink inside a step costs half an
+    // order), against 1 for backward Euler (ratio 4).
+    assert!(e1 / e2 > 6.0, "not better than first order: {e1} {e2}");
+    let (_, e_be) = isotropic_errors(&par, 4e-3, &Settings::backward_euler());
+    assert!(e1 < e_be / 10.0, "Richardson {e1} vs backward Euler {e_be}");
+    // With the default error control the 4e-3 steps meet the closed form better still.
+    let (_, e_def) = isotropic_errors(&par, 4e-3, &Settings::default());
+    assert!(e_def <= e1 * 1.0001);
 }
 
 #[test]
@@ -273,6 +299,64 @@ fn consistent_tangent_matches_finite_differences() {
     eprintln!("tangent: worst over all cases {worst_all:.2e}");
 }
 
+/// Regression: with tiny shear perturbations the extrapolated plastic shear increment
+/// (2 Δ_half - Δ_full, both near zero) changed sign, the extrapolation was rejected, and
+/// the stress jumped by about 1 Pa: the tangent looked 1e-3 wrong at small isotropic
+/// increments. Each scheme's tangent must match finite differences there.
+#[test]
+fn every_scheme_has_a_consistent_tangent_at_small_increments() {
+    use breakage::model::Scheme;
+    let par = sand();
+    for scheme in [
+        Scheme::BackwardEuler,
+        Scheme::SplitAtOnset,
+        Scheme::Substepping,
+        Scheme::Richardson,
+    ] {
+        let set = Settings {
+            scheme,
+            ..Settings::default()
+        };
+        let (mut st, mut worst) = (State::virgin(), 0.0f64);
+        for k in 0..1600 {
+            let size = [1e-5, 3e-5, 1e-4, 3e-4][k % 4];
+            let d = iso(size); // pure: the plastic shear increments are zero, not small
+            let u = integrate(&par, &st, &d, &set, true).unwrap();
+            if u.outcome == Outcome::Plastic {
+                let c = u.tangent.unwrap();
+                let h = 1e-9;
+                for j in 0..6 {
+                    let (mut dp, mut dm) = (d, d);
+                    dp[j] += h;
+                    dm[j] -= h;
+                    let sp = integrate(&par, &st, &dp, &set, false).unwrap().state.stress;
+                    let sm = integrate(&par, &st, &dm, &set, false).unwrap().state.stress;
+                    for i in 0..6 {
+                        // Best of the central and one-sided differences: the schemes change
+                        // their number of sub-steps at points, where one side is smooth.
+                        let s0 = u.state.stress[i];
+                        let e = [
+                            (sp[i] - sm[i]) / (2.0 * h),
+                            (sp[i] - s0) / h,
+                            (s0 - sm[i]) / h,
+                        ]
+                        .iter()
+                        .map(|fd| (fd - c[(i, j)]).abs())
+                        .fold(f64::INFINITY, f64::min);
+                        worst = worst.max(e / c.amax());
+                    }
+                }
+            }
+            if k % 4 == 3 {
+                st = u.state;
+            }
+        }
+        eprintln!("{scheme:?}: worst tangent error at small increments {worst:.1e}");
+        assert!(st.b > 0.2, "the path must crush");
+        assert!(worst < 1e-6, "{scheme:?}: tangent error {worst}");
+    }
+}
+
 #[test]
 fn plane_stress_keeps_sigma33_zero_and_agrees_with_3d() {
     // The plane-stress layer against an independent solve: a 3D host whose thickness
@@ -327,7 +411,8 @@ fn plane_stress_keeps_sigma33_zero_and_agrees_with_3d() {
 /// Runs a compressive path; returns (trapezoidal work, change of Ψ, total dissipation,
 /// worst violation of the discrete backward-Euler energy identity).
 fn energy_path(par: &Params, incs: &[Sym], substeps: usize) -> (f64, f64, f64, f64) {
-    let set = Settings::default();
+    // The discrete energy identity checked here is that of one backward-Euler step.
+    let set = Settings::backward_euler();
     let mut st = State::virgin();
     let (mut work, mut identity_err) = (0.0, 0.0f64);
     let psi0 = free_energy(par, &st.stress, st.b);
@@ -548,8 +633,9 @@ fn rotated_path_gives_rotated_stress() {
 
 #[test]
 fn newton_converges_quadratically_in_few_iterations() {
+    // Iterations of single backward-Euler solves (composite schemes sum theirs).
     let par = sand();
-    let set = Settings::default();
+    let set = Settings::backward_euler();
     let mut hist = [0usize; 61];
     for (dir, size) in [
         (iso(1.0), 1e-3),
@@ -682,6 +768,7 @@ fn failed_increments_ask_for_a_cut_back() {
     let tight = Settings {
         tol: 0.0,
         max_iter: 3,
+        ..Settings::default()
     };
     let r = standard_update(
         Hypothesis::Tridimensional,

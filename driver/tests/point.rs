@@ -74,7 +74,9 @@ fn isotropic_preset_follows_the_closed_form() {
         assert!(d.q.abs() < 1e-3, "q = {}", d.q);
         if b > 0.0 {
             let p_b = pcr * (1.0 - par.theta * b) / (1.0 - b);
-            assert!((d.p / p_b - 1.0).abs() < 1e-9, "p {} vs p(B) {p_b}", d.p);
+            // To the default (Richardson) scheme's accuracy; backward Euler would hit it to
+            // round-off, the extrapolated state may lie just inside the surface.
+            assert!((d.p / p_b - 1.0).abs() < 1e-6, "p {} vs p(B) {p_b}", d.p);
             crushed += 1;
         } else {
             assert!(d.p <= pcr * (1.0 + 1e-12));

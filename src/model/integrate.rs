@@ -3,6 +3,7 @@
 //! [`crate::model`] for the equations.
 
 use super::params::Params;
+use super::scheme::{integrate, Scheme};
 use super::tensor::{self, Sym, Tangent};
 use super::{breakage_energy, elastic_strain};
 use nalgebra::{Matrix4, Vector4};
@@ -56,13 +57,33 @@ pub struct Settings {
     pub tol: f64,
     /// Maximum Newton iterations. Default 60.
     pub max_iter: usize,
+    /// The integration scheme. Default [`Scheme::Richardson`].
+    pub scheme: Scheme,
+    /// Accuracy of the error-controlled schemes: the largest accepted estimate of the local
+    /// error, relative in stress and absolute in B. Default [`DEFAULT_ACCURACY`].
+    pub accuracy: f64,
 }
+
+/// Default accuracy of the error-controlled schemes (see the work-precision benchmark).
+pub const DEFAULT_ACCURACY: f64 = 1e-3;
 
 impl Default for Settings {
     fn default() -> Self {
         Settings {
             tol: 1e-11,
             max_iter: 60,
+            scheme: Scheme::default(),
+            accuracy: DEFAULT_ACCURACY,
+        }
+    }
+}
+
+impl Settings {
+    /// Plain backward Euler (one step per increment), other settings default.
+    pub fn backward_euler() -> Self {
+        Settings {
+            scheme: Scheme::BackwardEuler,
+            ..Settings::default()
         }
     }
 }
@@ -89,7 +110,13 @@ pub struct Update {
     pub outcome: Outcome,
     /// Newton iterations used (0 for elastic and open steps).
     pub iterations: usize,
+    /// When asked for: `d(σ, B)/d(σ_n, B_n, Δε)` (7 × 13, Mandel), the sensitivities that
+    /// chain steps into the consistent tangent of a composite scheme.
+    pub jacobian: Option<StepJacobian>,
 }
+
+/// `d(σ, B)/d(σ_n, B_n, Δε)` of a step: rows σ (6) and B; columns σ_n (6), B_n, Δε (6).
+pub type StepJacobian = nalgebra::SMatrix<f64, 7, 13>;
 
 /// Why an increment could not be integrated. The state is never modified on error.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -133,6 +160,12 @@ impl fmt::Display for IntegrationError {
 
 impl std::error::Error for IntegrationError {}
 
+/// Undamaged elastic compliance `S0 = C0⁻¹ = I⊗I / (9K) + P / (2G)` (Mandel).
+pub fn elastic_compliance(par: &Params) -> Tangent {
+    let i = tensor::identity();
+    i * i.transpose() / (9.0 * par.k) + tensor::deviatoric_projector() / (2.0 * par.g)
+}
+
 /// Elastic tangent `(1-ϑB) (K I⊗I + 2G P)` (Mandel).
 pub fn elastic_tangent(par: &Params, b: f64) -> Tangent {
     let i = tensor::identity();
@@ -146,18 +179,22 @@ const FAST_PATH_ITERATIONS: usize = 20;
 const R23: f64 = 0.816_496_580_927_726; // sqrt(2/3)
 const R32: f64 = 1.224_744_871_391_589; // sqrt(3/2)
 
-/// Integrates one strain increment `dstrain` (compression positive, Mandel) from `state`.
+/// One backward-Euler step: integrates the strain increment `dstrain` (compression
+/// positive, Mandel) from `state`.
 ///
-/// Returns the end state, and the consistent tangent when `want_tangent` is set. On error
-/// nothing is returned but the reason; `state` is borrowed immutably, so the caller's
+/// Returns the end state, the consistent tangent when `want_tangent` is set, and the step's
+/// full Jacobian with respect to its start state and increment when `want_jacobian` is. On
+/// error nothing is returned but the reason; `state` is borrowed immutably, so the caller's
 /// state is untouched.
-pub fn integrate(
+pub fn backward_euler(
     par: &Params,
     state: &State,
     dstrain: &Sym,
     settings: &Settings,
     want_tangent: bool,
+    want_jacobian: bool,
 ) -> Result<Update, IntegrationError> {
+    let want_tangent = want_tangent || want_jacobian;
     if !dstrain.iter().all(|v| v.is_finite()) {
         return Err(IntegrationError::NonFiniteIncrement);
     }
@@ -179,8 +216,16 @@ pub fn integrate(
 
     // Tension cutoff: no positive mean stress in the trial state.
     if x_tr < 0.0 || (x_tr == 0.0 && z_tr > 0.0) {
-        return Ok(open_step(par, state, &eps_n, dstrain, want_tangent));
+        let mut u = open_step(par, state, &eps_n, dstrain, want_tangent);
+        if want_jacobian {
+            let mut j = StepJacobian::zeros();
+            j[(6, 6)] = 1.0; // B is kept; the stress is zero whatever the start.
+            u.jacobian = Some(j);
+        }
+        return Ok(u);
     }
+    // ∂ε_tr/∂σ_n = S0 / w_n and ∂ε_tr/∂B_n = ϑ ε_e,n / w_n (ε_e,n = S0 σ_n / w_n).
+    let compliance = |w: f64| elastic_compliance(par) / w;
 
     let y_tr = if x_tr > 0.0 {
         yield_of_strains(par, x_tr, z_tr, b_n)
@@ -190,11 +235,24 @@ pub fn integrate(
     if y_tr <= settings.tol {
         let mut new = *state;
         new.stress = w_n * (par.k * x_tr * tensor::identity() + 2.0 * par.g * e_tr);
+        let jacobian = want_jacobian.then(|| {
+            // σ = w_n C0 ε_tr: ∂σ/∂σ_n = I, ∂σ/∂B_n = -ϑ C0 Δε, ∂σ/∂Δε = w_n C0; B = B_n.
+            let c0 = elastic_tangent(par, 0.0);
+            let mut j = StepJacobian::zeros();
+            j.fixed_view_mut::<6, 6>(0, 0)
+                .copy_from(&Tangent::identity());
+            j.fixed_view_mut::<6, 1>(0, 6)
+                .copy_from(&(-par.theta * c0 * dstrain));
+            j.fixed_view_mut::<6, 6>(0, 7).copy_from(&(w_n * c0));
+            j[(6, 6)] = 1.0;
+            j
+        });
         return Ok(Update {
             state: new,
             tangent: want_tangent.then(|| elastic_tangent(par, b_n)),
             outcome: Outcome::Elastic,
             iterations: 0,
+            jacobian,
         });
     }
 
@@ -231,13 +289,19 @@ pub fn integrate(
     new.diss_friction += q * d_sp;
     debug_assert!(lambda >= 0.0);
 
-    let tangent = if want_tangent {
+    let (tangent, jacobian) = if want_tangent {
         let lu = jac.lu();
-        // dX/dx_tr = -J⁻¹ ∂P/∂x_tr with ∂P/∂x_tr = (-x, 0, 0, 0); likewise for z_tr.
+        // dX/dx_tr = -J⁻¹ ∂P/∂x_tr with ∂P/∂x_tr = (-x, 0, 0, 0); likewise for z_tr, and
+        // dX/dB_n = J⁻¹ (0, 0, 1, 0) since ∂P/∂B_n = (0, 0, -1, 0).
         let c0 = lu.solve(&Vector4::new(x, 0.0, 0.0, 0.0));
         let c1 = lu.solve(&Vector4::new(0.0, x * x, 0.0, 0.0));
-        match (c0, c1) {
-            (Some(c0), Some(c1)) => {
+        let cb = if want_jacobian {
+            lu.solve(&Vector4::new(0.0, 0.0, 1.0, 0.0))
+        } else {
+            Some(Vector4::zeros())
+        };
+        match (c0, c1, cb) {
+            (Some(c0), Some(c1), Some(cb)) => {
                 // Gradient of unknown k with respect to the total strain.
                 let grad = |k: usize| c0[k] * i + c1[k] * R23 * n;
                 let ratio = if z_tr > 0.0 { z / z_tr } else { c1[1] };
@@ -246,7 +310,24 @@ pub fn integrate(
                     + w * (par.k * i * grad(0).transpose()
                         + 2.0 * par.g * R32 * n * grad(1).transpose()
                         + 2.0 * par.g * ratio * (pdev - n * n.transpose()));
-                Some(c)
+                let jacobian = want_jacobian.then(|| {
+                    let s0 = compliance(w_n);
+                    let de_db = par.theta / w_n * eps_n;
+                    let gb = grad(2);
+                    let ds_db_fixed = w * par.k * cb[0] * i + 2.0 * par.g * w * R32 * cb[1] * n
+                        - par.theta * cb[2] * sb;
+                    let mut j = StepJacobian::zeros();
+                    j.fixed_view_mut::<6, 6>(0, 0).copy_from(&(c * s0));
+                    j.fixed_view_mut::<6, 1>(0, 6)
+                        .copy_from(&(c * de_db + ds_db_fixed));
+                    j.fixed_view_mut::<6, 6>(0, 7).copy_from(&c);
+                    j.fixed_view_mut::<1, 6>(6, 0)
+                        .copy_from(&(s0 * gb).transpose());
+                    j[(6, 6)] = gb.dot(&de_db) + cb[2];
+                    j.fixed_view_mut::<1, 6>(6, 7).copy_from(&gb.transpose());
+                    j
+                });
+                (Some(c), jacobian)
             }
             _ => {
                 return Err(IntegrationError::NotConverged {
@@ -256,7 +337,7 @@ pub fn integrate(
             }
         }
     } else {
-        None
+        (None, None)
     };
 
     Ok(Update {
@@ -264,6 +345,7 @@ pub fn integrate(
         tangent,
         outcome: Outcome::Plastic,
         iterations,
+        jacobian,
     })
 }
 
@@ -295,6 +377,7 @@ fn open_step(
         tangent: want_tangent.then(Tangent::zeros),
         outcome: Outcome::Open,
         iterations: 0,
+        jacobian: None,
     }
 }
 
@@ -539,9 +622,27 @@ impl Local<'_> {
     }
 }
 
+/// What the step from `state` with `dstrain` is, from its trial state alone (no solve).
+pub(crate) fn trial_outcome(
+    par: &Params,
+    state: &State,
+    dstrain: &Sym,
+    settings: &Settings,
+) -> Outcome {
+    let eps_tr = elastic_strain(par, &state.stress, state.b) + dstrain;
+    let (x_tr, z_tr) = tensor::strain_invariants(&eps_tr);
+    if x_tr < 0.0 || (x_tr == 0.0 && z_tr > 0.0) {
+        Outcome::Open
+    } else if x_tr == 0.0 || yield_of_strains(par, x_tr, z_tr, state.b) <= settings.tol {
+        Outcome::Elastic
+    } else {
+        Outcome::Plastic
+    }
+}
+
 /// Brent's method for a root of `f` in `[a, b]`, where `f(a)` and `f(b)` have opposite
 /// signs (or one is zero). `None` when they do not or `f` is not finite.
-fn brent(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, xtol: f64) -> Option<f64> {
+pub(crate) fn brent(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, xtol: f64) -> Option<f64> {
     let (mut fa, mut fb) = (f(a), f(b));
     if !(fa.is_finite() && fb.is_finite()) || fa * fb > 0.0 {
         return None;
@@ -650,6 +751,7 @@ pub fn integrate_split(
             tangent: None,
             outcome,
             iterations: total,
+            jacobian: None,
         };
         return Ok((update, pieces));
     }

@@ -46,12 +46,15 @@
 
 pub mod integrate;
 pub mod params;
+pub mod scheme;
 pub mod tensor;
 
 pub use integrate::{
-    elastic_tangent, integrate, integrate_split, IntegrationError, Outcome, Settings, State, Update,
+    backward_euler, elastic_compliance, elastic_tangent, integrate_split, IntegrationError,
+    Outcome, Settings, State, StepJacobian, Update, DEFAULT_ACCURACY,
 };
 pub use params::{ParamError, ParamId, Params};
+pub use scheme::{integrate, Scheme};
 pub use tensor::{Sym, Tangent};
 
 /// Free energy per unit volume `Ψ` (J/m³) of a stress state (compression positive) at
