@@ -138,10 +138,13 @@ fn vumat_and_umat_give_the_same_stress_and_breakage() {
     let mut v = vpt(6);
     let (mut s, mut st) = (vec![0.0; 6], [0.0; 9]);
     let mut worst: f64 = 0.0;
+    // The VUMAT integrates with plain backward Euler (explicit increments are tiny); the
+    // UMAT asks for the same scheme with PROPS(7) < 0, so the two must agree to round-off.
+    let be_props = [PROPS.as_slice(), &[-1.0]].concat();
     for _ in 0..80 {
         let mut d = vinc;
         v.step(&PROPS, "SAND", 1.0, &[1590.0], &mut d);
-        umat_step(&PROPS, 3, 3, &mut s, &mut st, &uinc);
+        umat_step(&be_props, 3, 3, &mut s, &mut st, &uinc);
         let u_as_v = [s[0], s[1], s[2], s[3], s[5], s[4]];
         let scale = s.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         for (a, b) in v.stress.iter().zip(&u_as_v) {
@@ -170,7 +173,14 @@ fn plane_stress_by_name_enforces_sigma33_zero_like_the_umat() {
             "thickness strain increment not written back: {}",
             d[2]
         );
-        umat_step(&props, 2, 1, &mut s, &mut st, &[-1e-3, -0.6e-3, 0.4e-3]);
+        umat_step(
+            &[props.as_slice(), &[-1.0]].concat(),
+            2,
+            1,
+            &mut s,
+            &mut st,
+            &[-1e-3, -0.6e-3, 0.4e-3],
+        );
         for (a, b) in [
             (v.stress[0], s[0]),
             (v.stress[1], s[1]),

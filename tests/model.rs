@@ -785,3 +785,65 @@ fn failed_increments_ask_for_a_cut_back() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn props7_selects_the_scheme_and_its_accuracy() {
+    use breakage::abaqus::standard::settings_from_props;
+    use breakage::model::Scheme;
+    let base = Settings::default();
+    let at = Where::default();
+    let p = |v: Option<f64>| {
+        let mut p = sand().to_array().to_vec();
+        p.extend(v);
+        p
+    };
+    assert_eq!(settings_from_props(&p(None), &base, at).unwrap(), base);
+    assert_eq!(settings_from_props(&p(Some(0.0)), &base, at).unwrap(), base);
+    assert_eq!(
+        settings_from_props(&p(Some(-1.0)), &base, at)
+            .unwrap()
+            .scheme,
+        Scheme::BackwardEuler
+    );
+    let s = settings_from_props(&p(Some(1e-4)), &base, at).unwrap();
+    assert_eq!((s.scheme, s.accuracy), (Scheme::Richardson, 1e-4));
+    for bad in [0.5, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        match settings_from_props(&p(Some(bad)), &base, at) {
+            Err(Failure::Fatal(m)) => assert!(
+                m.contains("PROPS(7) = ") && m.contains("integration accuracy"),
+                "{m}"
+            ),
+            other => panic!("{bad}: {other:?}"),
+        }
+    }
+    // And it reaches the update: backward Euler and the default differ on a crushing step.
+    let run = |props: &[f64]| {
+        standard_update(
+            Hypothesis::Tridimensional,
+            props,
+            &[0.0; 6],
+            &[0.0; 9],
+            &[-0.06, -0.06, -0.06, 0.0, 0.0, 0.0],
+            &base,
+            true,
+            at,
+        )
+        .unwrap()
+        .state
+        .b
+    };
+    let (b_default, b_be, b_be_direct) = (run(&p(None)), run(&p(Some(-1.0))), {
+        let u = breakage::model::backward_euler(
+            &sand(),
+            &State::virgin(),
+            &iso(0.18),
+            &base,
+            false,
+            false,
+        )
+        .unwrap();
+        u.state.b
+    });
+    assert_eq!(b_be, b_be_direct);
+    assert!((b_default - b_be).abs() > 1e-4, "{b_default} vs {b_be}");
+}

@@ -8,8 +8,8 @@
 use super::convert::{self, Hypothesis};
 use super::layout::{self, NPROPS_REQUIRED, NSTATV_REQUIRED};
 use crate::model::{
-    self, elastic_tangent, integrate, IntegrationError, Outcome, Params, Settings, State, Sym,
-    Tangent, Update,
+    self, elastic_tangent, integrate, IntegrationError, Outcome, Params, Scheme, Settings, State,
+    Sym, Tangent, Update,
 };
 use std::fmt;
 
@@ -130,6 +130,37 @@ pub fn params_from_props(props: &[f64], at: Where) -> Result<Params, Failure> {
     })
 }
 
+/// The integration settings PROPS(7) asks for, over `base`: absent or 0, the default
+/// scheme and accuracy; in (0, 0.1], the accuracy of the error-controlled (Richardson)
+/// scheme; negative, plain backward Euler.
+pub fn settings_from_props(props: &[f64], base: &Settings, at: Where) -> Result<Settings, Failure> {
+    let Some(&v) = props.get(6) else {
+        return Ok(*base);
+    };
+    if v == 0.0 {
+        Ok(*base)
+    } else if v < 0.0 && v.is_finite() {
+        Ok(Settings {
+            scheme: Scheme::BackwardEuler,
+            ..*base
+        })
+    } else if v > 0.0 && v <= 0.1 {
+        Ok(Settings {
+            scheme: Scheme::Richardson,
+            accuracy: v,
+            ..*base
+        })
+    } else {
+        fatal(
+            at,
+            format!(
+                "PROPS(7) = {v} (integration accuracy) is out of range: valid is 0 (default), \
+                 (0, 0.1] (accuracy of the error-controlled scheme) or < 0 (plain backward Euler)"
+            ),
+        )
+    }
+}
+
 /// The result of one UMAT update, in the host's conventions.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StandardResult {
@@ -172,6 +203,7 @@ pub fn standard_update(
     at: Where,
 ) -> Result<StandardResult, Failure> {
     let par = params_from_props(props, at)?;
+    let settings = &settings_from_props(props, settings, at)?;
     if h == Hypothesis::PlaneStress && par.m <= 1.5 {
         return fatal(
             at,

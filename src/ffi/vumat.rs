@@ -127,7 +127,9 @@ unsafe fn vumat_call<R: Real>(a: &VumatArgs<R>) -> Result<BlockReport, Failure> 
         ener_intern_new: slice_mut(a.ener_intern_new, nblock, "enerInternNew").map_err(fatal)?,
         ener_inelas_new: slice_mut(a.ener_inelas_new, nblock, "enerInelasNew").map_err(fatal)?,
     };
-    explicit::explicit_update(&mut block, &Settings::default())
+    // Explicit increments are tiny (the stable time step), where plain backward Euler is
+    // as accurate as any scheme and cheapest; no tangent is needed.
+    explicit::explicit_update(&mut block, &Settings::backward_euler())
 }
 
 /// The message for points that could not be integrated, if any.
