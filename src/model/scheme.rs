@@ -21,12 +21,14 @@
 //!   paths that cross the elastic-plastic kink inside a step.
 
 use super::integrate::{
-    backward_euler, brent, trial_outcome, IntegrationError, Outcome, Settings, State, StepJacobian,
-    Update,
+    backward_euler, brent, trial_outcome, IntegrationError, Outcome, Settings, State, Update,
 };
 use super::params::Params;
 use super::tensor::{self, Sym};
 use super::{elastic_strain, yield_value};
+
+/// `d(σ, B)/dΔε` of a composite step (7 × 6).
+type IncrementJacobian = nalgebra::SMatrix<f64, 7, 6>;
 
 /// The integration scheme of [`integrate`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -81,7 +83,11 @@ pub fn integrate(
 #[derive(Clone, Copy)]
 struct Composite {
     state: State,
-    jac: Option<StepJacobian>,
+    /// `d(σ, B)/dΔε` of the whole increment; `None` when not asked for. (The columns for the
+    /// start state are never needed: chaining a step `L` gives `L_s G_d + f L_d`.)
+    jac: Option<IncrementJacobian>,
+    /// No step taken yet: chaining onto it needs no product.
+    fresh: bool,
     outcome: Outcome,
     iterations: usize,
     opened: bool,
@@ -89,14 +95,11 @@ struct Composite {
 
 impl Composite {
     fn start(state: State, with_jacobian: bool) -> Self {
-        let jac = with_jacobian.then(|| {
-            let mut j = StepJacobian::zeros();
-            j.fixed_view_mut::<7, 7>(0, 0).fill_with_identity();
-            j
-        });
+        let jac = with_jacobian.then(IncrementJacobian::zeros);
         Composite {
             state,
             jac,
+            fresh: true,
             outcome: Outcome::Elastic,
             iterations: 0,
             opened: false,
@@ -113,18 +116,16 @@ impl Composite {
     ) -> Result<Self, IntegrationError> {
         let u = backward_euler(par, &self.state, d, settings, false, self.jac.is_some())?;
         let jac = match (self.jac, u.jacobian) {
+            (Some(_), Some(l)) if self.fresh => Some(frac * l.fixed_view::<7, 6>(0, 7)),
             (Some(g), Some(l)) => {
-                let ls = l.fixed_view::<7, 7>(0, 0);
-                let mut j = ls * g;
-                let mut jd = j.fixed_view_mut::<7, 6>(0, 7);
-                jd += frac * l.fixed_view::<7, 6>(0, 7);
-                Some(j)
+                Some(l.fixed_view::<7, 7>(0, 0) * g + frac * l.fixed_view::<7, 6>(0, 7))
             }
             _ => None,
         };
         Ok(Composite {
             state: u.state,
             jac,
+            fresh: false,
             outcome: if u.outcome == Outcome::Plastic || self.outcome == Outcome::Plastic {
                 Outcome::Plastic
             } else {
@@ -138,7 +139,7 @@ impl Composite {
     fn into_update(self) -> Update {
         Update {
             state: self.state,
-            tangent: self.jac.map(|j| j.fixed_view::<6, 6>(0, 7).into_owned()),
+            tangent: self.jac.map(|j| j.fixed_view::<6, 6>(0, 0).into_owned()),
             outcome: if self.state.stress.norm() == 0.0 && self.opened {
                 Outcome::Open
             } else {
@@ -166,6 +167,7 @@ fn extrapolate(a: &Composite, b: &Composite) -> Composite {
     Composite {
         state,
         jac: a.jac.zip(b.jac).map(|(ja, jb)| 2.0 * ja - jb),
+        fresh: false,
         outcome: Outcome::Plastic,
         iterations: a.iterations + b.iterations,
         opened: false,
