@@ -755,6 +755,36 @@ fn each_bad_input_is_fatal_and_named() {
     assert!(m.contains("too small for plane stress"), "{m}");
 }
 
+/// Regression (found by the fuzzer): a finite but absurd stress (-4.5e306 Pa) overflowed
+/// the residuals to infinity, and the line search halved its step forever. It must come
+/// back at once as a cut-back.
+#[test]
+fn absurd_finite_stress_is_a_prompt_cut_back() {
+    let stress = [
+        -17656250.0,
+        -1.5e-285,
+        -4.494231235309512e306,
+        19843750.0,
+        19843750.0,
+        19843750.0,
+    ];
+    let statev = [0.1953125, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let d = [-0.0059, 0.0496, 0.0496, 0.0496, 0.0496, -0.0059];
+    let t = std::time::Instant::now();
+    let r = standard_update(
+        Hypothesis::Tridimensional,
+        &sand().to_array(),
+        &stress,
+        &statev,
+        &d,
+        &Settings::default(),
+        true,
+        Where::default(),
+    );
+    assert!(matches!(r, Err(Failure::CutBack(_))), "{r:?}");
+    assert!(t.elapsed().as_secs_f64() < 1.0, "took {:?}", t.elapsed());
+}
+
 #[test]
 fn failed_increments_ask_for_a_cut_back() {
     let good = sand().to_array();

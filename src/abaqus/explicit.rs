@@ -45,8 +45,9 @@ impl Real for f32 {
     }
 }
 
-/// Largest number of halvings of a strain increment before a point is given up.
-pub const MAX_HALVINGS: u32 = 8;
+/// Largest number of halvings of a strain increment before a point is given up (at most
+/// 127 backward-Euler solves for one point).
+pub const MAX_HALVINGS: u32 = 6;
 
 /// The arrays of a VUMAT call that the material reads or writes.
 pub struct Block<'a, R: Real> {

@@ -176,7 +176,7 @@ pub fn elastic_tangent(par: &Params, b: f64) -> Tangent {
 }
 
 /// Newton iterations from the trial state before the bracketed fallback takes over.
-const FAST_PATH_ITERATIONS: usize = 20;
+pub(crate) const FAST_PATH_ITERATIONS: usize = 20;
 
 const R23: f64 = 0.816_496_580_927_726; // sqrt(2/3)
 const R32: f64 = 1.224_744_871_391_589; // sqrt(3/2)
@@ -544,17 +544,28 @@ impl Local<'_> {
                 alpha = alpha.min(0.9 * (1.0 - xs[2]) / dx[2]);
             }
             let m0 = self.merit(&r);
+            // Backtracking ends when the merit decreases enough or the step is negligible;
+            // a merit that stays non-finite (overflow from absurd input) ends the solve.
+            let mut finite = true;
             loop {
                 let trial = xs + alpha * dx;
                 let (rt, jt) = self.eval(&trial);
                 let mt = self.merit(&rt);
-                if mt.is_finite() && (mt <= (1.0 - 1e-4 * alpha) * m0 || alpha < 1e-10) {
+                let small = alpha < 1e-10;
+                if mt.is_finite() && (mt <= (1.0 - 1e-4 * alpha) * m0 || small) {
                     xs = trial;
                     r = rt;
                     j = jt;
                     break;
                 }
+                if small {
+                    finite = false;
+                    break;
+                }
                 alpha *= 0.5;
+            }
+            if !finite {
+                break;
             }
             res = self.scaled_norm(&xs, &r);
             if !res.is_finite() {

@@ -22,6 +22,7 @@
 
 use super::integrate::{
     backward_euler, brent, trial_outcome, IntegrationError, Outcome, Settings, State, Update,
+    FAST_PATH_ITERATIONS,
 };
 use super::params::Params;
 use super::tensor::{self, Sym};
@@ -47,6 +48,34 @@ pub enum Scheme {
 /// Deepest halving of an increment by the error-controlled schemes (2^8 sub-steps).
 pub const MAX_DEPTH: u32 = 8;
 
+/// Work one call may do, in backward-Euler solves (a solve that needs the bracketed
+/// fallback counts 16): beyond it the call reports that it did not converge, so that a
+/// host asks for a smaller increment instead of waiting. Legitimate increments (up to 2 %
+/// strain at the default accuracy) use a few dozen.
+pub const WORK_BUDGET: usize = 256;
+
+/// Counts the work of one call against [`WORK_BUDGET`].
+struct Budget(std::cell::Cell<usize>);
+
+impl Budget {
+    fn spend(&self, iterations: usize) -> Result<(), IntegrationError> {
+        let cost = if iterations > FAST_PATH_ITERATIONS {
+            16
+        } else {
+            1
+        };
+        self.0.set(self.0.get() + cost);
+        if self.0.get() > WORK_BUDGET {
+            Err(IntegrationError::NotConverged {
+                iterations,
+                residual: f64::NAN,
+            })
+        } else {
+            Ok(())
+        }
+    }
+}
+
 /// Integrates one strain increment with `settings.scheme`; see [`backward_euler`] for the
 /// arguments. The tangent, when asked for, is the consistent tangent of the scheme.
 pub fn integrate(
@@ -64,16 +93,23 @@ pub fn integrate(
         return backward_euler(par, state, dstrain, settings, want_tangent, false);
     }
     let start = Composite::start(*state, want_tangent);
+    let budget = &Budget(std::cell::Cell::new(0));
     let path = match settings.scheme {
         Scheme::SplitAtOnset => {
-            let (elastic, alpha) = elastic_to_onset(par, &start, dstrain, settings)?;
-            elastic.then(par, &((1.0 - alpha) * dstrain), 1.0 - alpha, settings)?
+            let (elastic, alpha) = elastic_to_onset(par, &start, dstrain, settings, budget)?;
+            elastic.then(
+                par,
+                &((1.0 - alpha) * dstrain),
+                1.0 - alpha,
+                settings,
+                budget,
+            )?
         }
-        Scheme::Substepping => pairs(par, &start, dstrain, 1.0, settings, 0, false)?,
+        Scheme::Substepping => pairs(par, &start, dstrain, 1.0, settings, 0, false, budget)?,
         // Splitting at the onset first, as SplitAtOnset does, was tried and measured worse:
         // an extrapolated state just inside the surface then triggers a tiny elastic split
         // at every step.
-        _ => pairs(par, &start, dstrain, 1.0, settings, 0, true)?,
+        _ => pairs(par, &start, dstrain, 1.0, settings, 0, true, budget)?,
     };
     Ok(path.into_update())
 }
@@ -113,8 +149,10 @@ impl Composite {
         d: &Sym,
         frac: f64,
         settings: &Settings,
+        budget: &Budget,
     ) -> Result<Self, IntegrationError> {
         let u = backward_euler(par, &self.state, d, settings, false, self.jac.is_some())?;
+        budget.spend(u.iterations)?;
         let jac = match (self.jac, u.jacobian) {
             (Some(_), Some(l)) if self.fresh => Some(frac * l.fixed_view::<7, 6>(0, 7)),
             (Some(g), Some(l)) => {
@@ -175,6 +213,7 @@ fn extrapolate(a: &Composite, b: &Composite) -> Composite {
 }
 
 /// The error-controlled pair step of `frac` of the whole increment from `start`.
+#[allow(clippy::too_many_arguments)]
 fn pairs(
     par: &Params,
     start: &Composite,
@@ -183,11 +222,12 @@ fn pairs(
     settings: &Settings,
     depth: u32,
     richardson: bool,
+    budget: &Budget,
 ) -> Result<Composite, IntegrationError> {
     let half = d / 2.0;
-    let one = start.then(par, d, frac, settings)?;
-    let mid = start.then(par, &half, frac / 2.0, settings)?;
-    let two = mid.then(par, &half, frac / 2.0, settings)?;
+    let one = start.then(par, d, frac, settings, budget)?;
+    let mid = start.then(par, &half, frac / 2.0, settings, budget)?;
+    let two = mid.then(par, &half, frac / 2.0, settings, budget)?;
     let scale = two
         .state
         .stress
@@ -205,6 +245,7 @@ fn pairs(
             settings,
             depth + 1,
             richardson,
+            budget,
         )?;
         let mut second = pairs(
             par,
@@ -214,6 +255,7 @@ fn pairs(
             settings,
             depth + 1,
             richardson,
+            budget,
         )?;
         second.iterations += one.iterations - start.iterations + two.iterations - start.iterations;
         return Ok(second);
@@ -241,7 +283,7 @@ fn pairs(
     sr.diss_friction = sr.diss_friction.max(s0.diss_friction);
     // Back onto the yield surface where the extrapolation left it.
     if yield_value(par, &r.state.stress, r.state.b) > settings.tol {
-        let projected = r.then(par, &Sym::zeros(), 0.0, settings)?;
+        let projected = r.then(par, &Sym::zeros(), 0.0, settings, budget)?;
         if projected.opened {
             return Ok(kept);
         }
@@ -258,6 +300,7 @@ fn elastic_to_onset(
     start: &Composite,
     d: &Sym,
     settings: &Settings,
+    budget: &Budget,
 ) -> Result<(Composite, f64), IntegrationError> {
     let s = &start.state;
     let eps_n = elastic_strain(par, &s.stress, s.b);
@@ -272,5 +315,8 @@ fn elastic_to_onset(
     if alpha == 0.0 {
         return Ok((*start, 0.0));
     }
-    Ok((start.then(par, &(alpha * d), alpha, settings)?, alpha))
+    Ok((
+        start.then(par, &(alpha * d), alpha, settings, budget)?,
+        alpha,
+    ))
 }
