@@ -47,6 +47,43 @@ fn bench_umat(c: &mut Criterion) {
                 black_box(s)
             })
         });
+        // PROPS(7) < 0: plain backward Euler instead of the default error-controlled scheme.
+        let be = [&PROPS[..], &[-1.0]].concat();
+        g.bench_function(format!("{name}, backward Euler (PROPS(7) < 0)"), |b| {
+            b.iter(|| {
+                let (mut s, mut v, mut dd) = (s0, v0, [0.0; 36]);
+                common::umat_call(&be, 3, 3, &mut s, &mut v, black_box(&d), &mut dd);
+                black_box(s)
+            })
+        });
+        // The C API's tangent flag: ddsdde NULL skips the tangent.
+        for (label, want) in [("with tangent", true), ("no tangent", false)] {
+            g.bench_function(format!("breakage_integrate {name}, {label}"), |b| {
+                b.iter(|| {
+                    let (mut s, mut v, mut dd) = (s0, v0, [0.0; 36]);
+                    let t = if want { dd.as_mut_ptr() } else { null_mut() };
+                    // SAFETY: arrays of the declared sizes.
+                    unsafe {
+                        breakage::ffi::breakage_integrate(
+                            PROPS.as_ptr(),
+                            6,
+                            3,
+                            3,
+                            s.as_mut_ptr(),
+                            v.as_mut_ptr(),
+                            9,
+                            black_box(&d).as_ptr(),
+                            t,
+                            null_mut(),
+                            null_mut(),
+                            null_mut(),
+                            0,
+                        );
+                    }
+                    black_box(s)
+                })
+            });
+        }
     }
     g.finish();
 }
