@@ -48,31 +48,28 @@ pub enum Scheme {
 /// Deepest halving of an increment by the error-controlled schemes (2^8 sub-steps).
 pub const MAX_DEPTH: u32 = 8;
 
-/// Work one call may do, in backward-Euler solves (a solve that needs the bracketed
-/// fallback counts 16): beyond it the call reports that it did not converge, so that a
-/// host asks for a smaller increment instead of waiting. Legitimate increments (up to 2 %
-/// strain at the default accuracy) use a few dozen.
+/// Work one call may spend on refinement, in backward-Euler solves (a solve that needs the
+/// bracketed fallback counts 8). Once spent, the error-controlled schemes stop halving and
+/// accept the level they are at, so that no input makes a call slow: the work left is the
+/// pending half-increments of the current recursion, a few solves each. Legitimate
+/// increments (up to 2 % strain at the default accuracy) use a few dozen.
 pub const WORK_BUDGET: usize = 256;
 
 /// Counts the work of one call against [`WORK_BUDGET`].
 struct Budget(std::cell::Cell<usize>);
 
 impl Budget {
-    fn spend(&self, iterations: usize) -> Result<(), IntegrationError> {
+    fn spend(&self, iterations: usize) {
         let cost = if iterations > FAST_PATH_ITERATIONS {
-            16
+            8
         } else {
             1
         };
         self.0.set(self.0.get() + cost);
-        if self.0.get() > WORK_BUDGET {
-            Err(IntegrationError::NotConverged {
-                iterations,
-                residual: f64::NAN,
-            })
-        } else {
-            Ok(())
-        }
+    }
+    /// Whether another level of halving fits.
+    fn allows_split(&self) -> bool {
+        self.0.get() < WORK_BUDGET
     }
 }
 
@@ -152,7 +149,7 @@ impl Composite {
         budget: &Budget,
     ) -> Result<Self, IntegrationError> {
         let u = backward_euler(par, &self.state, d, settings, false, self.jac.is_some())?;
-        budget.spend(u.iterations)?;
+        budget.spend(u.iterations);
         let jac = match (self.jac, u.jacobian) {
             (Some(_), Some(l)) if self.fresh => Some(frac * l.fixed_view::<7, 6>(0, 7)),
             (Some(g), Some(l)) => {
@@ -236,7 +233,7 @@ fn pairs(
         .max(1e-6 * par.crushing_pressure());
     let error = ((two.state.stress - one.state.stress).norm() / scale)
         .max((two.state.b - one.state.b).abs());
-    if error > settings.accuracy && depth < MAX_DEPTH {
+    if error > settings.accuracy && depth < MAX_DEPTH && budget.allows_split() {
         let first = pairs(
             par,
             start,
