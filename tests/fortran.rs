@@ -15,9 +15,11 @@ fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// The kit's library: `cargo build --release --lib --no-default-features` in
+/// The kit's library: `cargo build --release -p breakage --lib --no-default-features` in
 /// target/abaqus-kit (its own directory: the cdylib's file name has no hash, so two
-/// variants in one directory would overwrite each other).
+/// variants in one directory would overwrite each other). `-p breakage` matters: without
+/// it the driver, a default workspace member that depends on the library with its default
+/// features, is built too, and feature unification turns `direct-abi` back on.
 fn kit_lib_dir() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
@@ -30,6 +32,8 @@ fn kit_lib_dir() -> &'static Path {
             .args([
                 "build",
                 "--release",
+                "-p",
+                "breakage",
                 "--lib",
                 "--no-default-features",
                 "--offline",
