@@ -266,3 +266,93 @@ fn many_threads_give_bit_identical_results() {
     // The blocks crushed: B > 0 somewhere.
     assert!(serial[0][136 * 6..136 * 7].iter().any(|&b| b > 0.01));
 }
+
+/// Absurd but finite inputs must not make a non-finite value leave the library: a point
+/// whose update would overflow (in f64, or on the way back to f32) keeps its old stress
+/// and state, and the call reports it.
+#[test]
+fn overflowing_points_keep_their_state_and_outputs_stay_finite() {
+    use std::ptr::null;
+    // f64: a stress near the top of the range and a large increment.
+    let mut b = VumatBlock::new(2, 6);
+    b.stress = vec![
+        -1e307, -1e5, -1e307, -1e5, -1e307, -1e5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ];
+    let mut d = vec![
+        -0.5, -1e-4, -0.5, -1e-4, -0.5, -1e-4, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ];
+    let old = b.stress.clone();
+    b.step(&PROPS, "SAND", 1.0, &[1590.0, 1590.0], &mut d);
+    assert!(
+        b.stress
+            .iter()
+            .chain(&b.state)
+            .chain(&b.ei)
+            .chain(&b.ed)
+            .all(|v| v.is_finite()),
+        "{:?}",
+        b.stress
+    );
+    assert_eq!(
+        b.stress[0], old[0],
+        "the overflowing point must keep its stress"
+    );
+    // f32: a stress that is finite in f32, whose update is not.
+    let (nb, ndir, nshr, ns, nf, np, la) = (1, 3, 3, 9, 0, 6, 0);
+    let p32: Vec<f32> = PROPS.iter().map(|&v| v as f32).collect();
+    let (t, rho) = (1.0f32, 1590.0f32);
+    let so = [-3.0e38f32, -3.0e38, -3.0e38, 0.0, 0.0, 0.0];
+    let mut inc = [-0.5f32, -0.5, -0.5, 0.0, 0.0, 0.0];
+    let (vo, ei, ed) = ([0f32; 9], 0f32, 0f32);
+    let (mut sn, mut vn, mut ein, mut edn) = ([0f32; 6], [0f32; 9], 0f32, 0f32);
+    let mut msg = [0 as std::ffi::c_char; 256];
+    // SAFETY: arrays sized for one point.
+    let st = unsafe {
+        breakage::ffi::breakage_vumat_f32(
+            &nb,
+            &ndir,
+            &nshr,
+            &ns,
+            &nf,
+            &np,
+            &la,
+            &t,
+            &t,
+            &t,
+            null(),
+            null(),
+            null(),
+            p32.as_ptr(),
+            &rho,
+            inc.as_mut_ptr(),
+            null(),
+            null(),
+            null(),
+            null(),
+            null(),
+            so.as_ptr(),
+            vo.as_ptr(),
+            &ei,
+            &ed,
+            null(),
+            null(),
+            null(),
+            null(),
+            sn.as_mut_ptr(),
+            vn.as_mut_ptr(),
+            &mut ein,
+            &mut edn,
+            msg.as_mut_ptr(),
+            msg.len() as i32,
+        )
+    };
+    assert!(
+        sn.iter()
+            .chain(&vn)
+            .chain([&ein, &edn])
+            .all(|v| v.is_finite()),
+        "{sn:?} {ein} {edn}"
+    );
+    assert_eq!(st, breakage::ffi::BreakageStatus::BreakageCutBack);
+    assert_eq!(sn, so);
+}

@@ -231,46 +231,69 @@ pub fn explicit_update<R: Real>(
         } else {
             point_update(&par, &state, &mut d, b.plane_stress, settings, &mut report)
         };
-        let (new, open, iters) = match result {
-            Ok(r) => r,
+        // The point's outputs in f64; written only if every one is finite in the host's
+        // precision, otherwise the point keeps its old values (absurd but finite input can
+        // overflow, in f64 or on the way back to f32).
+        let outputs = result.and_then(|(new, open, iters)| {
+            let mut sig = [0.0; 6];
+            b.layout.from_model(&new.stress, &mut sig[..nc]);
+            let mut eps = [0.0; 6];
+            b.layout.from_model(&d, &mut eps[..nc]);
+            let mut sv = [0.0; 9];
+            layout::write_statev(&new, open, iters, &mut sv);
+            let work = if b.packaging {
+                0.0
+            } else {
+                0.5 * (sig_old + new.stress).dot(&d)
+            };
+            let ei = b.ener_intern_old[i].get() + work / rho;
+            let ed = b.ener_inelas_old[i].get() + (new.dissipation() - state.dissipation()) / rho;
+            let fits = |v: &f64| R::put(*v).get().is_finite();
+            let svn = if b.packaging { 0 } else { ns.min(9) };
+            let ok = sig[..nc].iter().all(fits)
+                && (!b.plane_stress || fits(&eps[2]))
+                && sv[..svn].iter().all(fits)
+                && fits(&ei)
+                && fits(&ed);
+            if ok {
+                Ok((sig, eps[2], sv, svn, ei, ed))
+            } else {
+                Err(IntegrationError::Overflow)
+            }
+        });
+        match outputs {
+            Ok((sig, eps33, sv, svn, ei, ed)) => {
+                for (k, v) in sig.iter().enumerate().take(nc) {
+                    b.stress_new[i + k * n] = R::put(*v);
+                }
+                if b.plane_stress && !b.packaging {
+                    b.strain_inc[i + 2 * n] = R::put(eps33);
+                }
+                // State variables the model does not own are copied through.
+                for j in 0..ns {
+                    b.state_new[i + j * n] = b.state_old[i + j * n];
+                }
+                for (j, v) in sv.iter().enumerate().take(svn) {
+                    b.state_new[i + j * n] = R::put(*v);
+                }
+                b.ener_intern_new[i] = R::put(ei);
+                b.ener_inelas_new[i] = R::put(ed);
+            }
             Err(e) => {
                 if report.failed == 0 {
                     report.first_failure = Some((i, e));
                 }
                 report.failed += 1;
-                (state, false, 0)
-            }
-        };
-
-        b.layout.from_model(&new.stress, &mut buf[..nc]);
-        for (k, v) in buf.iter().enumerate().take(nc) {
-            b.stress_new[i + k * n] = R::put(*v);
-        }
-        if b.plane_stress && !b.packaging {
-            let mut e = [0.0; 6];
-            b.layout.from_model(&d, &mut e[..nc]);
-            b.strain_inc[i + 2 * n] = R::put(e[2]);
-        }
-        // State variables the model does not own (beyond the ninth) are copied through.
-        for j in 0..ns {
-            b.state_new[i + j * n] = b.state_old[i + j * n];
-        }
-        if !b.packaging {
-            let mut out = [0.0; 9];
-            layout::write_statev(&new, open, iters, &mut out);
-            for (j, v) in out.iter().enumerate().take(ns) {
-                b.state_new[i + j * n] = R::put(*v);
+                for k in 0..nc {
+                    b.stress_new[i + k * n] = b.stress_old[i + k * n];
+                }
+                for j in 0..ns {
+                    b.state_new[i + j * n] = b.state_old[i + j * n];
+                }
+                b.ener_intern_new[i] = b.ener_intern_old[i];
+                b.ener_inelas_new[i] = b.ener_inelas_old[i];
             }
         }
-        let work = if d.iter().all(|v| v.is_finite()) {
-            0.5 * (sig_old + new.stress).dot(&d)
-        } else {
-            0.0
-        };
-        let ei = b.ener_intern_old[i].get() + if b.packaging { 0.0 } else { work / rho };
-        let ed = b.ener_inelas_old[i].get() + (new.dissipation() - state.dissipation()) / rho;
-        b.ener_intern_new[i] = R::put(ei);
-        b.ener_inelas_new[i] = R::put(ed);
     }
     Ok(report)
 }

@@ -129,6 +129,8 @@ pub enum IntegrationError {
     NonFiniteStress,
     /// The incoming breakage is outside `[0, 1)`.
     BreakageOutOfRange(f64),
+    /// The update overflowed (absurd but finite input): the host's state is kept.
+    Overflow,
     /// The return mapping did not converge.
     NotConverged {
         /// Iterations made.
@@ -145,6 +147,7 @@ impl fmt::Display for IntegrationError {
                 write!(f, "the strain increment is not finite")
             }
             IntegrationError::NonFiniteStress => write!(f, "the incoming stress is not finite"),
+            IntegrationError::Overflow => write!(f, "the update overflowed"),
             IntegrationError::BreakageOutOfRange(b) => {
                 write!(f, "the incoming breakage B = {b} is outside [0, 1)")
             }
