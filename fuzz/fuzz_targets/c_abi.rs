@@ -195,7 +195,7 @@ fuzz_target!(|data: &[u8]| {
             let t = if b.u8() % 4 == 0 { 0.0 } else { 1.0 };
             let (nf, la) = (0, 0);
             let st = if b.u8() % 2 == 0 {
-                unsafe {
+                let st = unsafe {
                     breakage_vumat_f64(
                         &nblock,
                         &ndir,
@@ -233,7 +233,17 @@ fuzz_target!(|data: &[u8]| {
                         msg.as_mut_ptr(),
                         msg.len() as c_int,
                     )
+                };
+                // On success every stress and every state variable the model owns is
+                // finite: the inputs it read were checked, and overflow keeps old values.
+                if st != BreakageStatus::BreakageInvalidInput && nstatev >= 6 {
+                    assert!(sn.iter().all(|v| v.is_finite()), "non-finite stress");
+                    assert!(
+                        vn[..(6 * nb) as usize].iter().all(|v| v.is_finite()),
+                        "non-finite state"
+                    );
                 }
+                st
             } else {
                 let f = |v: &[f64]| v.iter().map(|&x| x as f32).collect::<Vec<f32>>();
                 let (p32, d32, so32, vo32, ei32, ed32) =
@@ -282,8 +292,9 @@ fuzz_target!(|data: &[u8]| {
                     )
                 }
             };
-            let _ = st;
-            assert!(msg.contains(&0) || msg[0] == 0);
+            if st != BreakageStatus::BreakageOk {
+                assert!(msg.contains(&0), "message not terminated");
+            }
         }
         _ => {
             // GSD helpers

@@ -110,7 +110,7 @@ pub const STATEV: [Entry; 9] = [
     Entry {
         name: c"NITER",
         unit: c"-",
-        meaning: "Newton iterations of the last increment",
+        meaning: "Newton iterations of the last increment, summed over its sub-steps",
     },
 ];
 
