@@ -1,6 +1,7 @@
 //! The breakage driver: a single-material-point driver for any ABAQUS UMAT (the built-in
 //! breakage material by default), driven by TOML scenes.
 
+pub mod mill;
 pub mod output;
 pub mod plots;
 pub mod run;

@@ -1,0 +1,516 @@
+//! What a mill run reports: the energy account, throughput, the product GSD, the
+//! energy–size figures and comparisons with the classical comminution laws; as a text report,
+//! a CSV time series and a JSON summary.
+
+use super::run::MillRun;
+use serde::Serialize;
+
+/// Bond work index of quartz (kWh/t), DyssolTEC/Dyssol-open `unit_crusher.rst`.
+pub const BOND_WORK_INDEX_QUARTZ: f64 = 14.93;
+/// Rittinger numbers of quartz, new surface per unit energy (m²/J): the range of
+/// `research/roller_mill.md` (10–100 cm²/J).
+pub const RITTINGER_NUMBER_QUARTZ: (f64, f64) = (1e-3, 1e-2);
+/// J/kg per kWh/t.
+pub const J_PER_KG_PER_KWH_PER_T: f64 = 3600.0;
+
+/// The summary of a run (written as `summary.json`). Half model, per metre of roller
+/// length, unless a name says `mill` (both rollers: twice the half model).
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    /// Scene title.
+    pub title: String,
+    /// Gap (m).
+    pub gap_m: f64,
+    /// Peripheral speed (m/s).
+    pub speed_m_per_s: f64,
+    /// Mass-scaling factor.
+    pub mass_scaling: f64,
+    /// U / c with c the (mass-scaled) dilatational wave speed of the feed.
+    pub speed_over_wave_speed: f64,
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// Why the run ended.
+    pub ended: String,
+    /// Feed mass of the half model (kg/m).
+    pub feed_mass_kg_per_m: f64,
+    /// Mass that passed the gap (kg/m).
+    pub mass_passed_kg_per_m: f64,
+    /// Throughput of the half model, measured (kg/s per m).
+    pub throughput_kg_per_s_per_m: f64,
+    /// The classical estimate rho_flake (s/2) U for the half model (kg/s per m).
+    pub throughput_classical_kg_per_s_per_m: f64,
+    /// Mean density of the material as it crossed the gap line (kg/m³).
+    pub flake_density_kg_per_m3: f64,
+    /// Mass-weighted breakage of the product.
+    pub product_b: f64,
+    /// Feed and product characteristic sizes D10, D50, D80 (m).
+    pub feed_d10_d50_d80_m: [f64; 3],
+    /// See `feed_d10_d50_d80_m`.
+    pub product_d10_d50_d80_m: [f64; 3],
+    /// D80 feed / D80 product.
+    pub reduction_ratio: f64,
+    /// Specific surface of feed and product (m²/kg).
+    pub feed_specific_surface_m2_per_kg: f64,
+    /// See `feed_specific_surface_m2_per_kg`.
+    pub product_specific_surface_m2_per_kg: f64,
+    /// New surface per unit mass (m²/kg).
+    pub new_surface_m2_per_kg: f64,
+    /// Moment work of the roller on the half model (J/m); the mill's is twice it.
+    pub moment_work_j_per_m: f64,
+    /// Mean drive moment while material was in the nip (N·m/m, one roller).
+    pub mean_moment_n_m_per_m: f64,
+    /// Peak drive moment (N·m/m, one roller).
+    pub peak_moment_n_m_per_m: f64,
+    /// Mean and peak roll separating force (N/m).
+    pub mean_separating_force_n_per_m: f64,
+    /// See `mean_separating_force_n_per_m`.
+    pub peak_separating_force_n_per_m: f64,
+    /// Specific energy: moment work per passed mass (J/kg).
+    pub specific_energy_j_per_kg: f64,
+    /// The same in kWh/t.
+    pub specific_energy_kwh_per_t: f64,
+    /// New surface per unit moment work (m²/J).
+    pub new_surface_per_work_m2_per_j: f64,
+    /// Breakage dissipation over the moment work.
+    pub breakage_share_of_work: f64,
+    /// Breakage dissipation over all material dissipation.
+    pub breakage_share_of_dissipation: f64,
+    /// Bond's estimate with the quartz work index for the same F80 → P80 (kWh/t).
+    pub bond_kwh_per_t: f64,
+    /// The work index this run implies (kWh/t).
+    pub bond_work_index_implied_kwh_per_t: f64,
+    /// Rittinger's estimate from the new surface with the quartz Rittinger numbers
+    /// (kWh/t, low and high).
+    pub rittinger_kwh_per_t: [f64; 2],
+    /// The Rittinger constant this run implies, E / (1/P80 - 1/F80) (J·m/kg).
+    pub rittinger_constant_implied_j_m_per_kg: f64,
+    /// The Kick constant this run implies, E / ln(F80/P80) (J/kg).
+    pub kick_constant_implied_j_per_kg: f64,
+    /// The energy account at the end (J/m).
+    pub energy: EnergySummary,
+    /// Balance error (fraction of the largest energy).
+    pub balance_error: f64,
+    /// Largest contact penetration over the run, as a fraction of the half gap.
+    pub max_penetration_over_half_gap: f64,
+    /// Steps, element updates, wall time (s), element updates per second.
+    pub steps: u64,
+    /// See `steps`.
+    pub element_updates: u64,
+    /// See `steps`.
+    pub wall_s: f64,
+    /// See `steps`.
+    pub element_updates_per_s: f64,
+    /// Warnings.
+    pub warnings: Vec<String>,
+}
+
+/// The energy account (J/m), as ABAQUS/Explicit names it.
+#[derive(Debug, Clone, Serialize)]
+pub struct EnergySummary {
+    /// ALLWK of the roller.
+    pub roller_work: f64,
+    /// ALLWK of the feed pressure and gravity.
+    pub external_work: f64,
+    /// ALLIE.
+    pub internal: f64,
+    /// Elastic energy still stored (ALLSE).
+    pub stored: f64,
+    /// Breakage dissipation.
+    pub breakage: f64,
+    /// Compaction dissipation.
+    pub compaction: f64,
+    /// Frictional dissipation in the material.
+    pub shear: f64,
+    /// Released at tension cut-off.
+    pub tension: f64,
+    /// ALLKE (active material).
+    pub kinetic: f64,
+    /// Kinetic energy of the frozen product.
+    pub kinetic_out: f64,
+    /// ALLVD.
+    pub viscous: f64,
+    /// ALLAE.
+    pub artificial: f64,
+    /// ALLFD (roller friction).
+    pub friction: f64,
+    /// Contact penalty energy.
+    pub penalty: f64,
+    /// ETOTAL.
+    pub balance: f64,
+}
+
+fn sizes(g: &breakage::gsd::Grading, b: f64) -> [f64; 3] {
+    [10.0, 50.0, 80.0].map(|x| g.characteristic_size(x, b).unwrap_or(f64::NAN))
+}
+
+/// Computes the summary of a run.
+pub fn summarize(r: &MillRun) -> Result<Summary, String> {
+    let sc = &r.scene;
+    let g = sc.grading()?;
+    let rho_s = sc.gsd.solid_density;
+    let feed_mass: f64 = r.elements.iter().map(|e| e.mass).sum();
+    let (mut mp, mut mb, mut mrho) = (0.0, 0.0, 0.0);
+    for e in &r.elements {
+        if let Some((_, rho)) = e.crossing {
+            mp += e.mass;
+            mb += e.mass * e.b;
+            mrho += e.mass * rho;
+        }
+    }
+    let b = if mp > 0.0 { mb / mp } else { 0.0 };
+    let rho_flake = if mp > 0.0 { mrho / mp } else { f64::NAN };
+    // Throughput: slope of the passed mass between 20 % and 80 % of its final value.
+    let last = r.rows.last().ok_or("no rows")?;
+    let (lo, hi) = (0.2 * last.mass_passed, 0.8 * last.mass_passed);
+    let t_at = |m: f64| {
+        r.rows
+            .windows(2)
+            .find(|w| w[0].mass_passed < m && w[1].mass_passed >= m)
+            .map(|w| {
+                let f = (m - w[0].mass_passed) / (w[1].mass_passed - w[0].mass_passed);
+                w[0].time + f * (w[1].time - w[0].time)
+            })
+    };
+    let throughput = match (t_at(lo), t_at(hi)) {
+        (Some(a), Some(c)) if c > a => (hi - lo) / (c - a),
+        _ => f64::NAN,
+    };
+    let classical = rho_flake * 0.5 * sc.mill.gap * sc.mill.speed;
+    let feed = sizes(&g, 0.0);
+    let prod = sizes(&g, b);
+    let e = &r.energy;
+    let w = e.roller_work;
+    let spec = if mp > 0.0 { w / mp } else { f64::NAN };
+    let spec_kwh = spec / J_PER_KG_PER_KWH_PER_T;
+    let ds = g.new_surface(b, rho_s);
+    let (f80, p80) = (feed[2], prod[2]);
+    let um = |d: f64| d * 1e6;
+    let bond_term = 10.0 * (1.0 / um(p80).sqrt() - 1.0 / um(f80).sqrt());
+    let diss = e.breakage + e.compaction + e.shear;
+    // Moments while material is in the nip: rows with contact and some mass not yet through.
+    let nip: Vec<_> = r
+        .rows
+        .iter()
+        .filter(|row| row.mass_passed > 0.02 * feed_mass && row.mass_passed < 0.98 * feed_mass)
+        .collect();
+    let mean = |f: &dyn Fn(&super::run::Row) -> f64| {
+        if nip.is_empty() {
+            f64::NAN
+        } else {
+            nip.iter().map(|r| f(r)).sum::<f64>() / nip.len() as f64
+        }
+    };
+    let peak = |f: &dyn Fn(&super::run::Row) -> f64| r.rows.iter().map(f).fold(0.0, f64::max);
+    let max_pen = peak(&|row| row.penetration) / (0.5 * sc.mill.gap);
+    let mut warnings = Vec::new();
+    if e.artificial > 0.05 * e.internal {
+        warnings.push(format!(
+            "artificial (hourglass) energy is {:.1} % of the internal energy (> 5 %): refine the mesh or raise solver.hourglass_stiffness",
+            100.0 * e.artificial / e.internal
+        ));
+    }
+    let ke_peak = peak(&|row| row.energy.kinetic);
+    if sc.mass_scaling.factor > 1.0 || sc.mass_scaling.target_dt > 0.0 {
+        let ke_nip = mean(&|row| row.energy.kinetic);
+        let ie_nip = mean(&|row| row.energy.internal);
+        if ke_nip > 0.05 * ie_nip {
+            warnings.push(format!(
+                "kinetic energy while material is in the nip is {:.1} % of the internal energy (> 5 %) in a mass-scaled run: not quasi-static; lower mass_scaling.factor",
+                100.0 * ke_nip / ie_nip
+            ));
+        }
+    }
+    if mp < 0.99 * feed_mass {
+        warnings.push(format!(
+            "only {:.1} % of the feed passed the gap by t = {:.4} s: raise run.end_time",
+            100.0 * mp / feed_mass,
+            last.time
+        ));
+    }
+    if e.balance_error() > 0.01 {
+        warnings.push(format!(
+            "energy balance error {:.2} % (> 1 %)",
+            100.0 * e.balance_error()
+        ));
+    }
+    if max_pen > 0.1 {
+        warnings.push(format!(
+            "contact penetration reached {:.1} % of the half gap: raise solver.contact_stiffness",
+            100.0 * max_pen
+        ));
+    }
+    let _ = ke_peak;
+    Ok(Summary {
+        title: sc.title.clone(),
+        gap_m: sc.mill.gap,
+        speed_m_per_s: sc.mill.speed,
+        mass_scaling: sc.mass_scaling.factor,
+        speed_over_wave_speed: sc.mill.speed / r.wave_speed,
+        time_s: last.time,
+        ended: r.ended.clone(),
+        feed_mass_kg_per_m: feed_mass,
+        mass_passed_kg_per_m: mp,
+        throughput_kg_per_s_per_m: throughput,
+        throughput_classical_kg_per_s_per_m: classical,
+        flake_density_kg_per_m3: rho_flake,
+        product_b: b,
+        feed_d10_d50_d80_m: feed,
+        product_d10_d50_d80_m: prod,
+        reduction_ratio: f80 / p80,
+        feed_specific_surface_m2_per_kg: g.specific_surface(0.0, rho_s),
+        product_specific_surface_m2_per_kg: g.specific_surface(b, rho_s),
+        new_surface_m2_per_kg: ds,
+        moment_work_j_per_m: w,
+        mean_moment_n_m_per_m: mean(&|row| row.moment),
+        peak_moment_n_m_per_m: peak(&|row| row.moment),
+        mean_separating_force_n_per_m: mean(&|row| row.separating_force),
+        peak_separating_force_n_per_m: peak(&|row| row.separating_force),
+        specific_energy_j_per_kg: spec,
+        specific_energy_kwh_per_t: spec_kwh,
+        new_surface_per_work_m2_per_j: ds * mp / w,
+        breakage_share_of_work: e.breakage / w,
+        breakage_share_of_dissipation: e.breakage / diss,
+        bond_kwh_per_t: BOND_WORK_INDEX_QUARTZ * bond_term,
+        bond_work_index_implied_kwh_per_t: spec_kwh / bond_term,
+        rittinger_kwh_per_t: [
+            ds / RITTINGER_NUMBER_QUARTZ.1 / J_PER_KG_PER_KWH_PER_T,
+            ds / RITTINGER_NUMBER_QUARTZ.0 / J_PER_KG_PER_KWH_PER_T,
+        ],
+        rittinger_constant_implied_j_m_per_kg: spec / (1.0 / p80 - 1.0 / f80),
+        kick_constant_implied_j_per_kg: spec / (f80 / p80).ln(),
+        energy: EnergySummary {
+            roller_work: e.roller_work,
+            external_work: e.external_work,
+            internal: e.internal,
+            stored: e.stored(),
+            breakage: e.breakage,
+            compaction: e.compaction,
+            shear: e.shear,
+            tension: e.tension,
+            kinetic: e.kinetic,
+            kinetic_out: e.kinetic_out,
+            viscous: e.viscous,
+            artificial: e.artificial,
+            friction: e.friction,
+            penalty: e.penalty,
+            balance: e.balance(),
+        },
+        balance_error: e.balance_error(),
+        max_penetration_over_half_gap: max_pen,
+        steps: r.steps,
+        element_updates: r.element_updates,
+        wall_s: r.wall,
+        element_updates_per_s: r.element_updates as f64 / r.wall,
+        warnings,
+    })
+}
+
+/// The text report.
+pub fn text(r: &MillRun, s: &Summary) -> String {
+    let mm = |v: f64| v * 1e3;
+    let e = &s.energy;
+    let pc = |v: f64| 100.0 * v / e.roller_work.max(1e-300);
+    let mut o = String::new();
+    use std::fmt::Write;
+    let _ = writeln!(o, "breakage mill: {}", s.title);
+    let _ = writeln!(
+        o,
+        "  gap {:.3} mm, U {} m/s, roller R {} m, mu {}; feed {} x {} mm (half width x height) at {} kg/m3, {} kPa",
+        mm(s.gap_m),
+        s.speed_m_per_s,
+        r.scene.mill.radius,
+        r.scene.mill.friction,
+        mm(r.scene.feed.half_width),
+        mm(r.scene.feed.height),
+        r.scene.feed.density,
+        r.scene.feed.pressure / 1e3
+    );
+    let _ = writeln!(
+        o,
+        "  material: {}; mesh {} x {} = {} elements; mass scaling {}; U/c = {:.3e}",
+        r.vumat,
+        r.scene.mesh.across,
+        r.scene.mesh.along,
+        r.elements.len(),
+        s.mass_scaling,
+        s.speed_over_wave_speed
+    );
+    let _ = writeln!(o, "  ended: {}", s.ended);
+    let _ = writeln!(o);
+    let _ = writeln!(o, "Energy account (J per m of roller, half model; the mill is twice):");
+    for (name, v) in [
+        ("roller moment work  ALLWK", e.roller_work),
+        ("feed pressure + gravity", e.external_work),
+        ("internal energy     ALLIE", e.internal),
+        ("  stored elastic    ALLSE", e.stored),
+        ("  breakage dissipation", e.breakage),
+        ("  compaction dissipation", e.compaction),
+        ("  friction in the sand", e.shear),
+        ("  released in tension", e.tension),
+        ("kinetic             ALLKE", e.kinetic),
+        ("kinetic of product", e.kinetic_out),
+        ("viscous             ALLVD", e.viscous),
+        ("hourglass           ALLAE", e.artificial),
+        ("roller friction     ALLFD", e.friction),
+        ("contact penalty", e.penalty),
+        ("balance            ETOTAL", e.balance),
+    ] {
+        let _ = writeln!(o, "  {name:<28} {v:>12.5e}   {:>7.2} %", pc(v));
+    }
+    let _ = writeln!(
+        o,
+        "  balance error {:.3e} of the largest energy",
+        s.balance_error
+    );
+    let _ = writeln!(o);
+    let _ = writeln!(o, "Throughput (half model, per m of roller):");
+    let _ = writeln!(
+        o,
+        "  passed {:.5} of {:.5} kg/m; measured {:.4} kg/s/m; rho_flake (s/2) U = {:.4} kg/s/m (rho_flake {:.0} kg/m3); ratio {:.3}",
+        s.mass_passed_kg_per_m,
+        s.feed_mass_kg_per_m,
+        s.throughput_kg_per_s_per_m,
+        s.throughput_classical_kg_per_s_per_m,
+        s.flake_density_kg_per_m3,
+        s.throughput_kg_per_s_per_m / s.throughput_classical_kg_per_s_per_m
+    );
+    let _ = writeln!(
+        o,
+        "  mill (both rollers): {:.4} kg/s per m, {:.3} t/h per m",
+        2.0 * s.throughput_kg_per_s_per_m,
+        2.0 * s.throughput_kg_per_s_per_m * 3.6
+    );
+    let _ = writeln!(
+        o,
+        "  moment: mean {:.4} N m/m, peak {:.4} N m/m; separating force: mean {:.1} N/m, peak {:.1} N/m",
+        s.mean_moment_n_m_per_m,
+        s.peak_moment_n_m_per_m,
+        s.mean_separating_force_n_per_m,
+        s.peak_separating_force_n_per_m
+    );
+    let _ = writeln!(o);
+    let _ = writeln!(o, "Product:");
+    let um = |v: f64| v * 1e6;
+    let _ = writeln!(o, "  breakage B = {:.4}", s.product_b);
+    let _ = writeln!(
+        o,
+        "  D10 / D50 / D80: feed {:.1} / {:.1} / {:.1} um, product {:.1} / {:.1} / {:.1} um; reduction ratio D80 {:.2}",
+        um(s.feed_d10_d50_d80_m[0]),
+        um(s.feed_d10_d50_d80_m[1]),
+        um(s.feed_d10_d50_d80_m[2]),
+        um(s.product_d10_d50_d80_m[0]),
+        um(s.product_d10_d50_d80_m[1]),
+        um(s.product_d10_d50_d80_m[2]),
+        s.reduction_ratio
+    );
+    let _ = writeln!(
+        o,
+        "  specific surface {:.3} -> {:.3} m2/kg; new surface {:.3} m2/kg",
+        s.feed_specific_surface_m2_per_kg,
+        s.product_specific_surface_m2_per_kg,
+        s.new_surface_m2_per_kg
+    );
+    let _ = writeln!(o);
+    let _ = writeln!(o, "Energy and size:");
+    let _ = writeln!(
+        o,
+        "  specific energy {:.1} J/kg = {:.3} kWh/t",
+        s.specific_energy_j_per_kg, s.specific_energy_kwh_per_t
+    );
+    let _ = writeln!(
+        o,
+        "  new surface per unit work {:.4e} m2/J ({:.2} cm2/J)",
+        s.new_surface_per_work_m2_per_j,
+        1e4 * s.new_surface_per_work_m2_per_j
+    );
+    let _ = writeln!(
+        o,
+        "  breakage dissipation: {:.2} % of the work, {:.2} % of the material dissipation",
+        100.0 * s.breakage_share_of_work,
+        100.0 * s.breakage_share_of_dissipation
+    );
+    let _ = writeln!(
+        o,
+        "  Bond (Wi {} kWh/t, quartz): {:.3} kWh/t for this F80 -> P80; implied work index {:.2} kWh/t",
+        BOND_WORK_INDEX_QUARTZ, s.bond_kwh_per_t, s.bond_work_index_implied_kwh_per_t
+    );
+    let _ = writeln!(
+        o,
+        "  Rittinger (10-100 cm2/J, quartz): {:.3}-{:.3} kWh/t for this new surface; implied C_R {:.4e} J m/kg",
+        s.rittinger_kwh_per_t[0], s.rittinger_kwh_per_t[1], s.rittinger_constant_implied_j_m_per_kg
+    );
+    let _ = writeln!(
+        o,
+        "  Kick: implied C_K {:.1} J/kg per unit ln(F80/P80) (Kick has no tabulated constant for quartz)",
+        s.kick_constant_implied_j_per_kg
+    );
+    let _ = writeln!(o);
+    let _ = writeln!(
+        o,
+        "Run: {} steps, dt {:.3e} -> {:.3e} s, {} element updates in {:.2} s wall = {:.3e} element updates/s",
+        s.steps, r.dt_first, r.dt_last, s.element_updates, s.wall_s, s.element_updates_per_s
+    );
+    let t = r.timing;
+    let total = r.wall.max(1e-12);
+    let _ = writeln!(
+        o,
+        "  time: element pass (kinematics + VUMAT + forces) {:.1} %, contact {:.1} %, nodal update {:.1} %, rest (output, freezing) {:.1} %",
+        100.0 * t[0] / total,
+        100.0 * t[1] / total,
+        100.0 * t[2] / total,
+        100.0 * (total - t[0] - t[1] - t[2]) / total
+    );
+    let _ = writeln!(
+        o,
+        "  largest contact penetration {:.2} % of the half gap",
+        100.0 * s.max_penetration_over_half_gap
+    );
+    if s.warnings.is_empty() {
+        let _ = writeln!(o, "No warnings.");
+    } else {
+        for w in &s.warnings {
+            let _ = writeln!(o, "WARNING: {w}");
+        }
+    }
+    o
+}
+
+/// The time series as CSV (SI units in the header).
+pub fn csv(r: &MillRun) -> String {
+    use std::fmt::Write;
+    let mut o = String::from(
+        "time_s,dt_s,omega_rad_per_s,moment_N_m_per_m,separating_force_N_per_m,roller_work_J_per_m,external_work_J_per_m,internal_J_per_m,stored_J_per_m,breakage_J_per_m,compaction_J_per_m,shear_J_per_m,kinetic_J_per_m,kinetic_out_J_per_m,viscous_J_per_m,artificial_J_per_m,friction_J_per_m,penalty_J_per_m,balance_J_per_m,mass_passed_kg_per_m,B_passed,penetration_m,active_elements,touching_nodes\n",
+    );
+    for row in &r.rows {
+        let e = &row.energy;
+        let _ = writeln!(
+            o,
+            "{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.9e},{:.6e},{:.6e},{},{}",
+            row.time,
+            row.dt,
+            row.omega,
+            row.moment,
+            row.separating_force,
+            e.roller_work,
+            e.external_work,
+            e.internal,
+            e.stored(),
+            e.breakage,
+            e.compaction,
+            e.shear,
+            e.kinetic,
+            e.kinetic_out,
+            e.viscous,
+            e.artificial,
+            e.friction,
+            e.penalty,
+            e.balance(),
+            row.mass_passed,
+            row.b_passed,
+            row.penetration,
+            row.active,
+            row.touching
+        );
+    }
+    o
+}

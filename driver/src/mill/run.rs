@@ -1,0 +1,286 @@
+//! Running a mill scene: the problem it defines, the time loop, the time series and the
+//! field snapshots.
+
+use super::mesh::Mesh;
+use super::scene::MillScene;
+use super::solver::{Energy, Material, Problem, Roller, SolveError, Solver, Wall};
+use super::vumat::Vumat;
+
+/// One row of the time series.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Row {
+    /// Time (s).
+    pub time: f64,
+    /// Time step (s).
+    pub dt: f64,
+    /// Roller angular velocity (rad/s).
+    pub omega: f64,
+    /// Drive moment of the roller (N·m per m depth, half model).
+    pub moment: f64,
+    /// Roll separating force (N per m depth).
+    pub separating_force: f64,
+    /// The energy account (J per m depth).
+    pub energy: Energy,
+    /// Mass that has passed the gap line (kg per m depth).
+    pub mass_passed: f64,
+    /// Its mass-weighted breakage.
+    pub b_passed: f64,
+    /// Largest contact penetration (m).
+    pub penetration: f64,
+    /// Active (not frozen) elements.
+    pub active: usize,
+    /// Contact nodes touching.
+    pub touching: usize,
+}
+
+/// The mesh and two fields at one time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    /// Time (s).
+    pub time: f64,
+    /// Nodal coordinates (m).
+    pub x: Vec<[f64; 2]>,
+    /// Breakage per element.
+    pub b: Vec<f64>,
+    /// Mean stress per element, compression positive (Pa).
+    pub p: Vec<f64>,
+}
+
+/// Final per-element data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ElementResult {
+    /// Physical mass (kg/m).
+    pub mass: f64,
+    /// Breakage.
+    pub b: f64,
+    /// When the centroid crossed the gap line, and the density then (s, kg/m³).
+    pub crossing: Option<(f64, f64)>,
+}
+
+/// Progress of a run, for a progress bar.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    /// Simulated time (s).
+    pub time: f64,
+    /// Fraction done (0..1), the larger of time / end_time and the frozen fraction.
+    pub fraction: f64,
+}
+
+/// Everything a mill run produced.
+#[derive(Debug, Clone)]
+pub struct MillRun {
+    /// The scene.
+    pub scene: MillScene,
+    /// Time series.
+    pub rows: Vec<Row>,
+    /// Field snapshots.
+    pub snapshots: Vec<Snapshot>,
+    /// Per element at the end.
+    pub elements: Vec<ElementResult>,
+    /// Connectivity (for pictures).
+    pub connectivity: Vec<[usize; 4]>,
+    /// Final energy account.
+    pub energy: Energy,
+    /// Steps.
+    pub steps: u64,
+    /// Element updates (active elements summed over steps).
+    pub element_updates: u64,
+    /// First and last stable time steps (s).
+    pub dt_first: f64,
+    /// See `dt_first`.
+    pub dt_last: f64,
+    /// Wall time (s) and its split: element pass (kinematics + VUMAT + forces), contact,
+    /// nodal update.
+    pub wall: f64,
+    /// See `wall`.
+    pub timing: [f64; 3],
+    /// Where the material came from.
+    pub vumat: String,
+    /// Wave speed of the undamaged feed with the mass scaling (m/s).
+    pub wave_speed: f64,
+    /// Why the run ended.
+    pub ended: String,
+}
+
+/// The solver problem of a scene (half model, per unit depth).
+pub fn problem<'a>(scene: &MillScene, vumat: &'a Vumat) -> Result<Problem<'a>, String> {
+    let (m, f) = (&scene.mill, &scene.feed);
+    let y0 = scene.wall_bottom();
+    let mesh = Mesh::rectangle(
+        0.0,
+        f.half_width,
+        y0,
+        y0 + f.height,
+        scene.mesh.across,
+        scene.mesh.along,
+    );
+    let props = scene.props()?;
+    let theta = props[5];
+    let mut prescribed = Vec::new();
+    for j in 0..=mesh.ny {
+        prescribed.push((mesh.node(0, j), 0, 0.0));
+    }
+    let contact_nodes = mesh
+        .boundary_nodes()
+        .into_iter()
+        .filter(|&n| mesh.nodes[n][0] > 0.0)
+        .collect();
+    Ok(Problem {
+        pressure_edges: mesh.top_edges(),
+        mesh,
+        material: Material {
+            vumat,
+            props,
+            state0: vec![0.0; 9],
+            wave_modulus: scene.material.K + 4.0 * scene.material.G / 3.0,
+            breakage_theta: Some(theta),
+            density: f.density,
+        },
+        mass_scaling: scene.mass_scaling.factor,
+        target_dt: scene.mass_scaling.target_dt,
+        gravity: [0.0, -f.gravity],
+        prescribed,
+        pressure: f.pressure,
+        pressure_ramp: f.pressure_ramp,
+        roller: Some(Roller {
+            center: [0.5 * m.gap + m.radius, 0.0],
+            radius: m.radius,
+            speed: m.speed,
+            ramp: m.ramp,
+            friction: m.friction,
+        }),
+        wall: Some(Wall {
+            x: f.half_width,
+            y_min: y0,
+        }),
+        contact_nodes,
+        freeze_below: Some(-scene.run.freeze_depth),
+        initial_velocity: None,
+        params: scene.solver_params(),
+    })
+}
+
+fn snapshot(s: &Solver<'_>) -> Snapshot {
+    let n = s.num_elements();
+    Snapshot {
+        time: s.time,
+        x: s.x.clone(),
+        b: (0..n).map(|e| s.state(e)[0]).collect(),
+        p: (0..n)
+            .map(|e| {
+                let st = s.stress(e);
+                -(st[0] + st[1] + st[2]) / 3.0
+            })
+            .collect(),
+    }
+}
+
+fn row(s: &Solver<'_>) -> Row {
+    let (mut mass, mut mb) = (0.0, 0.0);
+    for e in 0..s.num_elements() {
+        if s.crossing(e).is_some() {
+            let m = s.element_mass(e);
+            mass += m;
+            mb += m * s.state(e)[0];
+        }
+    }
+    Row {
+        time: s.time,
+        dt: s.dt,
+        omega: s.problem.roller.map_or(0.0, |r| r.omega(s.time)),
+        moment: s.moment,
+        separating_force: s.separating_force,
+        energy: s.energy,
+        mass_passed: mass,
+        b_passed: if mass > 0.0 { mb / mass } else { 0.0 },
+        penetration: s.penetration,
+        active: s.active_elements(),
+        touching: s.touching(),
+    }
+}
+
+/// Runs a scene. `progress` is called now and then; snapshots are taken at the scene's
+/// fractions of the end time and at the end.
+pub fn run(
+    scene: &MillScene,
+    vumat: &Vumat,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<MillRun, String> {
+    let t0 = std::time::Instant::now();
+    let p = problem(scene, vumat)?;
+    let connectivity = p.mesh.elements.clone();
+    let wave_speed = (p.material.wave_modulus / (p.material.density * p.mass_scaling)).sqrt();
+    let fail = |e: SolveError| e.to_string();
+    let mut s = Solver::new(p).map_err(fail)?;
+    let end = scene.run.end_time;
+    let mut rows = vec![row(&s)];
+    let mut snaps = Vec::new();
+    let mut next_row = scene.run.output_interval;
+    let mut pending: Vec<f64> = scene.run.snapshots.iter().map(|f| f * end).collect();
+    pending.sort_by(f64::total_cmp);
+    let ne = s.num_elements() as f64;
+    let mut last_report = std::time::Instant::now();
+    let ended;
+    loop {
+        s.step().map_err(fail)?;
+        if s.time >= next_row {
+            rows.push(row(&s));
+            next_row += scene.run.output_interval;
+        }
+        while pending.first().is_some_and(|&t| s.time >= t) {
+            pending.remove(0);
+            snaps.push(snapshot(&s));
+        }
+        if last_report.elapsed().as_millis() >= 100 {
+            last_report = std::time::Instant::now();
+            let frozen = 1.0 - s.active_elements() as f64 / ne;
+            progress(Progress {
+                time: s.time,
+                fraction: (s.time / end).max(frozen).min(1.0),
+            });
+        }
+        if s.all_frozen() {
+            ended = format!(
+                "all material passed the nip and was frozen at t = {:.4} s",
+                s.time
+            );
+            break;
+        }
+        if s.time >= end {
+            ended = format!("run.end_time = {end} s reached");
+            break;
+        }
+    }
+    rows.push(row(&s));
+    if snaps.last().is_none_or(|l| l.time < s.time) {
+        snaps.push(snapshot(&s));
+    }
+    progress(Progress {
+        time: s.time,
+        fraction: 1.0,
+    });
+    let elements = (0..s.num_elements())
+        .map(|e| ElementResult {
+            mass: s.element_mass(e),
+            b: s.state(e)[0],
+            crossing: s.crossing(e),
+        })
+        .collect();
+    Ok(MillRun {
+        scene: scene.clone(),
+        rows,
+        snapshots: snaps,
+        elements,
+        connectivity,
+        energy: s.energy,
+        steps: s.steps,
+        element_updates: s.element_updates,
+        dt_first: s.dt0,
+        dt_last: s.dt,
+        wall: t0.elapsed().as_secs_f64(),
+        timing: s.timing,
+        vumat: vumat.origin.clone(),
+        wave_speed,
+        ended,
+    })
+}

@@ -1,0 +1,450 @@
+//! The roller-mill scene: every value a TOML setting with the default of `MILL.md` (SI).
+
+use super::solver::SolverParams;
+use breakage::gsd::{Fractal, Grading, SieveTable};
+use breakage::model::Params;
+use serde::{Deserialize, Serialize};
+
+/// The built-in default scene (also `examples/mill_default.toml`).
+pub const DEFAULT_SCENE: &str = include_str!("../../../examples/mill_default.toml");
+
+/// The rollers.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MillSpec {
+    /// Roller radius R (m).
+    pub radius: f64,
+    /// Gap s between the two rollers (m).
+    pub gap: f64,
+    /// Peripheral speed U (m/s).
+    pub speed: f64,
+    /// Duration of the linear speed ramp (s).
+    pub ramp: f64,
+    /// Coulomb friction coefficient between sand and roller (-).
+    pub friction: f64,
+}
+
+impl Default for MillSpec {
+    fn default() -> Self {
+        MillSpec {
+            radius: 0.1,
+            gap: 1.0e-3,
+            speed: 0.25,
+            ramp: 2.0e-3,
+            friction: 0.3,
+        }
+    }
+}
+
+/// The feed column above the nip.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FeedSpec {
+    /// Half-width w0 of the column, at the hopper wall (m).
+    pub half_width: f64,
+    /// Height of the column (m).
+    pub height: f64,
+    /// Bulk density of the feed (kg/m³).
+    pub density: f64,
+    /// Feed pressure on its top (Pa).
+    pub pressure: f64,
+    /// Duration of the pressure ramp (s).
+    pub pressure_ramp: f64,
+    /// Gravity (m/s², acting downwards on the physical mass).
+    pub gravity: f64,
+}
+
+impl Default for FeedSpec {
+    fn default() -> Self {
+        FeedSpec {
+            half_width: 1.5e-3,
+            height: 6.0e-3,
+            density: 1590.0,
+            pressure: 5.0e4,
+            pressure_ramp: 1.0e-3,
+            gravity: 9.81,
+        }
+    }
+}
+
+/// The breakage material (PROPS 1–5; theta follows from the GSDs).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+#[allow(non_snake_case)]
+pub struct MaterialSpec {
+    /// Bulk modulus (Pa).
+    pub K: f64,
+    /// Shear modulus (Pa).
+    pub G: f64,
+    /// Critical breakage energy (J/m³).
+    pub Ec: f64,
+    /// Critical state stress ratio (-).
+    pub M: f64,
+    /// Coupling angle (degrees).
+    pub omega: f64,
+    /// Grading index; when given it must agree with the GSDs.
+    pub theta: Option<f64>,
+    /// Accuracy / scheme switch PROPS(7) (see the README); absent by default.
+    pub accuracy: Option<f64>,
+}
+
+impl Default for MaterialSpec {
+    fn default() -> Self {
+        MaterialSpec {
+            K: 3.0e8,
+            G: 2.0e8,
+            Ec: 3.0e5,
+            M: 1.3,
+            omega: 70.0,
+            theta: None,
+            accuracy: None,
+        }
+    }
+}
+
+/// Initial and ultimate GSDs.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GsdSpec {
+    /// Sieve sizes of the feed (m).
+    pub sieve_sizes: Vec<f64>,
+    /// Fractions passing them.
+    pub passing: Vec<f64>,
+    /// Smallest size of the ultimate GSD (m).
+    pub d_min: f64,
+    /// Largest size of the ultimate GSD (m).
+    pub d_max: f64,
+    /// Fractal dimension of the ultimate GSD.
+    pub fractal_dimension: f64,
+    /// Density of the solid grains (kg/m³), for specific surfaces.
+    pub solid_density: f64,
+}
+
+impl Default for GsdSpec {
+    fn default() -> Self {
+        GsdSpec {
+            sieve_sizes: vec![0.6e-3, 1.18e-3],
+            passing: vec![0.0, 1.0],
+            d_min: 1.0e-6,
+            d_max: 1.18e-3,
+            fractal_dimension: 3.0,
+            solid_density: 2650.0,
+        }
+    }
+}
+
+/// The mesh of the feed column.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MeshSpec {
+    /// Elements across the half-width.
+    pub across: usize,
+    /// Elements along the height.
+    pub along: usize,
+}
+
+impl Default for MeshSpec {
+    fn default() -> Self {
+        MeshSpec {
+            across: 12,
+            along: 96,
+        }
+    }
+}
+
+/// Mass scaling.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MassScalingSpec {
+    /// Fixed factor on the density (-); 1 turns it off.
+    pub factor: f64,
+    /// If positive, elements are further scaled so that their stable step is at least this
+    /// (s).
+    pub target_dt: f64,
+}
+
+impl Default for MassScalingSpec {
+    fn default() -> Self {
+        MassScalingSpec {
+            factor: 1000.0,
+            target_dt: 0.0,
+        }
+    }
+}
+
+/// Solver settings (see [`SolverParams`] for what each means).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverSpec {
+    /// Time-step safety factor.
+    pub safety: f64,
+    /// Linear bulk viscosity.
+    pub bulk_linear: f64,
+    /// Quadratic bulk viscosity.
+    pub bulk_quadratic: f64,
+    /// Hourglass stiffness.
+    pub hourglass_stiffness: f64,
+    /// Hourglass viscosity.
+    pub hourglass_viscosity: f64,
+    /// Contact penalty stiffness.
+    pub contact_stiffness: f64,
+    /// Elements per VUMAT call.
+    pub block: usize,
+}
+
+impl Default for SolverSpec {
+    fn default() -> Self {
+        let p = SolverParams::default();
+        SolverSpec {
+            safety: p.safety,
+            bulk_linear: p.bulk_linear,
+            bulk_quadratic: p.bulk_quadratic,
+            hourglass_stiffness: p.hourglass_stiffness,
+            hourglass_viscosity: p.hourglass_viscosity,
+            contact_stiffness: p.contact_stiffness,
+            block: p.block,
+        }
+    }
+}
+
+/// How long to run and what to write.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunSpec {
+    /// Longest simulated time (s); the run ends earlier once every element is frozen.
+    pub end_time: f64,
+    /// Material this far below the gap line (m) and out of contact is frozen.
+    pub freeze_depth: f64,
+    /// Interval of the CSV time series (s).
+    pub output_interval: f64,
+    /// Times of the field pictures, as fractions of the run (0..1].
+    pub snapshots: Vec<f64>,
+}
+
+impl Default for RunSpec {
+    fn default() -> Self {
+        RunSpec {
+            end_time: 0.3,
+            freeze_depth: 3.0e-3,
+            output_interval: 2.0e-4,
+            snapshots: vec![0.15, 0.4, 0.7, 1.0],
+        }
+    }
+}
+
+/// A mill scene.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct MillScene {
+    /// Title.
+    pub title: String,
+    /// Rollers.
+    pub mill: MillSpec,
+    /// Feed.
+    pub feed: FeedSpec,
+    /// Material.
+    pub material: MaterialSpec,
+    /// GSDs.
+    pub gsd: GsdSpec,
+    /// Mesh.
+    pub mesh: MeshSpec,
+    /// Mass scaling.
+    pub mass_scaling: MassScalingSpec,
+    /// Solver.
+    pub solver: SolverSpec,
+    /// Run.
+    pub run: RunSpec,
+}
+
+fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<(), String> {
+    if ok {
+        Ok(())
+    } else {
+        Err(msg())
+    }
+}
+
+fn positive(v: f64, key: &str, unit: &str) -> Result<(), String> {
+    check(v.is_finite() && v > 0.0, || {
+        format!("{key} = {v} must be a positive number ({unit})")
+    })
+}
+
+impl MillScene {
+    /// The built-in default scene.
+    pub fn builtin_default() -> MillScene {
+        MillScene::from_toml(DEFAULT_SCENE).expect("the built-in scene is valid")
+    }
+
+    /// Parses and validates a scene; errors name the line (syntax, unknown keys, types) or
+    /// the key.
+    pub fn from_toml(text: &str) -> Result<MillScene, String> {
+        let s: MillScene = toml::from_str(text).map_err(|e| e.to_string())?;
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Sets one value by its dotted key (`mill.gap = 0.8e-3`), as sweeps and `--set` do.
+    pub fn set(&mut self, key: &str, value: &str) -> Result<(), String> {
+        let mut table = toml::Table::try_from(&*self).map_err(|e| e.to_string())?;
+        let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+            .map_err(|e| format!("--set {key}={value}: {e}"))?
+            .remove("v")
+            .ok_or("empty value")?;
+        let parts: Vec<&str> = key.split('.').collect();
+        let (last, path) = parts.split_last().ok_or("empty key")?;
+        let mut t = &mut table;
+        for p in path {
+            t = t
+                .get_mut(*p)
+                .and_then(|v| v.as_table_mut())
+                .ok_or_else(|| format!("unknown scene section '{p}' in '{key}'"))?;
+        }
+        let old = t
+            .get(*last)
+            .ok_or_else(|| format!("unknown scene key '{key}'"))?;
+        let value = match (old, parsed) {
+            (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+            (_, v) => v,
+        };
+        t.insert(last.to_string(), value);
+        let s: MillScene = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| format!("--set {key}: {e}"))?;
+        s.validate()?;
+        *self = s;
+        Ok(())
+    }
+
+    /// The GSDs.
+    pub fn grading(&self) -> Result<Grading, String> {
+        let g = &self.gsd;
+        let initial =
+            SieveTable::new(&g.sieve_sizes, &g.passing).map_err(|e| format!("gsd: {e}"))?;
+        let ultimate =
+            Fractal::new(g.d_min, g.d_max, g.fractal_dimension).map_err(|e| format!("gsd: {e}"))?;
+        Ok(Grading::new(initial, ultimate))
+    }
+
+    /// PROPS of the breakage VUMAT.
+    pub fn props(&self) -> Result<Vec<f64>, String> {
+        let m = &self.material;
+        let from_gsd = self.grading()?.grading_index();
+        let theta = match m.theta {
+            Some(t) if (t - from_gsd).abs() > 1e-3 => {
+                return Err(format!(
+                    "material.theta = {t} contradicts the GSDs, whose grading index is {from_gsd:.6}: drop material.theta or change [gsd]"
+                ))
+            }
+            Some(t) => t,
+            None => from_gsd,
+        };
+        let mut v = vec![m.K, m.G, m.Ec, m.M, m.omega, theta];
+        Params::from_slice(&v).map_err(|e| format!("material.{e}"))?;
+        if let Some(a) = m.accuracy {
+            v.push(a);
+        }
+        Ok(v)
+    }
+
+    /// Height where the hopper wall x = w0 meets the roller (m).
+    pub fn wall_bottom(&self) -> f64 {
+        let (r, w0, s) = (self.mill.radius, self.feed.half_width, self.mill.gap);
+        let d = r - (w0 - 0.5 * s);
+        (r * r - d * d).max(0.0).sqrt()
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        let (m, f) = (&self.mill, &self.feed);
+        positive(m.radius, "mill.radius", "m")?;
+        positive(m.gap, "mill.gap", "m")?;
+        check(m.speed.is_finite() && m.speed >= 0.0, || {
+            format!("mill.speed = {} must be >= 0 (m/s)", m.speed)
+        })?;
+        check(m.ramp.is_finite() && m.ramp >= 0.0, || {
+            format!("mill.ramp = {} must be >= 0 (s)", m.ramp)
+        })?;
+        check(m.friction.is_finite() && m.friction >= 0.0, || {
+            format!("mill.friction = {} must be >= 0", m.friction)
+        })?;
+        positive(f.half_width, "feed.half_width", "m")?;
+        positive(f.height, "feed.height", "m")?;
+        positive(f.density, "feed.density", "kg/m3")?;
+        check(f.pressure.is_finite() && f.pressure >= 0.0, || {
+            format!("feed.pressure = {} must be >= 0 (Pa)", f.pressure)
+        })?;
+        check(
+            f.pressure_ramp.is_finite() && f.pressure_ramp >= 0.0,
+            || format!("feed.pressure_ramp = {} must be >= 0 (s)", f.pressure_ramp),
+        )?;
+        check(f.gravity.is_finite(), || {
+            "feed.gravity must be finite".into()
+        })?;
+        check(f.half_width > 0.5 * m.gap, || {
+            format!(
+                "feed.half_width = {} m must exceed half the gap ({} m), or the rollers do not touch the feed",
+                f.half_width,
+                0.5 * m.gap
+            )
+        })?;
+        check(f.half_width - 0.5 * m.gap < 0.5 * m.radius, || {
+            "feed.half_width - mill.gap/2 must be below half the roller radius".into()
+        })?;
+        self.props()?;
+        check(
+            (1..=400).contains(&self.mesh.across) && (1..=4000).contains(&self.mesh.along),
+            || {
+                format!(
+                    "mesh.across = {} and mesh.along = {} must be in 1..=400 and 1..=4000",
+                    self.mesh.across, self.mesh.along
+                )
+            },
+        )?;
+        positive(self.mass_scaling.factor, "mass_scaling.factor", "-")?;
+        check(
+            self.mass_scaling.target_dt.is_finite() && self.mass_scaling.target_dt >= 0.0,
+            || "mass_scaling.target_dt must be >= 0 (s)".into(),
+        )?;
+        let s = &self.solver;
+        check(s.safety > 0.0 && s.safety <= 1.0, || {
+            format!("solver.safety = {} must be in (0, 1]", s.safety)
+        })?;
+        for (v, k) in [
+            (s.bulk_linear, "solver.bulk_linear"),
+            (s.bulk_quadratic, "solver.bulk_quadratic"),
+            (s.hourglass_stiffness, "solver.hourglass_stiffness"),
+            (s.hourglass_viscosity, "solver.hourglass_viscosity"),
+        ] {
+            check(v.is_finite() && v >= 0.0, || {
+                format!("{k} = {v} must be >= 0")
+            })?;
+        }
+        positive(s.contact_stiffness, "solver.contact_stiffness", "-")?;
+        check((1..=4096).contains(&s.block), || {
+            format!("solver.block = {} must be in 1..=4096", s.block)
+        })?;
+        let r = &self.run;
+        positive(r.end_time, "run.end_time", "s")?;
+        positive(r.freeze_depth, "run.freeze_depth", "m")?;
+        positive(r.output_interval, "run.output_interval", "s")?;
+        check(
+            r.snapshots.iter().all(|&t| t > 0.0 && t <= 1.0) && r.snapshots.len() <= 12,
+            || "run.snapshots must be at most 12 fractions in (0, 1]".into(),
+        )?;
+        Ok(())
+    }
+
+    /// Solver parameters.
+    pub fn solver_params(&self) -> SolverParams {
+        let s = &self.solver;
+        SolverParams {
+            safety: s.safety,
+            bulk_linear: s.bulk_linear,
+            bulk_quadratic: s.bulk_quadratic,
+            hourglass_stiffness: s.hourglass_stiffness,
+            hourglass_viscosity: s.hourglass_viscosity,
+            contact_stiffness: s.contact_stiffness,
+            block: s.block,
+        }
+    }
+}
