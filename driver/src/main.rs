@@ -1,5 +1,6 @@
 //! `breakage`: the command-line driver of the breakage-mechanics material.
 
+use breakage_driver::mill;
 use breakage_driver::run::RunOptions;
 use breakage_driver::scene::{Convention, Scene};
 use breakage_driver::umat::Umat;
@@ -19,6 +20,60 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run a roller-mill scene (TOML; see the README) with the explicit solver, the material
+    /// called through its VUMAT. With no scene, the built-in default: quartz sand through a
+    /// laboratory roller mill, gap 1 mm, U = 0.25 m/s. Writes report.txt, summary.json,
+    /// mill.csv and SVG pictures into the output directory.
+    Mill {
+        /// The scene file; omit for the built-in default.
+        scene: Option<PathBuf>,
+        /// Output directory [default: out/<scene name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scene value, e.g. --set mill.gap=0.8e-3 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Call this ABAQUS VUMAT shared library instead of the built-in material (double
+        /// precision, the scene's PROPS).
+        #[arg(long)]
+        vumat: Option<PathBuf>,
+        /// The VUMAT's symbol in that library.
+        #[arg(long, default_value = "vumat_")]
+        symbol: String,
+        /// Skip the pictures.
+        #[arg(long)]
+        no_plots: bool,
+        /// Print the built-in default scene and exit.
+        #[arg(long)]
+        print_default: bool,
+    },
+    /// Run a mill scene for several values of one key, in parallel, and compare: the gap
+    /// sweep marks the gap with the most new surface per unit work; the speed sweep runs
+    /// without mass scaling (the model is rate independent: any effect is inertial).
+    Sweep {
+        /// The scene file; omit for the built-in default (for `--param speed`, the built-in
+        /// choke-fed speed scene).
+        scene: Option<PathBuf>,
+        /// The key to vary: gap, speed, or any dotted scene key (e.g. mill.friction).
+        #[arg(long, default_value = "gap")]
+        param: String,
+        /// Comma-separated values (SI) [default: gap 0.5,0.75,1,1.25,1.5,2,2.5 mm; speed
+        /// 0.05,0.1,0.25,0.5,1,2 m/s].
+        #[arg(long, value_delimiter = ',')]
+        values: Vec<f64>,
+        /// Output directory [default: out/sweep_<key>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scene value for every run (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Keep the scene's mass scaling in a speed sweep.
+        #[arg(long)]
+        keep_mass_scaling: bool,
+        /// Skip the per-run pictures (the sweep's own are always drawn).
+        #[arg(long)]
+        no_plots: bool,
+    },
     /// Drive one material point through a scene (TOML; see the README for the schema). With
     /// no scene, the built-in default: oedometric compression of quartz sand to 20 %.
     /// Writes point.csv, report.txt and SVG plots into the output directory.
@@ -54,6 +109,38 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Mill {
+            scene,
+            out,
+            set,
+            vumat,
+            symbol,
+            no_plots,
+            print_default,
+        } => {
+            if print_default {
+                print!("{}", mill::scene::DEFAULT_SCENE);
+                return;
+            }
+            run_mill(scene, out, &set, vumat, &symbol, !no_plots)
+        }
+        Command::Sweep {
+            scene,
+            param,
+            values,
+            out,
+            set,
+            keep_mass_scaling,
+            no_plots,
+        } => run_sweep(
+            scene,
+            &param,
+            values,
+            out,
+            &set,
+            keep_mass_scaling,
+            !no_plots,
+        ),
         Command::Point {
             scene,
             out,
@@ -113,6 +200,215 @@ fn point(
     println!("wrote {}", result.csv.display());
     for p in &result.plots {
         println!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+fn load_mill_scene(
+    path: &Option<PathBuf>,
+    builtin: &str,
+    default_stem: &str,
+    set: &[String],
+) -> Result<(mill::scene::MillScene, String), String> {
+    let (mut scene, stem) = match path {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| format!("cannot read {}: {e}", p.display()))?;
+            let scene = mill::scene::MillScene::from_toml(&text)
+                .map_err(|e| format!("{}: {e}", p.display()))?;
+            let stem = p
+                .file_stem()
+                .map_or("mill".into(), |s| s.to_string_lossy().into_owned());
+            (scene, stem)
+        }
+        None => (
+            mill::scene::MillScene::from_toml(builtin).map_err(|e| format!("built-in: {e}"))?,
+            default_stem.to_string(),
+        ),
+    };
+    for kv in set {
+        let (k, v) = kv
+            .split_once('=')
+            .ok_or_else(|| format!("--set {kv}: expected KEY=VALUE"))?;
+        scene.set(k.trim(), v.trim())?;
+    }
+    Ok((scene, stem))
+}
+
+fn bar(len: u64) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(len);
+    pb.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{prefix} [{elapsed_precise}] {wide_bar} {percent:>3}% {msg} (eta {eta})",
+        )
+        .expect("valid template"),
+    );
+    pb
+}
+
+fn load_vumat(vumat: Option<PathBuf>, symbol: &str) -> Result<mill::vumat::Vumat, String> {
+    match &vumat {
+        Some(p) => mill::vumat::Vumat::load(p, symbol),
+        None => Ok(mill::vumat::Vumat::builtin()),
+    }
+}
+
+fn run_mill(
+    scene: Option<PathBuf>,
+    out: Option<PathBuf>,
+    set: &[String],
+    vumat: Option<PathBuf>,
+    symbol: &str,
+    plots: bool,
+) -> Result<(), String> {
+    let (scene, stem) = load_mill_scene(&scene, mill::scene::DEFAULT_SCENE, "mill", set)?;
+    let vumat = load_vumat(vumat, symbol)?;
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(stem));
+    let pb = bar(1000);
+    pb.set_prefix("mill");
+    let r = mill::run::run(&scene, &vumat, &mut |p| {
+        pb.set_position((p.fraction * 1000.0) as u64);
+        pb.set_message(format!("t = {:.2} ms", p.time * 1e3));
+    });
+    pb.finish_and_clear();
+    let r = r?;
+    let w = mill::write_outputs(&dir, &r, plots)?;
+    print!("{}", w.report);
+    for f in &w.files {
+        println!("wrote {}", f.display());
+    }
+    Ok(())
+}
+
+fn run_sweep(
+    scene: Option<PathBuf>,
+    param: &str,
+    values: Vec<f64>,
+    out: Option<PathBuf>,
+    set: &[String],
+    keep_mass_scaling: bool,
+    plots: bool,
+) -> Result<(), String> {
+    let key = match param {
+        "gap" => "mill.gap",
+        "speed" => "mill.speed",
+        k => k,
+    };
+    let is_speed = key == "mill.speed";
+    let builtin = if is_speed {
+        mill::scene::SPEED_SCENE
+    } else {
+        mill::scene::DEFAULT_SCENE
+    };
+    let (mut base, _) = load_mill_scene(&scene, builtin, "mill", set)?;
+    if is_speed && !keep_mass_scaling {
+        base.set("mass_scaling.factor", "1.0")?;
+        base.set("mass_scaling.target_dt", "0.0")?;
+    }
+    let values = if !values.is_empty() {
+        values
+    } else if key == "mill.gap" {
+        mill::sweep::GAPS.to_vec()
+    } else if is_speed {
+        mill::sweep::SPEEDS.to_vec()
+    } else {
+        return Err(format!("--values is needed for --param {param}"));
+    };
+    let short = key.rsplit('.').next().unwrap_or(key);
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(format!("sweep_{short}")));
+    let vumat = mill::vumat::Vumat::builtin();
+    let multi = indicatif::MultiProgress::new();
+    let bars: Vec<_> = values
+        .iter()
+        .map(|v| {
+            let b = multi.add(bar(1000));
+            b.set_prefix(format!("{short} = {v:<8}"));
+            b
+        })
+        .collect();
+    let t0 = std::time::Instant::now();
+    let points = mill::sweep::sweep(&base, key, &values, &vumat, &|k, p| {
+        bars[k].set_position((p.fraction * 1000.0) as u64);
+        bars[k].set_message(format!("t = {:.2} ms", p.time * 1e3));
+    })?;
+    for b in &bars {
+        b.finish_and_clear();
+    }
+    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    for p in &points {
+        if let Ok((r, _)) = &p.run {
+            let sub = dir.join(format!("{short}_{:e}", p.value));
+            mill::write_outputs(&sub, r, plots)?;
+        }
+    }
+    let table = mill::sweep::table(key, &points);
+    std::fs::write(dir.join("sweep.csv"), &table)
+        .map_err(|e| format!("cannot write sweep.csv: {e}"))?;
+    let best = mill::sweep::best_surface_per_work(&points);
+    let ok: Vec<_> = points
+        .iter()
+        .filter_map(|p| p.run.as_ref().ok().map(|(_, s)| (p.value, s.clone())))
+        .collect();
+    let xs: Vec<f64> = ok.iter().map(|(v, _)| *v).collect();
+    let sums: Vec<_> = ok.iter().map(|(_, s)| s.clone()).collect();
+    let best_ok = best.and_then(|b| xs.iter().position(|&x| x == points[b].value));
+    let label = if key == "mill.gap" {
+        "gap [m]".to_string()
+    } else if is_speed {
+        "peripheral speed U [m/s]".to_string()
+    } else {
+        key.to_string()
+    };
+    let files = mill::plots::write_sweep(&dir, &label, &xs, &sums, best_ok)?;
+    println!(
+        "{key} sweep of {} runs in {:.1} s wall ({} threads)",
+        points.len(),
+        t0.elapsed().as_secs_f64(),
+        rayon::current_num_threads()
+    );
+    println!(
+        "{:>10} {:>8} {:>9} {:>10} {:>11} {:>12} {:>10} {:>9}",
+        short, "B", "D50 [um]", "E [kWh/t]", "dS [m2/kg]", "dS/W [cm2/J]", "U/c", "balance"
+    );
+    for p in &points {
+        match &p.run {
+            Ok((_, s)) => println!(
+                "{:>10.4e} {:>8.4} {:>9.1} {:>10.4} {:>11.3} {:>12.4} {:>10.3e} {:>9.2e}",
+                p.value,
+                s.product_b,
+                s.product_d10_d50_d80_m[1] * 1e6,
+                s.specific_energy_kwh_per_t,
+                s.new_surface_m2_per_kg,
+                1e4 * s.new_surface_per_work_m2_per_j,
+                s.speed_over_wave_speed,
+                s.balance_error
+            ),
+            Err(e) => println!("{:>10.4e} failed: {e}", p.value),
+        }
+    }
+    if let Some(b) = best {
+        println!(
+            "most new surface per unit work at {short} = {} ({:.4} cm2/J)",
+            points[b].value,
+            1e4 * points[b]
+                .run
+                .as_ref()
+                .map(|(_, s)| s.new_surface_per_work_m2_per_j)
+                .unwrap_or(f64::NAN)
+        );
+    }
+    if is_speed {
+        println!(
+            "note: the breakage model is rate independent; any speed effect here is inertial \
+             (U/c is the measure; below about 0.01 a trend is numerical)"
+        );
+        if !keep_mass_scaling {
+            println!("note: mass scaling was turned off for this sweep");
+        }
+    }
+    println!("wrote {}", dir.join("sweep.csv").display());
+    for f in files {
+        println!("wrote {}", f.display());
     }
     Ok(())
 }

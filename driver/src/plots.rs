@@ -6,7 +6,7 @@ use crate::scene::Scene;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
-type Series = (String, Vec<(f64, f64)>);
+pub type Series = (String, Vec<(f64, f64)>);
 
 fn bounds(series: &[Series], log_y: bool) -> Option<(f64, f64, f64, f64)> {
     let pts = series
@@ -117,7 +117,7 @@ pub fn line_chart(
 }
 
 /// A chart with a log x axis (for grain sizes).
-fn log_x_chart(
+pub fn log_x_chart(
     path: &Path,
     title: &str,
     xl: &str,

@@ -2,8 +2,62 @@
 //! the material through the VUMAT entry, the mill scene, its reports and the studies.
 
 pub mod mesh;
+pub mod plots;
+pub mod report;
 pub mod run;
 pub mod scene;
 pub mod solver;
+pub mod sweep;
 pub mod vumat;
-pub mod report;
+
+use std::path::{Path, PathBuf};
+
+/// What `write_outputs` wrote.
+pub struct Written {
+    /// The summary.
+    pub summary: report::Summary,
+    /// The text report (also in `report.txt`).
+    pub report: String,
+    /// Every file written.
+    pub files: Vec<PathBuf>,
+}
+
+fn write(path: &Path, text: &str) -> Result<(), String> {
+    // Written under a temporary name and renamed: a reader never sees half a file.
+    let tmp = path.with_extension("partial");
+    std::fs::write(&tmp, text).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// Writes `mill.csv` (time series), `summary.json`, `report.txt`, the scene as run
+/// (`scene.toml`) and, if asked, the pictures into `dir`.
+pub fn write_outputs(dir: &Path, r: &run::MillRun, pictures: bool) -> Result<Written, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let summary = report::summarize(r)?;
+    let text = report::text(r, &summary);
+    let mut files = Vec::new();
+    for (name, body) in [
+        ("mill.csv", report::csv(r)),
+        (
+            "summary.json",
+            serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?,
+        ),
+        ("report.txt", text.clone()),
+        (
+            "scene.toml",
+            toml::to_string(&r.scene).map_err(|e| e.to_string())?,
+        ),
+    ] {
+        let p = dir.join(name);
+        write(&p, &body)?;
+        files.push(p);
+    }
+    if pictures {
+        files.extend(plots::write_run(dir, r, &summary)?);
+    }
+    Ok(Written {
+        summary,
+        report: text,
+        files,
+    })
+}

@@ -69,6 +69,10 @@ pub struct Summary {
     pub specific_energy_j_per_kg: f64,
     /// The same in kWh/t.
     pub specific_energy_kwh_per_t: f64,
+    /// Steady-state specific energy: slope of the moment work against the passed mass
+    /// between 25 % and 75 % of the final passed mass (kWh/t). Free of the start-up and of
+    /// the work on material still in the nip when a run stops early.
+    pub steady_specific_energy_kwh_per_t: f64,
     /// New surface per unit moment work (m²/J).
     pub new_surface_per_work_m2_per_j: f64,
     /// Breakage dissipation over the moment work.
@@ -171,6 +175,20 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
                 w[0].time + f * (w[1].time - w[0].time)
             })
     };
+    let row_at = |m: f64| {
+        r.rows
+            .windows(2)
+            .find(|w| w[0].mass_passed < m && w[1].mass_passed >= m)
+            .map(|w| {
+                let f = (m - w[0].mass_passed) / (w[1].mass_passed - w[0].mass_passed);
+                w[0].energy.roller_work + f * (w[1].energy.roller_work - w[0].energy.roller_work)
+            })
+    };
+    let (m25, m75) = (0.25 * last.mass_passed, 0.75 * last.mass_passed);
+    let steady = match (row_at(m25), row_at(m75)) {
+        (Some(a), Some(c)) => (c - a) / (m75 - m25) / J_PER_KG_PER_KWH_PER_T,
+        _ => f64::NAN,
+    };
     let throughput = match (t_at(lo), t_at(hi)) {
         (Some(a), Some(c)) if c > a => (hi - lo) / (c - a),
         _ => f64::NAN,
@@ -220,7 +238,7 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
             ));
         }
     }
-    if mp < 0.99 * feed_mass {
+    if mp < 0.99 * sc.run.stop_fraction * feed_mass {
         warnings.push(format!(
             "only {:.1} % of the feed passed the gap by t = {:.4} s: raise run.end_time",
             100.0 * mp / feed_mass,
@@ -267,6 +285,7 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
         peak_separating_force_n_per_m: peak(&|row| row.separating_force),
         specific_energy_j_per_kg: spec,
         specific_energy_kwh_per_t: spec_kwh,
+        steady_specific_energy_kwh_per_t: steady,
         new_surface_per_work_m2_per_j: ds * mp / w,
         breakage_share_of_work: e.breakage / w,
         breakage_share_of_dissipation: e.breakage / diss,
@@ -337,7 +356,10 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
     );
     let _ = writeln!(o, "  ended: {}", s.ended);
     let _ = writeln!(o);
-    let _ = writeln!(o, "Energy account (J per m of roller, half model; the mill is twice):");
+    let _ = writeln!(
+        o,
+        "Energy account (J per m of roller, half model; the mill is twice):"
+    );
     for (name, v) in [
         ("roller moment work  ALLWK", e.roller_work),
         ("feed pressure + gravity", e.external_work),
@@ -414,8 +436,8 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
     let _ = writeln!(o, "Energy and size:");
     let _ = writeln!(
         o,
-        "  specific energy {:.1} J/kg = {:.3} kWh/t",
-        s.specific_energy_j_per_kg, s.specific_energy_kwh_per_t
+        "  specific energy {:.1} J/kg = {:.3} kWh/t (moment work / passed mass); steady state {:.3} kWh/t",
+        s.specific_energy_j_per_kg, s.specific_energy_kwh_per_t, s.steady_specific_energy_kwh_per_t
     );
     let _ = writeln!(
         o,

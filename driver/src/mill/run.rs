@@ -106,14 +106,21 @@ pub struct MillRun {
 pub fn problem<'a>(scene: &MillScene, vumat: &'a Vumat) -> Result<Problem<'a>, String> {
     let (m, f) = (&scene.mill, &scene.feed);
     let y0 = scene.wall_bottom();
-    let mesh = Mesh::rectangle(
+    let yb = scene.feed_bottom();
+    let mut mesh = Mesh::rectangle(
         0.0,
         f.half_width,
-        y0,
+        yb,
         y0 + f.height,
         scene.mesh.across,
         scene.mesh.along,
     );
+    if yb < y0 {
+        // Choke feed: the columns follow the channel down into the wedge.
+        for node in mesh.nodes.iter_mut() {
+            node[0] *= scene.channel_half_width(node[1]) / f.half_width;
+        }
+    }
     let props = scene.props()?;
     let theta = props[5];
     let mut prescribed = Vec::new();
@@ -216,9 +223,12 @@ pub fn run(
     let mut rows = vec![row(&s)];
     let mut snaps = Vec::new();
     let mut next_row = scene.run.output_interval;
-    let mut pending: Vec<f64> = scene.run.snapshots.iter().map(|f| f * end).collect();
-    pending.sort_by(f64::total_cmp);
+    // Snapshots are kept at a fixed interval and the pictures' times chosen at the end, as
+    // fractions of the run's actual duration.
+    let snap_every = end / 400.0;
+    let mut next_snap = snap_every;
     let ne = s.num_elements() as f64;
+    let feed_mass: f64 = (0..s.num_elements()).map(|e| s.element_mass(e)).sum();
     let mut last_report = std::time::Instant::now();
     let ended;
     loop {
@@ -227,9 +237,9 @@ pub fn run(
             rows.push(row(&s));
             next_row += scene.run.output_interval;
         }
-        while pending.first().is_some_and(|&t| s.time >= t) {
-            pending.remove(0);
+        if s.time >= next_snap {
             snaps.push(snapshot(&s));
+            next_snap += snap_every;
         }
         if last_report.elapsed().as_millis() >= 100 {
             last_report = std::time::Instant::now();
@@ -238,6 +248,19 @@ pub fn run(
                 time: s.time,
                 fraction: (s.time / end).max(frozen).min(1.0),
             });
+        }
+        if scene.run.stop_fraction < 1.0 {
+            let passed: f64 = (0..s.num_elements())
+                .filter(|&e| s.crossing(e).is_some())
+                .map(|e| s.element_mass(e))
+                .sum();
+            if passed >= scene.run.stop_fraction * feed_mass {
+                ended = format!(
+                    "run.stop_fraction = {} of the feed passed at t = {:.4} s",
+                    scene.run.stop_fraction, s.time
+                );
+                break;
+            }
         }
         if s.all_frozen() {
             ended = format!(
@@ -252,9 +275,22 @@ pub fn run(
         }
     }
     rows.push(row(&s));
-    if snaps.last().is_none_or(|l| l.time < s.time) {
-        snaps.push(snapshot(&s));
+    snaps.push(snapshot(&s));
+    let duration = s.time;
+    let mut chosen = Vec::new();
+    let mut fractions = scene.run.snapshots.clone();
+    fractions.sort_by(f64::total_cmp);
+    for f in fractions {
+        let t = f * duration;
+        if let Some(k) = (0..snaps.len()).min_by(|&a, &b| {
+            (snaps[a].time - t)
+                .abs()
+                .total_cmp(&(snaps[b].time - t).abs())
+        }) {
+            chosen.push(snaps[k].clone());
+        }
     }
+    let snaps = chosen;
     progress(Progress {
         time: s.time,
         fraction: 1.0,

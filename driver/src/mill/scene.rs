@@ -7,6 +7,8 @@ use serde::{Deserialize, Serialize};
 
 /// The built-in default scene (also `examples/mill_default.toml`).
 pub const DEFAULT_SCENE: &str = include_str!("../../../examples/mill_default.toml");
+/// The built-in scene of the speed sweep (also `examples/mill_speed.toml`).
+pub const SPEED_SCENE: &str = include_str!("../../../examples/mill_speed.toml");
 
 /// The rollers.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -52,6 +54,11 @@ pub struct FeedSpec {
     pub pressure_ramp: f64,
     /// Gravity (m/s², acting downwards on the physical mass).
     pub gravity: f64,
+    /// Height of the feed's lower end above the gap line (m). Absent: the column of
+    /// MILL.md, whose bottom is where the hopper wall meets the roller. Lower values fill
+    /// the wedge between the rollers down to this height (choke feed: the material touches
+    /// the rollers from the start), the column top staying where it was.
+    pub bottom: Option<f64>,
 }
 
 impl Default for FeedSpec {
@@ -63,6 +70,7 @@ impl Default for FeedSpec {
             pressure: 5.0e4,
             pressure_ramp: 1.0e-3,
             gravity: 9.81,
+            bottom: None,
         }
     }
 }
@@ -219,6 +227,9 @@ pub struct RunSpec {
     pub output_interval: f64,
     /// Times of the field pictures, as fractions of the run (0..1].
     pub snapshots: Vec<f64>,
+    /// Stop once this fraction of the feed mass has passed the gap line (0..1]; 1 runs
+    /// until everything is through and frozen.
+    pub stop_fraction: f64,
 }
 
 impl Default for RunSpec {
@@ -228,6 +239,7 @@ impl Default for RunSpec {
             freeze_depth: 3.0e-3,
             output_interval: 2.0e-4,
             snapshots: vec![0.15, 0.4, 0.7, 1.0],
+            stop_fraction: 1.0,
         }
     }
 }
@@ -347,6 +359,22 @@ impl MillScene {
         Ok(v)
     }
 
+    /// Half-width of the channel at height `y`: the hopper wall or the roller (m).
+    pub fn channel_half_width(&self, y: f64) -> f64 {
+        let r = self.mill.radius;
+        let roller = if y.abs() < r {
+            0.5 * self.mill.gap + r - (r * r - y * y).sqrt()
+        } else {
+            f64::INFINITY
+        };
+        roller.min(self.feed.half_width)
+    }
+
+    /// Height of the feed's lower end (m).
+    pub fn feed_bottom(&self) -> f64 {
+        self.feed.bottom.unwrap_or_else(|| self.wall_bottom())
+    }
+
     /// Height where the hopper wall x = w0 meets the roller (m).
     pub fn wall_bottom(&self) -> f64 {
         let (r, w0, s) = (self.mill.radius, self.feed.half_width, self.mill.gap);
@@ -427,6 +455,9 @@ impl MillScene {
         positive(r.end_time, "run.end_time", "s")?;
         positive(r.freeze_depth, "run.freeze_depth", "m")?;
         positive(r.output_interval, "run.output_interval", "s")?;
+        check(r.stop_fraction > 0.0 && r.stop_fraction <= 1.0, || {
+            format!("run.stop_fraction = {} must be in (0, 1]", r.stop_fraction)
+        })?;
         check(
             r.snapshots.iter().all(|&t| t > 0.0 && t <= 1.0) && r.snapshots.len() <= 12,
             || "run.snapshots must be at most 12 fractions in (0, 1]".into(),

@@ -5,6 +5,9 @@
 //! friction against an analytical rigid roller, a frictionless hopper wall, prescribed
 //! velocities, follower pressure and gravity. Energies are accounted as ABAQUS/Explicit does.
 
+// Index loops over components and nodes read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
 use super::mesh::Mesh;
 use super::vumat::Vumat;
 use rayon::prelude::*;
@@ -150,7 +153,18 @@ pub enum SolveError {
         /// Its area (m²).
         area: f64,
     },
-    /// Something became non-finite or the time step collapsed.
+    /// An element's stable time step collapsed (it is being crushed flat).
+    Collapsed {
+        /// Element (0-based).
+        element: usize,
+        /// Time (s).
+        time: f64,
+        /// Its stable step and the first one (s).
+        dt: f64,
+        /// See `dt`.
+        dt0: f64,
+    },
+    /// Something became non-finite.
     Unstable {
         /// Time (s).
         time: f64,
@@ -173,6 +187,21 @@ impl std::fmt::Display for SolveError {
                 element + 1,
                 time,
                 area
+            ),
+            SolveError::Collapsed {
+                element,
+                time,
+                dt,
+                dt0,
+            } => write!(
+                f,
+                "element {} is collapsing at t = {:.6e} s: its stable time step fell to {:.3e} s \
+                 (from {:.3e} s); the mesh is too distorted: refine it, lower the speed or \
+                 raise the hourglass stiffness",
+                element + 1,
+                time,
+                dt,
+                dt0
             ),
             SolveError::Unstable { time, what } => write!(
                 f,
@@ -426,6 +455,7 @@ struct Ctx<'s, 'a> {
 #[derive(Clone, Copy)]
 struct PassStats {
     dt: f64,
+    dt_element: usize,
     internal: f64,
     diss: [f64; 4],
     error: Option<(usize, f64)>,
@@ -436,6 +466,7 @@ impl PassStats {
     fn empty() -> Self {
         PassStats {
             dt: f64::INFINITY,
+            dt_element: 0,
             internal: 0.0,
             diss: [0.0; 4],
             error: None,
@@ -443,7 +474,10 @@ impl PassStats {
         }
     }
     fn merge(mut self, o: PassStats) -> Self {
-        self.dt = self.dt.min(o.dt);
+        if o.dt < self.dt {
+            self.dt = o.dt;
+            self.dt_element = o.dt_element;
+        }
         self.internal += o.internal;
         for k in 0..4 {
             self.diss[k] += o.diss[k];
@@ -680,7 +714,10 @@ fn element_block(first: usize, elems: &mut [Elem], s: &mut Scratch, c: &Ctx<'_, 
         }
         let xi = p.bulk_linear - p.bulk_quadratic.powi(2) * (len / cw) * div.min(0.0);
         e.dt = p.safety * (len / cw) * ((1.0 + xi * xi).sqrt() - xi);
-        st.dt = st.dt.min(e.dt);
+        if e.dt < st.dt {
+            st.dt = e.dt;
+            st.dt_element = first + k;
+        }
         // Hourglass: stiffness part rotated with the element, plus viscosity.
         let (cd, sd) = kin.drot;
         let qh = e.q_hg;
@@ -740,11 +777,13 @@ pub struct Solver<'a> {
     k_contact: f64,
     node_active: Vec<bool>,
     node_elems: Vec<u32>,
+    ke_node: Vec<f64>,
     /// Time (s).
     pub time: f64,
     /// The current time step (s).
     pub dt: f64,
     dt_prev: f64,
+    dt_element: usize,
     /// The first stable time step (s).
     pub dt0: f64,
     /// Steps taken.
@@ -871,9 +910,11 @@ impl<'a> Solver<'a> {
             k_contact,
             node_active: vec![true; nn],
             node_elems,
+            ke_node: vec![0.0; nn],
             time: 0.0,
             dt: 0.0,
             dt_prev: 0.0,
+            dt_element: 0,
             dt0: 0.0,
             steps: 0,
             element_updates: 0,
@@ -961,6 +1002,7 @@ impl<'a> Solver<'a> {
         self.element_updates += active;
         if st.dt.is_finite() {
             self.dt = st.dt;
+            self.dt_element = st.dt_element;
         }
         self.timing[0] += t0.elapsed().as_secs_f64();
         Ok(())
@@ -1119,7 +1161,9 @@ impl<'a> Solver<'a> {
                         + (self.f_prev[k][i][1] + self.f[k][i][1]) * dx[1]);
             }
             let vm = [0.5 * (vold[0] + vnew[0]), 0.5 * (vold[1] + vnew[1])];
-            ke += 0.5 * self.mass[i] * (vm[0] * vm[0] + vm[1] * vm[1]);
+            let ke_i = 0.5 * self.mass[i] * (vm[0] * vm[0] + vm[1] * vm[1]);
+            self.ke_node[i] = ke_i;
+            ke += ke_i;
             self.v[i] = vnew;
         }
         if self.steps > 0 {
@@ -1145,12 +1189,20 @@ impl<'a> Solver<'a> {
         for k in 0..6 {
             std::mem::swap(&mut self.f_prev[k], &mut self.f[k]);
         }
-        // Positions.
+        // Positions. Frozen material is conveyed away rigidly at the roller's peripheral
+        // speed (it is force free and out of the account; this only keeps the product in
+        // one piece for the pictures).
+        let convey = self
+            .problem
+            .roller
+            .map_or(0.0, |r| r.omega(self.time) * r.radius);
         for i in 0..nn {
             self.x_old[i] = self.x[i];
             if self.node_active[i] {
                 self.x[i][0] += dt * self.v[i][0];
                 self.x[i][1] += dt * self.v[i][1];
+            } else {
+                self.x[i][1] -= dt * convey;
             }
         }
         let p_old = self.roller_power;
@@ -1163,16 +1215,15 @@ impl<'a> Solver<'a> {
         self.external_forces();
         self.energy.roller_work += 0.5 * (p_old + self.roller_power) * dt;
         if self.dt < 1e-4 * self.dt0 {
-            return Err(SolveError::Unstable {
+            return Err(SolveError::Collapsed {
+                element: self.dt_element,
                 time: self.time,
-                what: format!(
-                    "the stable time step collapsed to {:.3e} s (from {:.3e} s)",
-                    self.dt, self.dt0
-                ),
+                dt: self.dt,
+                dt0: self.dt0,
             });
         }
         self.track_crossings();
-        if self.steps % 50 == 0 {
+        if self.steps.is_multiple_of(50) {
             self.freeze();
         }
         Ok(())
@@ -1222,10 +1273,11 @@ impl<'a> Solver<'a> {
                 self.node_elems[i] -= 1;
                 if self.node_elems[i] == 0 && self.node_active[i] {
                     self.node_active[i] = false;
-                    let v = self.v[i];
-                    let ke = 0.5 * self.mass[i] * (v[0] * v[0] + v[1] * v[1]);
+                    // The node leaves with the kinetic energy it had at this time.
+                    let ke = self.ke_node[i];
                     self.energy.kinetic_out += ke;
                     self.energy.kinetic -= ke;
+                    self.ke_node[i] = 0.0;
                     for k in 0..6 {
                         self.f[k][i] = [0.0; 2];
                         self.f_prev[k][i] = [0.0; 2];

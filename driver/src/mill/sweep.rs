@@ -1,0 +1,107 @@
+//! Parameter studies: one scene run for several values of one key, in parallel.
+
+use super::report::{summarize, Summary};
+use super::run::{run, MillRun, Progress};
+use super::scene::MillScene;
+use super::vumat::Vumat;
+use rayon::prelude::*;
+
+/// Default gap values (m).
+pub const GAPS: [f64; 7] = [0.5e-3, 0.75e-3, 1.0e-3, 1.25e-3, 1.5e-3, 2.0e-3, 2.5e-3];
+/// Default speed values (m/s).
+pub const SPEEDS: [f64; 6] = [0.05, 0.1, 0.25, 0.5, 1.0, 2.0];
+
+/// One point of a sweep.
+pub struct Point {
+    /// The value of the swept key.
+    pub value: f64,
+    /// The run, or why it failed.
+    pub run: Result<(MillRun, Summary), String>,
+}
+
+/// Runs `base` with `key` set to each of `values`, in parallel on rayon's pool.
+/// `progress(k, p)` reports on run `k`.
+pub fn sweep(
+    base: &MillScene,
+    key: &str,
+    values: &[f64],
+    vumat: &Vumat,
+    progress: &(dyn Fn(usize, Progress) + Sync),
+) -> Result<Vec<Point>, String> {
+    let scenes: Vec<MillScene> = values
+        .iter()
+        .map(|&v| {
+            let mut s = base.clone();
+            s.set(key, &format!("{v:e}"))?;
+            s.title = format!("{} ({key} = {v})", base.title);
+            Ok(s)
+        })
+        .collect::<Result<_, String>>()?;
+    Ok(scenes
+        .par_iter()
+        .enumerate()
+        .map(|(k, s)| Point {
+            value: values[k],
+            run: run(s, vumat, &mut |p| progress(k, p)).and_then(|r| {
+                let sum = summarize(&r)?;
+                Ok((r, sum))
+            }),
+        })
+        .collect())
+}
+
+/// The index of the point with the most new surface per unit work.
+pub fn best_surface_per_work(points: &[Point]) -> Option<usize> {
+    points
+        .iter()
+        .enumerate()
+        .filter_map(|(k, p)| {
+            p.run
+                .as_ref()
+                .ok()
+                .map(|(_, s)| (k, s.new_surface_per_work_m2_per_j))
+        })
+        .filter(|(_, v)| v.is_finite())
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(k, _)| k)
+}
+
+/// The sweep's summary table (CSV).
+pub fn table(key: &str, points: &[Point]) -> String {
+    use std::fmt::Write;
+    let mut o = format!(
+        "{key},status,product_B,D50_um,D80_um,reduction_ratio,specific_energy_J_per_kg,specific_energy_kWh_per_t,new_surface_m2_per_kg,new_surface_per_work_cm2_per_J,breakage_share_of_work,throughput_kg_per_s_per_m,throughput_classical_kg_per_s_per_m,mean_moment_N_m_per_m,speed_over_wave_speed,kinetic_over_internal,balance_error,wall_s\n"
+    );
+    for p in points {
+        match &p.run {
+            Ok((r, s)) => {
+                let ke = r.energy.kinetic + r.energy.kinetic_out;
+                let _ = writeln!(
+                    o,
+                    "{:e},ok,{:.5},{:.2},{:.2},{:.4},{:.2},{:.5},{:.5},{:.4},{:.5},{:.5},{:.5},{:.5},{:.4e},{:.4e},{:.3e},{:.2}",
+                    p.value,
+                    s.product_b,
+                    s.product_d10_d50_d80_m[1] * 1e6,
+                    s.product_d10_d50_d80_m[2] * 1e6,
+                    s.reduction_ratio,
+                    s.specific_energy_j_per_kg,
+                    s.specific_energy_kwh_per_t,
+                    s.new_surface_m2_per_kg,
+                    1e4 * s.new_surface_per_work_m2_per_j,
+                    s.breakage_share_of_work,
+                    s.throughput_kg_per_s_per_m,
+                    s.throughput_classical_kg_per_s_per_m,
+                    s.mean_moment_n_m_per_m,
+                    s.speed_over_wave_speed,
+                    ke / r.energy.internal,
+                    s.balance_error,
+                    s.wall_s
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(o, "{:e},\"failed: {}\"", p.value, e.replace('"', "'"));
+            }
+        }
+    }
+    o
+}

@@ -1,0 +1,226 @@
+//! The roller-mill case end to end, on a coarse mesh: the run, its account and report, and
+//! the `breakage mill` / `breakage sweep` commands.
+
+use breakage_driver::mill::report::summarize;
+use breakage_driver::mill::run::run;
+use breakage_driver::mill::scene::MillScene;
+use breakage_driver::mill::vumat::Vumat;
+use std::path::PathBuf;
+use std::process::Command;
+
+fn coarse() -> MillScene {
+    let mut s = MillScene::builtin_default();
+    s.set("mesh.across", "4").unwrap();
+    s.set("mesh.along", "32").unwrap();
+    s
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn coarse_mill_run_closes_its_account() {
+    let scene = coarse();
+    let v = Vumat::builtin();
+    let r = run(&scene, &v, &mut |_| {}).unwrap();
+    let s = summarize(&r).unwrap();
+    let e = &r.energy;
+    // Everything went through, and the account closes.
+    assert!(r.ended.contains("all material passed"), "{}", r.ended);
+    assert!((s.mass_passed_kg_per_m - s.feed_mass_kg_per_m).abs() < 1e-12);
+    let feed = scene.feed.density * scene.feed.half_width * scene.feed.height;
+    assert!((s.feed_mass_kg_per_m - feed).abs() < 1e-9 * feed);
+    assert!(s.balance_error < 1e-3, "balance {:?}", e);
+    // The nodal work of the internal forces equals the elements' sum of sigma : d eps.
+    assert!(
+        (e.internal - e.internal_elements).abs() < 1e-3 * e.internal,
+        "{} vs {}",
+        e.internal,
+        e.internal_elements
+    );
+    // The material dissipates; the split is non-negative and below the internal energy.
+    for d in [e.breakage, e.compaction, e.shear, e.friction, e.viscous] {
+        assert!(d >= 0.0, "{e:?}");
+    }
+    assert!(e.stored() > -1e-9 * e.internal, "{e:?}");
+    // The rollers do (almost) all the work; the feed pressure a little.
+    assert!(e.roller_work > 10.0 * e.external_work.abs());
+    // Crushing happened, the product is finer and the figures are consistent.
+    assert!(
+        s.product_b > 0.2 && s.product_b < 0.95,
+        "B = {}",
+        s.product_b
+    );
+    assert!(s.product_d10_d50_d80_m[1] < s.feed_d10_d50_d80_m[1]);
+    assert!(s.reduction_ratio > 1.0);
+    let expect_e = e.roller_work / s.mass_passed_kg_per_m;
+    assert!((s.specific_energy_j_per_kg - expect_e).abs() < 1e-9 * expect_e);
+    assert!((s.specific_energy_kwh_per_t * 3600.0 - expect_e).abs() < 1e-9 * expect_e);
+    let ds = scene.grading().unwrap().new_surface(s.product_b, 2650.0);
+    assert!(
+        (s.new_surface_per_work_m2_per_j - ds * s.mass_passed_kg_per_m / e.roller_work).abs()
+            < 1e-12
+    );
+    assert!(s.breakage_share_of_work > 0.0 && s.breakage_share_of_work < 1.0);
+    // Throughput within a factor of two of the classical estimate.
+    let ratio = s.throughput_kg_per_s_per_m / s.throughput_classical_kg_per_s_per_m;
+    assert!(ratio > 0.5 && ratio < 2.0, "throughput ratio {ratio}");
+    assert!(s.max_penetration_over_half_gap < 0.1);
+}
+
+#[test]
+fn mill_command_writes_report_summary_and_pictures() {
+    let dir = out_dir("mill_cmd");
+    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
+        .args([
+            "mill",
+            "--set",
+            "mesh.across=3",
+            "--set",
+            "mesh.along=24",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("specific energy"), "{stdout}");
+    for f in [
+        "mill.csv",
+        "summary.json",
+        "report.txt",
+        "scene.toml",
+        "field_B.svg",
+        "field_p.svg",
+        "moment.svg",
+        "energy.svg",
+        "gsd.svg",
+    ] {
+        let p = dir.join(f);
+        assert!(
+            std::fs::metadata(&p)
+                .map(|m| m.len() > 100)
+                .unwrap_or(false),
+            "{} missing or empty",
+            p.display()
+        );
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert!(json["specific_energy_kwh_per_t"].as_f64().unwrap() > 0.0);
+    // The scene as run reads back to the same scene.
+    let back =
+        MillScene::from_toml(&std::fs::read_to_string(dir.join("scene.toml")).unwrap()).unwrap();
+    assert_eq!(back.mesh.across, 3);
+    // The CSV has one header and rows with as many fields.
+    let csv = std::fs::read_to_string(dir.join("mill.csv")).unwrap();
+    let n = csv.lines().next().unwrap().split(',').count();
+    assert!(csv.lines().count() > 50);
+    assert!(csv.lines().all(|l| l.split(',').count() == n));
+}
+
+#[test]
+fn malformed_scenes_get_clear_errors() {
+    let cases = [
+        (
+            "[mill]\ngap = -1.0\n",
+            "mill.gap = -1 must be a positive number",
+        ),
+        ("[mill]\ngapp = 1.0\n", "unknown field `gapp`"),
+        ("[feed]\nhalf_width = 0.2e-3\n", "must exceed half the gap"),
+        ("[material]\nomega = 95.0\n", "omega"),
+        ("[mesh]\nacross = 0\n", "mesh.across = 0"),
+        ("[run]\nstop_fraction = 2.0\n", "run.stop_fraction"),
+        ("title = 3\n", "invalid type"),
+    ];
+    for (text, expect) in cases {
+        let e = MillScene::from_toml(text).unwrap_err();
+        assert!(e.contains(expect), "{text:?}: {e}");
+    }
+    let mut s = MillScene::builtin_default();
+    assert!(s
+        .set("mill.gapp", "1")
+        .unwrap_err()
+        .contains("unknown scene key"));
+    assert!(s.set("mill.gap", "0").unwrap_err().contains("mill.gap"));
+    s.set("mill.gap", "8e-4").unwrap();
+    assert_eq!(s.mill.gap, 8e-4);
+    // Through the command: the file and the key are named, and nothing runs.
+    let dir = out_dir("bad_scene");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, "[mill]\nradius = 0.0\n").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
+        .arg("mill")
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("bad.toml") && err.contains("mill.radius"),
+        "{err}"
+    );
+}
+
+#[test]
+fn default_scene_is_the_documented_one() {
+    let s = MillScene::builtin_default();
+    assert_eq!(
+        s,
+        MillScene {
+            title: s.title.clone(),
+            ..Default::default()
+        }
+    );
+    // Where the hopper wall meets the roller: sqrt(R^2 - (R - (w0 - s/2))^2) = 14.1 mm.
+    assert!((s.wall_bottom() - 199e-6f64.sqrt()).abs() < 1e-12);
+    assert!((s.props().unwrap()[5] - 0.871).abs() < 1e-3);
+}
+
+#[test]
+fn gap_sweep_runs_in_parallel_and_marks_the_optimum() {
+    let dir = out_dir("sweep_cmd");
+    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
+        .args([
+            "sweep",
+            "--param",
+            "gap",
+            "--values",
+            "0.8e-3,1.2e-3",
+            "--set",
+            "mesh.across=3",
+            "--set",
+            "mesh.along=24",
+            "--no-plots",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        stdout.contains("most new surface per unit work at gap = "),
+        "{stdout}"
+    );
+    let table = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    assert_eq!(table.lines().count(), 3, "{table}");
+    assert!(table.lines().skip(1).all(|l| l.contains(",ok,")), "{table}");
+    for f in ["sweep_surface_per_work.svg", "sweep_specific_energy.svg"] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    assert!(dir.join("gap_8e-4").join("summary.json").exists());
+}
