@@ -367,28 +367,39 @@ fn run_sweep(
         rayon::current_num_threads()
     );
     println!(
-        "{:>10} {:>8} {:>9} {:>10} {:>11} {:>12} {:>10} {:>9}",
-        short, "B", "D50 [um]", "E [kWh/t]", "dS [m2/kg]", "dS/W [cm2/J]", "U/c", "balance"
+        "{:>10} {:>8} {:>9} {:>10} {:>11} {:>12} {:>14} {:>10} {:>9} {:>7}",
+        short,
+        "B",
+        "D50 [um]",
+        "E [kWh/t]",
+        "dS [m2/kg]",
+        "dS/W [cm2/J]",
+        "dS/Wall [cm2/J]",
+        "U/c",
+        "balance",
+        "milled"
     );
     for p in &points {
         match &p.run {
             Ok((_, s)) => println!(
-                "{:>10.4e} {:>8.4} {:>9.1} {:>10.4} {:>11.3} {:>12.4} {:>10.3e} {:>9.2e}",
+                "{:>10.4e} {:>8.4} {:>9.1} {:>10.4} {:>11.3} {:>12.2} {:>14.2} {:>10.3e} {:>9.2e} {:>7}",
                 p.value,
                 s.product_b,
                 s.product_d10_d50_d80_m[1] * 1e6,
                 s.specific_energy_kwh_per_t,
                 s.new_surface_m2_per_kg,
                 1e4 * s.new_surface_per_work_m2_per_j,
+                1e4 * s.new_surface_per_total_work_m2_per_j,
                 s.speed_over_wave_speed,
-                s.balance_error
+                s.balance_error,
+                if s.milled { "yes" } else { "no" }
             ),
             Err(e) => println!("{:>10.4e} failed: {e}", p.value),
         }
     }
     if let Some(b) = best {
         println!(
-            "most new surface per unit work at {short} = {} ({:.4} cm2/J)",
+            "most new surface per unit moment work (among runs the rollers mill) at {short} = {} ({:.4} cm2/J)",
             points[b].value,
             1e4 * points[b]
                 .run

@@ -172,6 +172,29 @@ fn malformed_scenes_get_clear_errors() {
 }
 
 #[test]
+fn every_mill_example_parses() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let path = e.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if name.starts_with("mill_") && name.ends_with(".toml") {
+            MillScene::from_toml(&std::fs::read_to_string(&path).unwrap())
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            n += 1;
+        }
+    }
+    assert!(n >= 2);
+    assert_eq!(
+        MillScene::from_toml(breakage_driver::mill::scene::SPEED_SCENE)
+            .unwrap()
+            .feed
+            .bottom,
+        Some(1e-3)
+    );
+}
+
+#[test]
 fn default_scene_is_the_documented_one() {
     let s = MillScene::builtin_default();
     assert_eq!(
@@ -213,7 +236,7 @@ fn gap_sweep_runs_in_parallel_and_marks_the_optimum() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(
-        stdout.contains("most new surface per unit work at gap = "),
+        stdout.contains("(among runs the rollers mill) at gap = "),
         "{stdout}"
     );
     let table = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();

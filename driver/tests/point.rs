@@ -33,7 +33,10 @@ fn every_example_scene_runs_admissibly() {
     let mut n = 0;
     for e in std::fs::read_dir(&dir).unwrap() {
         let path = e.unwrap().path();
-        if path.extension().is_some_and(|x| x == "toml") {
+        let point = path
+            .file_name()
+            .is_some_and(|f| f.to_string_lossy().starts_with("point_"));
+        if point && path.extension().is_some_and(|x| x == "toml") {
             let scene = Scene::from_toml(&std::fs::read_to_string(&path).unwrap()).unwrap();
             let (rows, stats) = rows_of(&scene, &Umat::builtin(), true);
             let c = breakage_driver::output::checks(&scene, &rows).unwrap();

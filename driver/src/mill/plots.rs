@@ -289,8 +289,12 @@ pub fn write_sweep(
     best: Option<usize>,
 ) -> Result<Vec<PathBuf>, String> {
     let mut files = Vec::new();
-    let pairs = |f: &dyn Fn(&Summary) -> f64| -> Vec<(f64, f64)> {
-        xs.iter().zip(sums).map(|(&x, s)| (x, f(s))).collect()
+    let pairs = |f: &dyn Fn(&Summary) -> f64, only_milled: bool| -> Vec<(f64, f64)> {
+        xs.iter()
+            .zip(sums)
+            .filter(|(_, s)| s.milled || !only_milled)
+            .map(|(&x, s)| (x, f(s)))
+            .collect()
     };
     let mark = |f: &dyn Fn(&Summary) -> f64| -> Series {
         match best {
@@ -301,34 +305,38 @@ pub fn write_sweep(
             None => ("".into(), Vec::new()),
         }
     };
-    for (name, title, yl, f) in [
+    for (name, title, yl, f, only_milled) in [
         (
             "sweep_specific_energy.svg",
-            "specific energy",
+            "specific energy (moment work per passed mass)",
             "specific energy [kWh/t]",
             &(|s: &Summary| s.specific_energy_kwh_per_t) as &dyn Fn(&Summary) -> f64,
+            false,
         ),
         (
             "sweep_new_surface.svg",
             "new surface per unit mass",
             "new surface [m2/kg]",
             &|s: &Summary| s.new_surface_m2_per_kg,
+            false,
         ),
         (
             "sweep_surface_per_work.svg",
-            "new surface per unit work",
+            "new surface per unit moment work (runs the rollers mill)",
             "new surface per work [cm2/J]",
             &|s: &Summary| 1e4 * s.new_surface_per_work_m2_per_j,
+            true,
         ),
         (
             "sweep_product_b.svg",
             "product breakage",
             "B [-]",
             &|s: &Summary| s.product_b,
+            false,
         ),
     ] {
         let path = dir.join(name);
-        marked_chart(&path, title, label, yl, &pairs(f), &mark(f))?;
+        marked_chart(&path, title, label, yl, &pairs(f, only_milled), &mark(f))?;
         files.push(path);
     }
     Ok(files)

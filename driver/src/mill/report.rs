@@ -75,6 +75,13 @@ pub struct Summary {
     pub steady_specific_energy_kwh_per_t: f64,
     /// New surface per unit moment work (m²/J).
     pub new_surface_per_work_m2_per_j: f64,
+    /// New surface per unit of all the work put in: rollers, feed pressure and gravity
+    /// (m²/J).
+    pub new_surface_per_total_work_m2_per_j: f64,
+    /// Whether the rollers did more work than the feed pressure and gravity: otherwise
+    /// the material is pushed through rather than milled, and the figures per unit moment
+    /// work mean little.
+    pub milled: bool,
     /// Breakage dissipation over the moment work.
     pub breakage_share_of_work: f64,
     /// Breakage dissipation over all material dissipation.
@@ -238,6 +245,12 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
             ));
         }
     }
+    if w <= e.external_work.abs() {
+        warnings.push(format!(
+            "the rollers did less work ({:.3e} J/m) than the feed pressure and gravity ({:.3e} J/m): the material is pushed through, not milled",
+            w, e.external_work
+        ));
+    }
     if mp < 0.99 * sc.run.stop_fraction * feed_mass {
         warnings.push(format!(
             "only {:.1} % of the feed passed the gap by t = {:.4} s: raise run.end_time",
@@ -287,6 +300,8 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
         specific_energy_kwh_per_t: spec_kwh,
         steady_specific_energy_kwh_per_t: steady,
         new_surface_per_work_m2_per_j: ds * mp / w,
+        new_surface_per_total_work_m2_per_j: ds * mp / (w + e.external_work),
+        milled: w > e.external_work.abs(),
         breakage_share_of_work: e.breakage / w,
         breakage_share_of_dissipation: e.breakage / diss,
         bond_kwh_per_t: BOND_WORK_INDEX_QUARTZ * bond_term,
@@ -441,9 +456,10 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
     );
     let _ = writeln!(
         o,
-        "  new surface per unit work {:.4e} m2/J ({:.2} cm2/J)",
+        "  new surface per unit moment work {:.4e} m2/J ({:.2} cm2/J); per unit of all work in (rollers + feed) {:.2} cm2/J",
         s.new_surface_per_work_m2_per_j,
-        1e4 * s.new_surface_per_work_m2_per_j
+        1e4 * s.new_surface_per_work_m2_per_j,
+        1e4 * s.new_surface_per_total_work_m2_per_j
     );
     let _ = writeln!(
         o,

@@ -211,7 +211,7 @@ fn row(s: &Solver<'_>) -> Row {
 pub fn run(
     scene: &MillScene,
     vumat: &Vumat,
-    progress: &mut dyn FnMut(Progress),
+    progress: &mut (dyn FnMut(Progress) + Send),
 ) -> Result<MillRun, String> {
     let t0 = std::time::Instant::now();
     let p = problem(scene, vumat)?;
@@ -230,50 +230,50 @@ pub fn run(
     let ne = s.num_elements() as f64;
     let feed_mass: f64 = (0..s.num_elements()).map(|e| s.element_mass(e)).sum();
     let mut last_report = std::time::Instant::now();
-    let ended;
-    loop {
-        s.step().map_err(fail)?;
-        if s.time >= next_row {
-            rows.push(row(&s));
-            next_row += scene.run.output_interval;
-        }
-        if s.time >= next_snap {
-            snaps.push(snapshot(&s));
-            next_snap += snap_every;
-        }
-        if last_report.elapsed().as_millis() >= 100 {
-            last_report = std::time::Instant::now();
-            let frozen = 1.0 - s.active_elements() as f64 / ne;
-            progress(Progress {
-                time: s.time,
-                fraction: (s.time / end).max(frozen).min(1.0),
-            });
-        }
-        if scene.run.stop_fraction < 1.0 {
-            let passed: f64 = (0..s.num_elements())
-                .filter(|&e| s.crossing(e).is_some())
-                .map(|e| s.element_mass(e))
-                .sum();
-            if passed >= scene.run.stop_fraction * feed_mass {
-                ended = format!(
-                    "run.stop_fraction = {} of the feed passed at t = {:.4} s",
-                    scene.run.stop_fraction, s.time
-                );
-                break;
+    // The time loop runs on a worker of the pool, so that the element passes push their
+    // jobs on its own deque: injecting them from outside allocates now and then.
+    let ended = rayon::scope(|_| -> Result<String, String> {
+        loop {
+            s.step().map_err(fail)?;
+            if s.time >= next_row {
+                rows.push(row(&s));
+                next_row += scene.run.output_interval;
+            }
+            if s.time >= next_snap {
+                snaps.push(snapshot(&s));
+                next_snap += snap_every;
+            }
+            if last_report.elapsed().as_millis() >= 100 {
+                last_report = std::time::Instant::now();
+                let frozen = 1.0 - s.active_elements() as f64 / ne;
+                progress(Progress {
+                    time: s.time,
+                    fraction: (s.time / end).max(frozen).min(1.0),
+                });
+            }
+            if scene.run.stop_fraction < 1.0 {
+                let passed: f64 = (0..s.num_elements())
+                    .filter(|&e| s.crossing(e).is_some())
+                    .map(|e| s.element_mass(e))
+                    .sum();
+                if passed >= scene.run.stop_fraction * feed_mass {
+                    return Ok(format!(
+                        "run.stop_fraction = {} of the feed passed at t = {:.4} s",
+                        scene.run.stop_fraction, s.time
+                    ));
+                }
+            }
+            if s.all_frozen() {
+                return Ok(format!(
+                    "all material passed the nip and was frozen at t = {:.4} s",
+                    s.time
+                ));
+            }
+            if s.time >= end {
+                return Ok(format!("run.end_time = {end} s reached"));
             }
         }
-        if s.all_frozen() {
-            ended = format!(
-                "all material passed the nip and was frozen at t = {:.4} s",
-                s.time
-            );
-            break;
-        }
-        if s.time >= end {
-            ended = format!("run.end_time = {end} s reached");
-            break;
-        }
-    }
+    })?;
     rows.push(row(&s));
     snaps.push(snapshot(&s));
     let duration = s.time;

@@ -312,17 +312,24 @@ impl MillScene {
                 .and_then(|v| v.as_table_mut())
                 .ok_or_else(|| format!("unknown scene section '{p}' in '{key}'"))?;
         }
-        let old = t
-            .get(*last)
-            .ok_or_else(|| format!("unknown scene key '{key}'"))?;
-        let value = match (old, parsed) {
-            (toml::Value::Float(_), toml::Value::Integer(i)) => toml::Value::Float(i as f64),
+        // Optional keys that are unset are absent from the table: a new key is inserted
+        // and the deserialisation below rejects it if the scene has no such key.
+        let value = match (t.get(*last), parsed) {
+            (Some(toml::Value::Float(_)) | None, toml::Value::Integer(i)) => {
+                toml::Value::Float(i as f64)
+            }
             (_, v) => v,
         };
         t.insert(last.to_string(), value);
         let s: MillScene = toml::Value::Table(table)
             .try_into()
-            .map_err(|e: toml::de::Error| format!("--set {key}: {e}"))?;
+            .map_err(|e: toml::de::Error| {
+                if e.to_string().contains("unknown field") {
+                    format!("unknown scene key '{key}': {e}")
+                } else {
+                    format!("--set {key}: {e}")
+                }
+            })?;
         s.validate()?;
         *self = s;
         Ok(())

@@ -778,6 +778,7 @@ pub struct Solver<'a> {
     node_active: Vec<bool>,
     node_elems: Vec<u32>,
     ke_node: Vec<f64>,
+    touching_buf: Vec<bool>,
     /// Time (s).
     pub time: f64,
     /// The current time step (s).
@@ -911,6 +912,7 @@ impl<'a> Solver<'a> {
             node_active: vec![true; nn],
             node_elems,
             ke_node: vec![0.0; nn],
+            touching_buf: Vec::with_capacity(nn),
             time: 0.0,
             dt: 0.0,
             dt_prev: 0.0,
@@ -1253,19 +1255,18 @@ impl<'a> Solver<'a> {
         let Some(y) = self.problem.freeze_below else {
             return;
         };
-        let mut touching = vec![false; 0];
-        if !self.contact.is_empty() {
-            touching = vec![false; self.x.len()];
-            for c in &self.contact {
-                touching[c.node] = c.touching;
-            }
+        let mut touching = std::mem::take(&mut self.touching_buf);
+        touching.clear();
+        touching.resize(self.x.len(), false);
+        for c in &self.contact {
+            touching[c.node] = c.touching;
         }
         for k in 0..self.elems.len() {
             if self.elems[k].frozen || self.centroid(k)[1] >= y {
                 continue;
             }
             let n = self.elems[k].n;
-            if !touching.is_empty() && n.iter().any(|&i| touching[i]) {
+            if n.iter().any(|&i| touching[i]) {
                 continue;
             }
             self.elems[k].frozen = true;
@@ -1285,6 +1286,7 @@ impl<'a> Solver<'a> {
                 }
             }
         }
+        self.touching_buf = touching;
     }
 
     /// True when every element is frozen.

@@ -70,7 +70,7 @@ pub fn best_surface_per_work(points: &[Point]) -> Option<usize> {
 pub fn table(key: &str, points: &[Point]) -> String {
     use std::fmt::Write;
     let mut o = format!(
-        "{key},status,product_B,D50_um,D80_um,reduction_ratio,specific_energy_J_per_kg,specific_energy_kWh_per_t,new_surface_m2_per_kg,new_surface_per_work_cm2_per_J,breakage_share_of_work,throughput_kg_per_s_per_m,throughput_classical_kg_per_s_per_m,mean_moment_N_m_per_m,speed_over_wave_speed,kinetic_over_internal,balance_error,wall_s\n"
+        "{key},status,product_B,D50_um,D80_um,reduction_ratio,specific_energy_J_per_kg,specific_energy_kWh_per_t,new_surface_m2_per_kg,new_surface_per_work_cm2_per_J,new_surface_per_total_work_cm2_per_J,milled,breakage_share_of_work,throughput_kg_per_s_per_m,throughput_classical_kg_per_s_per_m,mean_moment_N_m_per_m,speed_over_wave_speed,kinetic_over_internal,balance_error,wall_s\n"
     );
     for p in points {
         match &p.run {
@@ -78,7 +78,7 @@ pub fn table(key: &str, points: &[Point]) -> String {
                 let ke = r.energy.kinetic + r.energy.kinetic_out;
                 let _ = writeln!(
                     o,
-                    "{:e},ok,{:.5},{:.2},{:.2},{:.4},{:.2},{:.5},{:.5},{:.4},{:.5},{:.5},{:.5},{:.5},{:.4e},{:.4e},{:.3e},{:.2}",
+                    "{:e},ok,{:.5},{:.2},{:.2},{:.4},{:.2},{:.5},{:.5},{:.4},{:.4},{},{:.5},{:.5},{:.5},{:.5},{:.4e},{:.4e},{:.3e},{:.2}",
                     p.value,
                     s.product_b,
                     s.product_d10_d50_d80_m[1] * 1e6,
@@ -88,6 +88,8 @@ pub fn table(key: &str, points: &[Point]) -> String {
                     s.specific_energy_kwh_per_t,
                     s.new_surface_m2_per_kg,
                     1e4 * s.new_surface_per_work_m2_per_j,
+                    1e4 * s.new_surface_per_total_work_m2_per_j,
+                    s.milled,
                     s.breakage_share_of_work,
                     s.throughput_kg_per_s_per_m,
                     s.throughput_classical_kg_per_s_per_m,

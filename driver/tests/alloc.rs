@@ -1,0 +1,56 @@
+//! No heap allocation in the solver's time loop: a counting global allocator (all threads,
+//! rayon's workers included) around explicit steps of the mill problem, once the loop is
+//! warm (the thread pool started, the buffers sized).
+
+use breakage_driver::mill::run::problem;
+use breakage_driver::mill::scene::MillScene;
+use breakage_driver::mill::solver::Solver;
+use breakage_driver::mill::vumat::Vumat;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        System.alloc(layout)
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        System.dealloc(ptr, layout)
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        System.realloc(ptr, layout, new_size)
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn explicit_steps_do_not_allocate() {
+    let mut scene = MillScene::builtin_default();
+    scene.set("mesh.across", "4").unwrap();
+    scene.set("mesh.along", "32").unwrap();
+    let v = Vumat::builtin();
+    let mut s = Solver::new(problem(&scene, &v).unwrap()).unwrap();
+    // As `run` does: the time loop on a worker of the pool. Warm up (the pool's threads,
+    // the first steps), then into the nip, where contact, crushing and freezing all happen.
+    let (n, steps0) = rayon::scope(|_| {
+        while s.time < 0.06 {
+            s.step().unwrap();
+        }
+        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        let steps0 = s.steps;
+        while s.time < 0.09 {
+            s.step().unwrap();
+        }
+        (ALLOCATIONS.load(Ordering::Relaxed) - before, steps0)
+    });
+    assert!(s.steps - steps0 > 1000);
+    assert!(s.touching() > 0 && s.active_elements() < 128);
+    assert_eq!(n, 0, "{n} allocations in {} steps", s.steps - steps0);
+}
