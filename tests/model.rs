@@ -877,3 +877,35 @@ fn props7_selects_the_scheme_and_its_accuracy() {
     assert_eq!(b_be, b_be_direct);
     assert!((b_default - b_be).abs() > 1e-4, "{b_default} vs {b_be}");
 }
+
+/// Vanishing trial states outside the friction cone (what an explicit solver feeds a point
+/// that has just opened: a 1e-30 strain with a 1e-25 shear, B = 3e-48) are at the apex: every
+/// scheme returns the stress-free state instead of failing to converge.
+#[test]
+fn vanishing_trial_states_at_the_apex_open() {
+    let par = sand();
+    let r2 = std::f64::consts::SQRT_2;
+    // The case the roller-mill solver met (ABAQUS e11 = -3.78e-30, e12 = -1.86e-25).
+    let mut st = State::virgin();
+    st.b = 2.614589110407372e-48;
+    let seen = Sym::from_column_slice(&[3.78e-30, 0.0, 0.0, 0.0, 0.0, r2 * 1.86e-25]);
+    let mut cases = vec![(st, seen)];
+    for ex in [-13, -16, -20, -25, -30, -40, -300] {
+        for ratio in [1e2, 1e4, 1e6] {
+            let x = 10f64.powi(ex);
+            let d = Sym::from_column_slice(&[x, 0.0, 0.0, 0.0, 0.0, r2 * ratio * x]);
+            cases.push((State::virgin(), d));
+        }
+    }
+    for (state, d) in cases {
+        for set in [Settings::default(), Settings::backward_euler()] {
+            let u =
+                integrate(&par, &state, &d, &set, true).unwrap_or_else(|e| panic!("{d:?}: {e:?}"));
+            assert!(u.state.stress.iter().all(|v| v.is_finite()));
+            let p = tensor::trace(&u.state.stress) / 3.0;
+            // Either a proper return (x_tr at or above the floor) or the apex.
+            assert!(p >= 0.0 && p < par.k * 1e-12, "{d:?}: p = {p}");
+            assert!(u.state.b >= state.b && u.state.b < 1e-6);
+        }
+    }
+}

@@ -220,7 +220,7 @@ pub fn backward_euler(
     let w_n = 1.0 - par.theta * b_n;
 
     // Tension cutoff: no positive mean stress in the trial state.
-    if x_tr < 0.0 || (x_tr == 0.0 && z_tr > 0.0) {
+    if opens(par, x_tr, z_tr, b_n, settings) {
         let mut u = open_step(par, state, &eps_n, dstrain, want_tangent);
         if want_jacobian {
             let mut j = StepJacobian::zeros();
@@ -390,6 +390,20 @@ fn open_step(
         iterations: 0,
         jacobian: None,
     }
+}
+
+/// Below this elastic volumetric trial strain a state outside the friction cone is at the
+/// apex: its stress (under K · 1e-15, i.e. micropascals) is zero to any precision that
+/// matters, and the return mapping's scaling breaks down (a fuzzed-by-nature case the
+/// roller-mill solver met: B = 3e-48, x_tr = 4e-30, shear 2e-25).
+pub const APEX_STRAIN: f64 = 1e-15;
+
+/// Whether the trial state opens (is stress free): tension, or a plastic trial at the
+/// apex.
+fn opens(par: &Params, x_tr: f64, z_tr: f64, b: f64, settings: &Settings) -> bool {
+    x_tr < 0.0
+        || (x_tr == 0.0 && z_tr > 0.0)
+        || (x_tr < APEX_STRAIN && z_tr > 0.0 && yield_of_strains(par, x_tr, z_tr, b) > settings.tol)
 }
 
 fn yield_of_strains(par: &Params, x: f64, z: f64, b: f64) -> f64 {
@@ -653,7 +667,7 @@ pub(crate) fn trial_outcome(
 ) -> Outcome {
     let eps_tr = elastic_strain(par, &state.stress, state.b) + dstrain;
     let (x_tr, z_tr) = tensor::strain_invariants(&eps_tr);
-    if x_tr < 0.0 || (x_tr == 0.0 && z_tr > 0.0) {
+    if opens(par, x_tr, z_tr, state.b, settings) {
         Outcome::Open
     } else if x_tr == 0.0 || yield_of_strains(par, x_tr, z_tr, state.b) <= settings.tol {
         Outcome::Elastic
