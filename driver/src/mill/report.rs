@@ -251,6 +251,13 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
             w, e.external_work
         ));
     }
+    if r.material_failures > 0 {
+        warnings.push(format!(
+            "in {} VUMAT calls some point could not be integrated and kept its stress and state; first: {}",
+            r.material_failures,
+            r.material_message.as_deref().unwrap_or("?")
+        ));
+    }
     if mp < 0.99 * sc.run.stop_fraction * feed_mass {
         warnings.push(format!(
             "only {:.1} % of the feed passed the gap by t = {:.4} s: raise run.end_time",

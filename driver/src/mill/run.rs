@@ -100,6 +100,11 @@ pub struct MillRun {
     pub wave_speed: f64,
     /// Why the run ended.
     pub ended: String,
+    /// VUMAT calls in which some point kept its old stress and state, and the first
+    /// message.
+    pub material_failures: u64,
+    /// See `material_failures`.
+    pub material_message: Option<String>,
 }
 
 /// The solver problem of a scene (half model, per unit depth).
@@ -318,5 +323,7 @@ pub fn run(
         vumat: vumat.origin.clone(),
         wave_speed,
         ended,
+        material_failures: s.material_failures,
+        material_message: s.material_message.clone(),
     })
 }

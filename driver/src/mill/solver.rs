@@ -9,7 +9,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::mesh::Mesh;
-use super::vumat::Vumat;
+use super::vumat::{Entry, Vumat};
+use breakage::ffi::BreakageStatus;
 use rayon::prelude::*;
 
 /// Every numerical setting of the solver, with its unit and default.
@@ -164,6 +165,13 @@ pub enum SolveError {
         /// See `dt`.
         dt0: f64,
     },
+    /// The material rejected its input (fatal: bad PROPS, a corrupt state).
+    Material {
+        /// Time (s).
+        time: f64,
+        /// The material's message.
+        message: String,
+    },
     /// Something became non-finite.
     Unstable {
         /// Time (s).
@@ -203,6 +211,12 @@ impl std::fmt::Display for SolveError {
                 dt,
                 dt0
             ),
+            SolveError::Material { time, message } => {
+                write!(
+                    f,
+                    "the material stopped the run at t = {time:.6e} s: {message}"
+                )
+            }
             SolveError::Unstable { time, what } => write!(
                 f,
                 "the run went unstable at t = {time:.6e} s: {what}; lower solver.safety or \
@@ -460,6 +474,9 @@ struct PassStats {
     diss: [f64; 4],
     error: Option<(usize, f64)>,
     nonfinite: bool,
+    material_failures: u64,
+    material_message: Option<[u8; 256]>,
+    fatal: Option<[u8; 256]>,
 }
 
 impl PassStats {
@@ -471,6 +488,9 @@ impl PassStats {
             diss: [0.0; 4],
             error: None,
             nonfinite: false,
+            material_failures: 0,
+            material_message: None,
+            fatal: None,
         }
     }
     fn merge(mut self, o: PassStats) -> Self {
@@ -487,6 +507,9 @@ impl PassStats {
             (a, b) => a.or(b),
         };
         self.nonfinite |= o.nonfinite;
+        self.material_failures += o.material_failures;
+        self.material_message = self.material_message.or(o.material_message);
+        self.fatal = self.fatal.or(o.fatal);
         self
     }
 }
@@ -630,44 +653,69 @@ fn element_block(first: usize, elems: &mut [Elem], s: &mut Scratch, c: &Ctx<'_, 
     // increment is ABAQUS's packaging (data-check) call.
     let (step_time, total_time) = (c.time, c.time);
     let field = 0.0f64;
-    // SAFETY: every array holds nb points of the sizes the VUMAT contract gives for
-    // ndir = 3, nshr = 1, nstatev = nsv and nprops; old and new arrays are distinct.
-    unsafe {
-        (c.material.vumat.f)(
-            &nbi,
-            &ndir,
-            &nshr,
-            &nsvi,
-            &nfield,
-            &nprops,
-            &lanneal,
-            &step_time,
-            &total_time,
-            &c.dt,
-            c.name.as_ptr().cast(),
-            s.coord.as_ptr(),
-            s.char_length.as_ptr(),
-            c.material.props.as_ptr(),
-            s.density.as_ptr(),
-            s.strain_inc.as_mut_ptr(),
-            s.rel_spin.as_ptr(),
-            s.temp.as_ptr(),
-            s.stretch_old.as_ptr(),
-            s.defgrad_old.as_ptr(),
-            &field,
-            s.stress_old.as_ptr(),
-            s.state_old.as_ptr(),
-            s.ei_old.as_ptr(),
-            s.ed_old.as_ptr(),
-            s.temp.as_ptr(),
-            s.stretch_new.as_ptr(),
-            s.defgrad_new.as_ptr(),
-            &field,
-            s.stress_new.as_mut_ptr(),
-            s.state_new.as_mut_ptr(),
-            s.ei_new.as_mut_ptr(),
-            s.ed_new.as_mut_ptr(),
-        );
+    // The 33 arguments of the VUMAT, then whatever the entry adds.
+    macro_rules! vumat {
+        ($f:expr $(, $extra:expr)*) => {
+            $f(
+                &nbi,
+                &ndir,
+                &nshr,
+                &nsvi,
+                &nfield,
+                &nprops,
+                &lanneal,
+                &step_time,
+                &total_time,
+                &c.dt,
+                c.name.as_ptr().cast(),
+                s.coord.as_ptr(),
+                s.char_length.as_ptr(),
+                c.material.props.as_ptr(),
+                s.density.as_ptr(),
+                s.strain_inc.as_mut_ptr(),
+                s.rel_spin.as_ptr(),
+                s.temp.as_ptr(),
+                s.stretch_old.as_ptr(),
+                s.defgrad_old.as_ptr(),
+                &field,
+                s.stress_old.as_ptr(),
+                s.state_old.as_ptr(),
+                s.ei_old.as_ptr(),
+                s.ed_old.as_ptr(),
+                s.temp.as_ptr(),
+                s.stretch_new.as_ptr(),
+                s.defgrad_new.as_ptr(),
+                &field,
+                s.stress_new.as_mut_ptr(),
+                s.state_new.as_mut_ptr(),
+                s.ei_new.as_mut_ptr(),
+                s.ed_new.as_mut_ptr()
+                $(, $extra)*
+            )
+        };
+    }
+    let mut msg = [0u8; 256];
+    match c.material.vumat.f {
+        // SAFETY: every array holds nb points of the sizes the VUMAT contract gives for
+        // ndir = 3, nshr = 1, nstatev = nsv and nprops; old and new arrays are distinct.
+        Entry::Abaqus(f) => unsafe { vumat!(f) },
+        // SAFETY: as above; the message buffer holds its length.
+        Entry::Status(f) => {
+            let status = unsafe { vumat!(f, msg.as_mut_ptr().cast(), msg.len() as i32) };
+            match status {
+                BreakageStatus::BreakageOk => {}
+                BreakageStatus::BreakageCutBack => {
+                    st.material_failures += 1;
+                    if st.material_message.is_none() {
+                        st.material_message = Some(msg);
+                    }
+                }
+                _ => {
+                    st.fatal = Some(msg);
+                    return st;
+                }
+            }
+        }
     }
     for (j, &k) in s.idx.iter().enumerate() {
         let kin = s.kin[j];
@@ -803,6 +851,11 @@ pub struct Solver<'a> {
     pub penetration: f64,
     /// Time spent in the element pass, the contact and the nodal update (s).
     pub timing: [f64; 3],
+    /// VUMAT blocks in which some point could not be integrated (it kept its old stress and
+    /// state), and the first message.
+    pub material_failures: u64,
+    /// See `material_failures`.
+    pub material_message: Option<String>,
 }
 
 const F_INT: usize = 0;
@@ -927,6 +980,8 @@ impl<'a> Solver<'a> {
             separating_force: 0.0,
             penetration: 0.0,
             timing: [0.0; 3],
+            material_failures: 0,
+            material_message: None,
             problem,
         };
         // Packaging call (time 0, zero increment) gives the first forces and time step.
@@ -978,6 +1033,25 @@ impl<'a> Solver<'a> {
                 time: self.time,
                 area,
             });
+        }
+        let text = |m: &[u8; 256]| {
+            let n = m.iter().position(|&b| b == 0).unwrap_or(m.len());
+            String::from_utf8_lossy(&m[..n]).into_owned()
+        };
+        if let Some(m) = &st.fatal {
+            return Err(SolveError::Material {
+                time: self.time,
+                message: text(m),
+            });
+        }
+        if st.material_failures > 0 {
+            self.material_failures += st.material_failures;
+            if self.material_message.is_none() {
+                self.material_message = st
+                    .material_message
+                    .as_ref()
+                    .map(|m| format!("t = {:.6e} s: {}", self.time, text(m)));
+            }
         }
         if st.nonfinite {
             return Err(SolveError::Unstable {

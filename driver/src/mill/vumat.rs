@@ -43,19 +43,82 @@ pub type VumatFn = unsafe extern "C" fn(
     *mut f64,      // enerInelasNew
 );
 
+/// The library's VUMAT with a status and a message (`breakage_vumat_f64`): the same 33
+/// arguments, then the message buffer and its length.
+pub type StatusVumatFn = unsafe extern "C" fn(
+    *const c_int,
+    *const c_int,
+    *const c_int,
+    *const c_int,
+    *const c_int,
+    *const c_int,
+    *const c_int,
+    *const f64,
+    *const f64,
+    *const f64,
+    *const c_char,
+    *const f64,
+    *const f64,
+    *const f64,
+    *const f64,
+    *mut f64,
+    *const f64,
+    *const f64,
+    *const f64,
+    *const f64,
+    *const f64,
+    *const f64,
+    *const f64,
+    *const f64,
+    *const f64,
+    *const f64,
+    *const f64,
+    *const f64,
+    *const f64,
+    *mut f64,
+    *mut f64,
+    *mut f64,
+    *mut f64,
+    *mut c_char,
+    c_int,
+) -> breakage::ffi::BreakageStatus;
+
+/// How the entry point is called.
+#[derive(Clone, Copy)]
+pub(crate) enum Entry {
+    /// The ABAQUS signature (no status: a VUMAT reports nothing back).
+    Abaqus(VumatFn),
+    /// The library's status entry: points it could not integrate are counted and reported.
+    Status(StatusVumatFn),
+}
+
 /// A VUMAT entry point and, for one loaded at run time, the library that holds it.
 pub struct Vumat {
-    pub(crate) f: VumatFn,
+    pub(crate) f: Entry,
     _lib: Option<libloading::Library>,
     /// Where it comes from, for reports.
     pub origin: String,
 }
 
 impl Vumat {
-    /// The built-in breakage material (this build's exported `vumat_`).
+    /// The built-in breakage material, through `breakage_vumat_f64`: `vumat_`'s arguments
+    /// and conventions, plus a status, so that a point the material could not integrate is
+    /// counted in the report rather than only printed.
     pub fn builtin() -> Self {
         Vumat {
-            f: breakage::ffi::vumat_,
+            f: Entry::Status(breakage::ffi::breakage_vumat_f64),
+            _lib: None,
+            origin: format!(
+                "built-in breakage {} (breakage_vumat_f64)",
+                breakage::VERSION
+            ),
+        }
+    }
+
+    /// The built-in breakage material through the plain ABAQUS entry `vumat_`.
+    pub fn builtin_abaqus() -> Self {
+        Vumat {
+            f: Entry::Abaqus(breakage::ffi::vumat_),
             _lib: None,
             origin: format!("built-in breakage {} (vumat_)", breakage::VERSION),
         }
@@ -64,7 +127,7 @@ impl Vumat {
     /// The linear-elastic reference VUMAT (PROPS = K, G), for verification.
     pub fn linear_elastic() -> Self {
         Vumat {
-            f: linear_elastic_vumat,
+            f: Entry::Abaqus(linear_elastic_vumat),
             _lib: None,
             origin: "linear-elastic reference VUMAT".into(),
         }
@@ -81,7 +144,7 @@ impl Vumat {
                 .map_err(|e| format!("{} has no symbol {symbol}: {e}", path.display()))?
         };
         Ok(Vumat {
-            f,
+            f: Entry::Abaqus(f),
             _lib: Some(lib),
             origin: format!("{} ({symbol})", path.display()),
         })
