@@ -1,6 +1,9 @@
 //! The roller-mill case end to end, on a coarse mesh: the run, its account and report, and
 //! the `breakage mill` / `breakage sweep` commands.
 
+mod common;
+use common::built_library;
+
 use breakage_driver::mill::report::summarize;
 use breakage_driver::mill::run::run;
 use breakage_driver::mill::scene::MillScene;
@@ -246,4 +249,31 @@ fn gap_sweep_runs_in_parallel_and_marks_the_optimum() {
         assert!(dir.join(f).exists(), "{f}");
     }
     assert!(dir.join("gap_8e-4").join("summary.json").exists());
+}
+
+/// The three ways to reach the material give the same run, bit for bit: the status entry
+/// `breakage_vumat_f64` (the default), the plain ABAQUS `vumat_`, and `vumat_` loaded from
+/// the shared library at run time (as `--vumat` does).
+#[test]
+fn every_vumat_entry_gives_the_same_run() {
+    let mut scene = coarse();
+    scene.set("mesh.across", "3").unwrap();
+    scene.set("mesh.along", "24").unwrap();
+    let runs: Vec<_> = [
+        Vumat::builtin(),
+        Vumat::builtin_abaqus(),
+        Vumat::load(&built_library(), "vumat_").unwrap(),
+    ]
+    .iter()
+    .map(|v| run(&scene, v, &mut |_| {}).unwrap())
+    .collect();
+    for r in &runs[1..] {
+        assert_eq!(r.energy, runs[0].energy);
+        assert_eq!(r.steps, runs[0].steps);
+        assert_eq!(
+            r.elements.iter().map(|e| e.b).collect::<Vec<_>>(),
+            runs[0].elements.iter().map(|e| e.b).collect::<Vec<_>>()
+        );
+    }
+    assert!(Vumat::load(&built_library(), "no_such_symbol").is_err());
 }

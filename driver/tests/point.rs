@@ -1,6 +1,9 @@
 //! The material-point driver: presets against closed forms and their constraints, the
 //! run-time loaded UMAT path, a foreign UMAT with PNEWDT cut-backs, malformed scenes.
 
+mod common;
+use common::built_library;
+
 use breakage_driver::output::derived;
 use breakage_driver::run::{run, Row, RunOptions};
 use breakage_driver::scene::Scene;
@@ -130,14 +133,6 @@ fn undrained_triaxial_keeps_the_volume() {
         let v: f64 = r.strain[..3].iter().sum();
         assert!((v - v0).abs() < 1e-15, "volume changed by {}", v - v0);
     }
-}
-
-/// This build's libbreakage.so (next to the test executable).
-fn built_library() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    let lib = exe.parent().unwrap().join("libbreakage.so");
-    assert!(lib.exists(), "no {}", lib.display());
-    lib
 }
 
 #[test]
