@@ -18,6 +18,23 @@ fn coarse() -> MillScene {
     s
 }
 
+/// Runs `breakage` with `args` and then `dir` (the output directory); returns its standard
+/// output after checking that it succeeded.
+fn breakage_ok(args: &[&str], dir: &std::path::Path) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
+        .args(args)
+        .arg(dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    stdout
+}
+
 fn out_dir(name: &str) -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
     let _ = std::fs::remove_dir_all(&d);
@@ -77,23 +94,16 @@ fn coarse_mill_run_closes_its_account() {
 #[test]
 fn mill_command_writes_report_summary_and_pictures() {
     let dir = out_dir("mill_cmd");
-    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
-        .args([
+    let stdout = breakage_ok(
+        &[
             "mill",
             "--set",
             "mesh.across=3",
             "--set",
             "mesh.along=24",
             "--out",
-        ])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
+        &dir,
     );
     assert!(stdout.contains("specific energy"), "{stdout}");
     for f in [
@@ -215,8 +225,8 @@ fn default_scene_is_the_documented_one() {
 #[test]
 fn gap_sweep_runs_in_parallel_and_marks_the_optimum() {
     let dir = out_dir("sweep_cmd");
-    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
-        .args([
+    let stdout = breakage_ok(
+        &[
             "sweep",
             "--param",
             "gap",
@@ -228,15 +238,8 @@ fn gap_sweep_runs_in_parallel_and_marks_the_optimum() {
             "mesh.along=24",
             "--no-plots",
             "--out",
-        ])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
+        &dir,
     );
     assert!(
         stdout.contains("(among runs the rollers mill) at gap = "),

@@ -97,8 +97,12 @@ pub struct Summary {
     pub rittinger_constant_implied_j_m_per_kg: f64,
     /// The Kick constant this run implies, E / ln(F80/P80) (J/kg).
     pub kick_constant_implied_j_per_kg: f64,
-    /// The energy account at the end (J/m).
-    pub energy: EnergySummary,
+    /// The energy account at the end (J/m): see `solver::Energy`.
+    pub energy: super::solver::Energy,
+    /// Elastic energy still stored, ALLSE (J/m).
+    pub stored_energy: f64,
+    /// ETOTAL, what the account misses (J/m).
+    pub energy_balance: f64,
     /// Balance error (fraction of the largest energy).
     pub balance_error: f64,
     /// Largest contact penetration over the run, as a fraction of the half gap.
@@ -113,41 +117,6 @@ pub struct Summary {
     pub element_updates_per_s: f64,
     /// Warnings.
     pub warnings: Vec<String>,
-}
-
-/// The energy account (J/m), as ABAQUS/Explicit names it.
-#[derive(Debug, Clone, Serialize)]
-pub struct EnergySummary {
-    /// ALLWK of the roller.
-    pub roller_work: f64,
-    /// ALLWK of the feed pressure and gravity.
-    pub external_work: f64,
-    /// ALLIE.
-    pub internal: f64,
-    /// Elastic energy still stored (ALLSE).
-    pub stored: f64,
-    /// Breakage dissipation.
-    pub breakage: f64,
-    /// Compaction dissipation.
-    pub compaction: f64,
-    /// Frictional dissipation in the material.
-    pub shear: f64,
-    /// Released at tension cut-off.
-    pub tension: f64,
-    /// ALLKE (active material).
-    pub kinetic: f64,
-    /// Kinetic energy of the frozen product.
-    pub kinetic_out: f64,
-    /// ALLVD.
-    pub viscous: f64,
-    /// ALLAE.
-    pub artificial: f64,
-    /// ALLFD (roller friction).
-    pub friction: f64,
-    /// Contact penalty energy.
-    pub penalty: f64,
-    /// ETOTAL.
-    pub balance: f64,
 }
 
 fn sizes(g: &breakage::gsd::Grading, b: f64) -> [f64; 3] {
@@ -319,23 +288,9 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
         ],
         rittinger_constant_implied_j_m_per_kg: spec / (1.0 / p80 - 1.0 / f80),
         kick_constant_implied_j_per_kg: spec / (f80 / p80).ln(),
-        energy: EnergySummary {
-            roller_work: e.roller_work,
-            external_work: e.external_work,
-            internal: e.internal,
-            stored: e.stored(),
-            breakage: e.breakage,
-            compaction: e.compaction,
-            shear: e.shear,
-            tension: e.tension,
-            kinetic: e.kinetic,
-            kinetic_out: e.kinetic_out,
-            viscous: e.viscous,
-            artificial: e.artificial,
-            friction: e.friction,
-            penalty: e.penalty,
-            balance: e.balance(),
-        },
+        energy: *e,
+        stored_energy: e.stored(),
+        energy_balance: e.balance(),
         balance_error: e.balance_error(),
         max_penetration_over_half_gap: max_pen,
         steps: r.steps,
@@ -351,6 +306,7 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
     let mm = |v: f64| v * 1e3;
     let e = &s.energy;
     let pc = |v: f64| 100.0 * v / e.roller_work.max(1e-300);
+    let (stored, balance) = (s.stored_energy, s.energy_balance);
     let mut o = String::new();
     use std::fmt::Write;
     let _ = writeln!(o, "breakage mill: {}", s.title);
@@ -386,7 +342,7 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
         ("roller moment work  ALLWK", e.roller_work),
         ("feed pressure + gravity", e.external_work),
         ("internal energy     ALLIE", e.internal),
-        ("  stored elastic    ALLSE", e.stored),
+        ("  stored elastic    ALLSE", stored),
         ("  breakage dissipation", e.breakage),
         ("  compaction dissipation", e.compaction),
         ("  friction in the sand", e.shear),
@@ -397,7 +353,7 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
         ("hourglass           ALLAE", e.artificial),
         ("roller friction     ALLFD", e.friction),
         ("contact penalty", e.penalty),
-        ("balance            ETOTAL", e.balance),
+        ("balance            ETOTAL", balance),
     ] {
         let _ = writeln!(o, "  {name:<28} {v:>12.5e}   {:>7.2} %", pc(v));
     }

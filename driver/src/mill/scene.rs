@@ -180,41 +180,6 @@ impl Default for MassScalingSpec {
     }
 }
 
-/// Solver settings (see [`SolverParams`] for what each means).
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SolverSpec {
-    /// Time-step safety factor.
-    pub safety: f64,
-    /// Linear bulk viscosity.
-    pub bulk_linear: f64,
-    /// Quadratic bulk viscosity.
-    pub bulk_quadratic: f64,
-    /// Hourglass stiffness.
-    pub hourglass_stiffness: f64,
-    /// Hourglass viscosity.
-    pub hourglass_viscosity: f64,
-    /// Contact penalty stiffness.
-    pub contact_stiffness: f64,
-    /// Elements per VUMAT call.
-    pub block: usize,
-}
-
-impl Default for SolverSpec {
-    fn default() -> Self {
-        let p = SolverParams::default();
-        SolverSpec {
-            safety: p.safety,
-            bulk_linear: p.bulk_linear,
-            bulk_quadratic: p.bulk_quadratic,
-            hourglass_stiffness: p.hourglass_stiffness,
-            hourglass_viscosity: p.hourglass_viscosity,
-            contact_stiffness: p.contact_stiffness,
-            block: p.block,
-        }
-    }
-}
-
 /// How long to run and what to write.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
@@ -263,7 +228,7 @@ pub struct MillScene {
     /// Mass scaling.
     pub mass_scaling: MassScalingSpec,
     /// Solver.
-    pub solver: SolverSpec,
+    pub solver: SolverParams,
     /// Run.
     pub run: RunSpec,
 }
@@ -474,15 +439,6 @@ impl MillScene {
 
     /// Solver parameters.
     pub fn solver_params(&self) -> SolverParams {
-        let s = &self.solver;
-        SolverParams {
-            safety: s.safety,
-            bulk_linear: s.bulk_linear,
-            bulk_quadratic: s.bulk_quadratic,
-            hourglass_stiffness: s.hourglass_stiffness,
-            hourglass_viscosity: s.hourglass_viscosity,
-            contact_stiffness: s.contact_stiffness,
-            block: s.block,
-        }
+        self.solver.clone()
     }
 }

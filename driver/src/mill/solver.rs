@@ -13,8 +13,10 @@ use super::vumat::{Entry, Vumat};
 use breakage::ffi::BreakageStatus;
 use rayon::prelude::*;
 
-/// Every numerical setting of the solver, with its unit and default.
-#[derive(Debug, Clone, PartialEq)]
+/// Every numerical setting of the solver, with its unit and default (the scene's
+/// `[solver]` section).
+#[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct SolverParams {
     /// Factor on the stable time step (-). Default 0.9; lower it (0.6–0.8) if a run with
     /// stiff contact or strong distortion goes unstable.
@@ -227,7 +229,7 @@ impl std::fmt::Display for SolveError {
 }
 
 /// The energy account (J per m of depth, half model where the scene is one).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct Energy {
     /// Work of the roller on the material, ∫ M ω dt.
     pub roller_work: f64,
