@@ -1,5 +1,6 @@
-//! The breakage driver: a single-material-point driver for any ABAQUS UMAT (the built-in
-//! breakage material by default), driven by TOML scenes.
+//! The breakage driver: the roller-mill explicit finite-element solver (`mill`, any VUMAT)
+//! and a single-material-point driver for any ABAQUS UMAT (the built-in breakage material
+//! by default), both driven by TOML scenes.
 
 pub mod mill;
 pub mod output;

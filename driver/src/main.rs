@@ -349,11 +349,13 @@ fn run_sweep(
         .iter()
         .filter_map(|p| p.run.as_ref().ok().map(|(_, s)| (p.value, s.clone())))
         .collect();
-    let xs: Vec<f64> = ok.iter().map(|(v, _)| *v).collect();
+    // Gaps are read in mm.
+    let x_scale = if key == "mill.gap" { 1e3 } else { 1.0 };
+    let xs: Vec<f64> = ok.iter().map(|(v, _)| x_scale * *v).collect();
     let sums: Vec<_> = ok.iter().map(|(_, s)| s.clone()).collect();
-    let best_ok = best.and_then(|b| xs.iter().position(|&x| x == points[b].value));
+    let best_ok = best.and_then(|b| ok.iter().position(|(v, _)| *v == points[b].value));
     let label = if key == "mill.gap" {
-        "gap [m]".to_string()
+        "gap [mm]".to_string()
     } else if is_speed {
         "peripheral speed U [m/s]".to_string()
     } else {

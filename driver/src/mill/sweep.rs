@@ -50,20 +50,48 @@ pub fn sweep(
         .collect())
 }
 
-/// The index of the point with the most new surface per unit work.
+/// The index of the point with the most new surface per unit moment work, among the runs
+/// where the rollers mill (do more work than the feed pressure and gravity): where they do
+/// not, the ratio's small denominator is the feed's doing, not the mill's.
 pub fn best_surface_per_work(points: &[Point]) -> Option<usize> {
-    points
-        .iter()
+    best_index(points.iter().map(|p| {
+        p.run
+            .as_ref()
+            .ok()
+            .map(|(_, s)| (s.milled, s.new_surface_per_work_m2_per_j))
+    }))
+}
+
+/// The index of the largest finite value among the items marked eligible.
+fn best_index(items: impl Iterator<Item = Option<(bool, f64)>>) -> Option<usize> {
+    items
         .enumerate()
-        .filter_map(|(k, p)| {
-            p.run
-                .as_ref()
-                .ok()
-                .map(|(_, s)| (k, s.new_surface_per_work_m2_per_j))
+        .filter_map(|(k, it)| {
+            it.filter(|&(ok, v)| ok && v.is_finite())
+                .map(|(_, v)| (k, v))
         })
-        .filter(|(_, v)| v.is_finite())
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .map(|(k, _)| k)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_optimum_ignores_runs_the_rollers_do_not_mill() {
+        let items = [
+            Some((true, 1.0)),
+            Some((true, 3.0)),
+            Some((false, 50.0)),
+            None,
+            Some((true, f64::NAN)),
+            Some((true, 2.0)),
+        ];
+        assert_eq!(super::best_index(items.into_iter()), Some(1));
+        assert_eq!(
+            super::best_index([Some((false, 1.0)), None].into_iter()),
+            None
+        );
+    }
 }
 
 /// The sweep's summary table (CSV).
