@@ -74,26 +74,6 @@ fn best_index(items: impl Iterator<Item = Option<(bool, f64)>>) -> Option<usize>
         .map(|(k, _)| k)
 }
 
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn the_optimum_ignores_runs_the_rollers_do_not_mill() {
-        let items = [
-            Some((true, 1.0)),
-            Some((true, 3.0)),
-            Some((false, 50.0)),
-            None,
-            Some((true, f64::NAN)),
-            Some((true, 2.0)),
-        ];
-        assert_eq!(super::best_index(items.into_iter()), Some(1));
-        assert_eq!(
-            super::best_index([Some((false, 1.0)), None].into_iter()),
-            None
-        );
-    }
-}
-
 /// The sweep's summary table (CSV).
 pub fn table(key: &str, points: &[Point]) -> String {
     use std::fmt::Write;
@@ -134,4 +114,24 @@ pub fn table(key: &str, points: &[Point]) -> String {
         }
     }
     o
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_optimum_ignores_runs_the_rollers_do_not_mill() {
+        let items = [
+            Some((true, 1.0)),
+            Some((true, 3.0)),
+            Some((false, 50.0)),
+            None,
+            Some((true, f64::NAN)),
+            Some((true, 2.0)),
+        ];
+        assert_eq!(super::best_index(items.into_iter()), Some(1));
+        assert_eq!(
+            super::best_index([Some((false, 1.0)), None].into_iter()),
+            None
+        );
+    }
 }
