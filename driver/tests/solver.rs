@@ -138,7 +138,7 @@ fn elastic_wave_travels_at_the_dilatational_speed() {
         .collect();
     let mut arrival = [f64::NAN; 3];
     while s.time < 0.9 * len / c {
-        let before = idx.map_ref(|&i| s.v[i][0]);
+        let before: Vec<f64> = idx.iter().map(|&i| s.v[i][0]).collect();
         let t_before = s.time;
         s.step().unwrap();
         for k in 0..3 {
@@ -157,17 +157,11 @@ fn elastic_wave_travels_at_the_dilatational_speed() {
         err < 0.02,
         "front speed {speed} m/s vs c = {c} m/s ({err:.4})"
     );
-    let mid = probes[1] / (arrival[1] - (arrival[0] - probes[0] / c));
-    assert!(mid.is_finite());
-}
-
-trait MapRef<T> {
-    fn map_ref<U>(&self, f: impl FnMut(&T) -> U) -> Vec<U>;
-}
-impl<T> MapRef<T> for Vec<T> {
-    fn map_ref<U>(&self, f: impl FnMut(&T) -> U) -> Vec<U> {
-        self.iter().map(f).collect()
-    }
+    // The middle probe sits between the others in time.
+    assert!(
+        arrival[0] < arrival[1] && arrival[1] < arrival[2],
+        "{arrival:?}"
+    );
 }
 
 /// Free vibration of an elastic block without bulk or hourglass viscosity: total energy
