@@ -222,7 +222,21 @@ pub fn run(
     let p = problem(scene, vumat)?;
     let connectivity = p.mesh.elements.clone();
     let wave_speed = (p.material.wave_modulus / (p.material.density * p.mass_scaling)).sqrt();
-    let fail = |e: SolveError| e.to_string();
+    // Errors name the element by its place in the column as well.
+    let nx = scene.mesh.across;
+    let fail = |e: SolveError| {
+        match e {
+        SolveError::Inverted { element, .. } | SolveError::Collapsed { element, .. } => format!(
+            "{e} [element {} is in row {} of {} from the bottom, column {} of {} from the symmetry line]",
+            element + 1,
+            element / nx + 1,
+            scene.mesh.along,
+            element % nx + 1,
+            nx
+        ),
+        e => e.to_string(),
+    }
+    };
     let mut s = Solver::new(p).map_err(fail)?;
     let end = scene.run.end_time;
     let mut rows = vec![row(&s)];
