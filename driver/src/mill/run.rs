@@ -188,14 +188,11 @@ fn snapshot(s: &Solver<'_>) -> Snapshot {
 }
 
 fn row(s: &Solver<'_>) -> Row {
-    let (mut mass, mut mb) = (0.0, 0.0);
-    for e in 0..s.num_elements() {
-        if s.crossing(e).is_some() {
-            let m = s.element_mass(e);
-            mass += m;
-            mb += m * s.state(e)[0];
-        }
-    }
+    let mass = s.mass_passed;
+    let mb: f64 = (0..s.num_elements())
+        .filter(|&e| s.crossing(e).is_some())
+        .map(|e| s.element_mass(e) * s.state(e)[0])
+        .sum();
     Row {
         time: s.time,
         dt: s.dt,
@@ -270,17 +267,12 @@ pub fn run(
                     fraction: (s.time / end).max(frozen).min(1.0),
                 });
             }
-            if scene.run.stop_fraction < 1.0 {
-                let passed: f64 = (0..s.num_elements())
-                    .filter(|&e| s.crossing(e).is_some())
-                    .map(|e| s.element_mass(e))
-                    .sum();
-                if passed >= scene.run.stop_fraction * feed_mass {
-                    return Ok(format!(
-                        "run.stop_fraction = {} of the feed passed at t = {:.4} s",
-                        scene.run.stop_fraction, s.time
-                    ));
-                }
+            if scene.run.stop_fraction < 1.0 && s.mass_passed >= scene.run.stop_fraction * feed_mass
+            {
+                return Ok(format!(
+                    "run.stop_fraction = {} of the feed passed at t = {:.4} s",
+                    scene.run.stop_fraction, s.time
+                ));
             }
             if s.all_frozen() {
                 return Ok(format!(

@@ -365,6 +365,7 @@ struct Kin {
     deps: [f64; NCOMP],
     div: f64,
     len: f64,
+    centroid_y: f64,
 }
 
 impl Scratch {
@@ -479,6 +480,7 @@ struct PassStats {
     material_failures: u64,
     material_message: Option<[u8; 256]>,
     fatal: Option<[u8; 256]>,
+    crossed_mass: f64,
 }
 
 impl PassStats {
@@ -493,6 +495,7 @@ impl PassStats {
             material_failures: 0,
             material_message: None,
             fatal: None,
+            crossed_mass: 0.0,
         }
     }
     fn merge(mut self, o: PassStats) -> Self {
@@ -512,6 +515,7 @@ impl PassStats {
         self.material_failures += o.material_failures;
         self.material_message = self.material_message.or(o.material_message);
         self.fatal = self.fatal.or(o.fatal);
+        self.crossed_mass += o.crossed_mass;
         self
     }
 }
@@ -598,6 +602,7 @@ fn element_block(first: usize, elems: &mut [Elem], s: &mut Scratch, c: &Ctx<'_, 
             deps: [e11, e22, 0.0, e12],
             div: d[0] + d[1],
             len: char_length(&xn, an),
+            centroid_y: 0.25 * (xn[0][1] + xn[1][1] + xn[2][1] + xn[3][1]),
         };
         // VUMAT arrays, component-major with stride nb.
         s.density[j] = e.mass_phys / am;
@@ -751,6 +756,11 @@ fn element_block(first: usize, elems: &mut [Elem], s: &mut Scratch, c: &Ctx<'_, 
         let g12 = cr * sr * (sig[0] - sig[1]) + (cr * cr - sr * sr) * sig[3];
         e.global_stress = [g11, g22, sig[2], g12];
         e.area = kin.area_new;
+        // First crossing of the gap line (centroid at the end of the increment).
+        if e.crossed.is_none() && kin.centroid_y < 0.0 {
+            e.crossed = Some((c.time, e.mass_phys / kin.area_new));
+            st.crossed_mass += e.mass_phys;
+        }
         // Wave speed of the current state, scaled density.
         let rho = e.mass / kin.area_new;
         let modulus = wave_modulus(c.material, &e.state);
@@ -827,6 +837,9 @@ pub struct Solver<'a> {
     k_contact: f64,
     node_active: Vec<bool>,
     node_elems: Vec<u32>,
+    frozen_count: usize,
+    /// Physical mass whose centroid has crossed the gap line y = 0 (kg/m).
+    pub mass_passed: f64,
     ke_node: Vec<f64>,
     touching_buf: Vec<bool>,
     /// Time (s).
@@ -966,6 +979,8 @@ impl<'a> Solver<'a> {
             k_contact,
             node_active: vec![true; nn],
             node_elems,
+            frozen_count: 0,
+            mass_passed: 0.0,
             ke_node: vec![0.0; nn],
             touching_buf: Vec::with_capacity(nn),
             time: 0.0,
@@ -1078,6 +1093,7 @@ impl<'a> Solver<'a> {
             }
         }
         self.element_updates += active;
+        self.mass_passed += st.crossed_mass;
         if st.dt.is_finite() {
             self.dt = st.dt;
             self.dt_element = st.dt_element;
@@ -1300,7 +1316,6 @@ impl<'a> Solver<'a> {
                 dt0: self.dt0,
             });
         }
-        self.track_crossings();
         if self.steps.is_multiple_of(50) {
             self.freeze();
         }
@@ -1316,15 +1331,6 @@ impl<'a> Solver<'a> {
             c[1] += 0.25 * self.x[i][1];
         }
         c
-    }
-
-    fn track_crossings(&mut self) {
-        for k in 0..self.elems.len() {
-            if self.elems[k].crossed.is_none() && self.centroid(k)[1] < 0.0 {
-                let e = &self.elems[k];
-                self.elems[k].crossed = Some((self.time, e.mass_phys / e.area));
-            }
-        }
     }
 
     fn freeze(&mut self) {
@@ -1346,6 +1352,7 @@ impl<'a> Solver<'a> {
                 continue;
             }
             self.elems[k].frozen = true;
+            self.frozen_count += 1;
             for i in n {
                 self.node_elems[i] -= 1;
                 if self.node_elems[i] == 0 && self.node_active[i] {
@@ -1367,12 +1374,12 @@ impl<'a> Solver<'a> {
 
     /// True when every element is frozen.
     pub fn all_frozen(&self) -> bool {
-        self.elems.iter().all(|e| e.frozen)
+        self.frozen_count == self.elems.len()
     }
 
     /// Number of active (not frozen) elements.
     pub fn active_elements(&self) -> usize {
-        self.elems.iter().filter(|e| !e.frozen).count()
+        self.elems.len() - self.frozen_count
     }
 
     /// Number of elements.
