@@ -430,3 +430,47 @@ fn an_unstable_run_is_reported() {
         "{e}"
     );
 }
+
+/// A problem the solver cannot run (a zero contact stiffness divides the friction update by
+/// zero, a zero safety factor gives no time step, ...) is refused up front with the setting
+/// named, instead of producing NaN.
+#[test]
+fn invalid_problems_are_refused() {
+    let v = Vumat::linear_elastic();
+    let mesh = Mesh::rectangle(0.0, 1e-3, 0.0, 1e-3, 2, 2);
+    type Edit = fn(&mut Problem<'_>);
+    let cases: [(Edit, &str); 7] = [
+        (
+            |p| p.params.contact_stiffness = 0.0,
+            "params.contact_stiffness = 0",
+        ),
+        (|p| p.params.safety = f64::NAN, "params.safety = NaN"),
+        (|p| p.params.block = 0, "params.block"),
+        (|p| p.mass_scaling = -1.0, "mass_scaling = -1"),
+        (|p| p.prescribed.push((99, 0, 0.0)), "node 99"),
+        (
+            |p| p.initial_velocity = Some(vec![[0.0; 2]; 3]),
+            "initial_velocity",
+        ),
+        (
+            |p| p.material.breakage_theta = Some(0.9),
+            "breakage material",
+        ),
+    ];
+    for (edit, expect) in cases {
+        let mut p = problem(mesh.clone(), elastic(&v));
+        p.material.state0.clear();
+        p.material.state0.push(0.0);
+        edit(&mut p);
+        if expect == "breakage material" {
+            p.material.props.truncate(1);
+        }
+        let e = Solver::new(p).err().expect(expect).to_string();
+        assert!(
+            e.contains("invalid problem") && e.contains(expect),
+            "{expect}: {e}"
+        );
+    }
+    // The unedited problem runs.
+    assert!(Solver::new(problem(mesh, elastic(&v))).is_ok());
+}

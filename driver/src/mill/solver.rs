@@ -144,6 +144,88 @@ pub struct Problem<'a> {
     pub params: SolverParams,
 }
 
+impl Problem<'_> {
+    /// Settings a solver cannot run with (the mill scene validates its own values before;
+    /// this guards a problem built directly): each would give a NaN or no time step.
+    fn check(&self) -> Result<(), SolveError> {
+        let bad = |m: String| Err(SolveError::Invalid(m));
+        let p = &self.params;
+        let m = &self.material;
+        let n = self.mesh.nodes.len();
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        let non_negative = |v: f64| v.is_finite() && v >= 0.0;
+        if self.mesh.elements.is_empty() {
+            return bad("the mesh has no elements".into());
+        }
+        if let Some(e) = self
+            .mesh
+            .elements
+            .iter()
+            .position(|c| c.iter().any(|&i| i >= n))
+        {
+            return bad(format!(
+                "element {} names a node beyond the {n} nodes",
+                e + 1
+            ));
+        }
+        for (v, name) in [
+            (p.safety, "params.safety"),
+            (p.contact_stiffness, "params.contact_stiffness"),
+            (self.mass_scaling, "mass_scaling"),
+            (m.wave_modulus, "material.wave_modulus"),
+            (m.density, "material.density"),
+        ] {
+            if !positive(v) {
+                return bad(format!("{name} = {v} must be positive"));
+            }
+        }
+        for (v, name) in [
+            (p.bulk_linear, "params.bulk_linear"),
+            (p.bulk_quadratic, "params.bulk_quadratic"),
+            (p.hourglass_stiffness, "params.hourglass_stiffness"),
+            (p.hourglass_viscosity, "params.hourglass_viscosity"),
+            (self.target_dt, "target_dt"),
+            (self.pressure_ramp, "pressure_ramp"),
+        ] {
+            if !non_negative(v) {
+                return bad(format!("{name} = {v} must be >= 0"));
+            }
+        }
+        if p.block == 0 {
+            return bad("params.block must be at least 1".into());
+        }
+        if m.breakage_theta.is_some() && (m.props.len() < 2 || m.state0.is_empty()) {
+            return bad("the breakage material needs PROPS(1..2) = K, G and STATEV(1) = B".into());
+        }
+        if let Some(&(node, dir, _)) = self.prescribed.iter().find(|&&(i, d, _)| i >= n || d > 1) {
+            return bad(format!(
+                "prescribed velocity on node {node}, direction {dir}"
+            ));
+        }
+        if self.initial_velocity.as_ref().is_some_and(|v| v.len() != n) {
+            return bad(format!("initial_velocity must give {n} velocities"));
+        }
+        if self.pressure_edges.iter().any(|&(a, b)| a >= n || b >= n) {
+            return bad(format!("a pressure edge names a node beyond the {n} nodes"));
+        }
+        if let Some(&node) = self.contact_nodes.iter().find(|&&i| i >= n) {
+            return bad(format!("contact node {node} beyond the {n} nodes"));
+        }
+        if let Some(r) = &self.roller {
+            let ok = positive(r.radius)
+                && non_negative(r.friction)
+                && non_negative(r.ramp)
+                && r.speed.is_finite();
+            if !ok {
+                return bad(format!(
+                    "roller {r:?}: radius > 0, friction, ramp >= 0, finite speed"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Why a run stopped early.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SolveError {
@@ -174,6 +256,8 @@ pub enum SolveError {
         /// The material's message.
         message: String,
     },
+    /// The problem itself is invalid (a setting out of range, an empty mesh).
+    Invalid(String),
     /// Something became non-finite.
     Unstable {
         /// Time (s).
@@ -213,6 +297,7 @@ impl std::fmt::Display for SolveError {
                 dt,
                 dt0
             ),
+            SolveError::Invalid(m) => write!(f, "invalid problem: {m}"),
             SolveError::Material { time, message } => {
                 write!(
                     f,
@@ -810,7 +895,6 @@ fn element_block(first: usize, elems: &mut [Elem], s: &mut Scratch, c: &Ctx<'_, 
 struct ContactNode {
     node: usize,
     ft: f64,
-    gap: f64,
     touching: bool,
 }
 
@@ -883,6 +967,7 @@ const F_BC: usize = 5;
 impl<'a> Solver<'a> {
     /// Sets up a problem: masses, the first stable step and the packaging call.
     pub fn new(problem: Problem<'a>) -> Result<Solver<'a>, SolveError> {
+        problem.check()?;
         let nn = problem.mesh.nodes.len();
         let ne = problem.mesh.elements.len();
         let nsv = problem.material.state0.len();
@@ -1126,7 +1211,6 @@ impl<'a> Solver<'a> {
                 let d = [p[0] - r.center[0], p[1] - r.center[1]];
                 let dist = (d[0] * d[0] + d[1] * d[1]).sqrt();
                 let g = dist - r.radius;
-                cn.gap = g;
                 if g < 0.0 && dist > 0.0 {
                     let nrm = [d[0] / dist, d[1] / dist];
                     let t = [-nrm[1], nrm[0]];
