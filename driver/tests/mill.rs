@@ -66,6 +66,14 @@ fn coarse_mill_run_closes_its_account() {
         assert!(d >= 0.0, "{e:?}");
     }
     assert!(e.stored() > -1e-9 * e.internal, "{e:?}");
+    // The contact's own account: what the roller put in, less what the contact forces did
+    // on the sand, is the friction dissipated (from the slip) plus the penalty energy
+    // (measured 8e-5 of the roller work).
+    let contact = e.roller_work - e.contact_on_material - e.friction - e.penalty;
+    assert!(
+        contact.abs() < 1e-3 * e.roller_work,
+        "contact account {contact} of {e:?}"
+    );
     // The rollers do (almost) all the work; the feed pressure a little.
     assert!(e.roller_work > 10.0 * e.external_work.abs());
     // Crushing happened, the product is finer and the figures are consistent.

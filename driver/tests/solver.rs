@@ -274,10 +274,21 @@ fn block_on_the_roller() {
                 "{check}: moment {m_mean} N m/m vs mu N R = {expect}"
             );
         }
+        // Measured: 9e-4 (statics), 2e-4 (sliding).
         assert!(
-            s.energy.balance_error() < 1e-2,
+            s.energy.balance_error() < 3e-3,
             "{check}: balance {:?}",
             s.energy
+        );
+        // The contact's own account: roller work less the contact forces' work on the block
+        // is the friction dissipated (from the slip) plus the penalty energy. Measured 3e-3
+        // (statics, of the penalty energy) and 2e-4 (sliding, of the roller work).
+        let e = &s.energy;
+        let contact = e.roller_work - e.contact_on_material - e.friction - e.penalty;
+        let scale = e.roller_work + e.penalty;
+        assert!(
+            contact.abs() < 1e-2 * scale,
+            "{check}: contact account {contact} of {scale}"
         );
     }
 }

@@ -942,6 +942,9 @@ pub struct Solver<'a> {
     pub energy: Energy,
     roller_power: f64,
     pending: [f64; 5],
+    // Contact: friction dissipated, penalty energy, roller work of the last step, booked
+    // with the nodal work of the same displacement at the next step.
+    pending_contact: [f64; 3],
     /// Drive moment on the roller (N·m per m), positive in the turning sense.
     pub moment: f64,
     /// Sum of the contact normal forces' x component on the roller (N/m).
@@ -1078,6 +1081,7 @@ impl<'a> Solver<'a> {
             energy: Energy::default(),
             roller_power: 0.0,
             pending: [0.0; 5],
+            pending_contact: [0.0; 3],
             moment: 0.0,
             separating_force: 0.0,
             penetration: 0.0,
@@ -1196,6 +1200,7 @@ impl<'a> Solver<'a> {
         let mut sep = 0.0;
         let mut pen = 0.0f64;
         let mut penalty = 0.0;
+        let mut friction = 0.0;
         let t_mid = self.time - 0.5 * dt;
         for cn in self.contact.iter_mut() {
             let n = cn.node;
@@ -1221,7 +1226,7 @@ impl<'a> Solver<'a> {
                     let old = cn.ft;
                     let lim = r.friction * fnorm;
                     let ft = (old + k * slip).clamp(-lim, lim);
-                    self.energy.friction += ft * (slip - (ft - old) / k);
+                    friction += ft * (slip - (ft - old) / k);
                     cn.ft = ft;
                     force = [fnorm * nrm[0] + ft * t[0], fnorm * nrm[1] + ft * t[1]];
                     moment += r.radius * ft;
@@ -1231,7 +1236,7 @@ impl<'a> Solver<'a> {
                     cn.touching = true;
                 } else {
                     // Opening releases the tangential spring: dissipated.
-                    self.energy.friction += 0.5 * cn.ft * cn.ft / k;
+                    friction += 0.5 * cn.ft * cn.ft / k;
                     cn.ft = 0.0;
                 }
             }
@@ -1249,7 +1254,8 @@ impl<'a> Solver<'a> {
         self.moment = moment;
         self.separating_force = sep;
         self.penetration = pen;
-        self.energy.penalty = penalty;
+        self.pending_contact[0] = friction;
+        self.pending_contact[1] = penalty;
         self.roller_power = match &self.problem.roller {
             Some(r) => moment * r.omega(self.time),
             None => 0.0,
@@ -1357,6 +1363,9 @@ impl<'a> Solver<'a> {
             e.compaction += self.pending[2];
             e.shear += self.pending[3];
             e.tension += self.pending[4];
+            e.friction += self.pending_contact[0];
+            e.penalty = self.pending_contact[1];
+            e.roller_work += self.pending_contact[2];
         }
         if !ke.is_finite() {
             return Err(SolveError::Unstable {
@@ -1391,7 +1400,7 @@ impl<'a> Solver<'a> {
         self.element_pass()?;
         self.contact_pass();
         self.external_forces();
-        self.energy.roller_work += 0.5 * (p_old + self.roller_power) * dt;
+        self.pending_contact[2] = 0.5 * (p_old + self.roller_power) * dt;
         if self.dt < 1e-4 * self.dt0 {
             return Err(SolveError::Collapsed {
                 element: self.dt_element,
