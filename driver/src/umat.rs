@@ -65,20 +65,32 @@ impl Umat {
 
     /// Loads `symbol` (usually `umat_`) from the shared library at `path`.
     pub fn load(path: &Path, symbol: &str) -> Result<Self, String> {
-        // SAFETY: loading a library runs its initialisers; the user asked for this library.
-        let lib = unsafe { libloading::Library::new(path) }
-            .map_err(|e| format!("cannot load the UMAT library {}: {e}", path.display()))?;
         // SAFETY: the symbol is taken to have the ABAQUS UMAT signature, as documented.
-        let f: UmatFn = unsafe {
-            *lib.get::<UmatFn>(symbol.as_bytes())
-                .map_err(|e| format!("{} has no symbol {symbol}: {e}", path.display()))?
-        };
+        let (lib, f) = unsafe { load_symbol::<UmatFn>(path, symbol, "UMAT")? };
         Ok(Umat {
             f,
             _lib: Some(lib),
             origin: format!("{} ({symbol})", path.display()),
         })
     }
+}
+
+/// Loads the shared library at `path` and the function `symbol` from it (`what` names the
+/// kind in messages). The library must be kept alive as long as the function is used.
+///
+/// # Safety
+/// Loading a library runs its initialisers, and `T` must be the symbol's true type.
+pub unsafe fn load_symbol<T: Copy>(
+    path: &Path,
+    symbol: &str,
+    what: &str,
+) -> Result<(libloading::Library, T), String> {
+    let lib = libloading::Library::new(path)
+        .map_err(|e| format!("cannot load the {what} library {}: {e}", path.display()))?;
+    let f = *lib
+        .get::<T>(symbol.as_bytes())
+        .map_err(|e| format!("{} has no symbol {symbol}: {e}", path.display()))?;
+    Ok((lib, f))
 }
 
 /// What one UMAT call returned, for a trial strain increment.

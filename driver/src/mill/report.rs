@@ -142,24 +142,18 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
     // Throughput: slope of the passed mass between 20 % and 80 % of its final value.
     let last = r.rows.last().ok_or("no rows")?;
     let (lo, hi) = (0.2 * last.mass_passed, 0.8 * last.mass_passed);
-    let t_at = |m: f64| {
+    // Any row quantity where the passed mass first reaches `m`, interpolated linearly.
+    let at_mass = |m: f64, f: &dyn Fn(&super::run::Row) -> f64| {
         r.rows
             .windows(2)
             .find(|w| w[0].mass_passed < m && w[1].mass_passed >= m)
             .map(|w| {
-                let f = (m - w[0].mass_passed) / (w[1].mass_passed - w[0].mass_passed);
-                w[0].time + f * (w[1].time - w[0].time)
+                let t = (m - w[0].mass_passed) / (w[1].mass_passed - w[0].mass_passed);
+                f(&w[0]) + t * (f(&w[1]) - f(&w[0]))
             })
     };
-    let row_at = |m: f64| {
-        r.rows
-            .windows(2)
-            .find(|w| w[0].mass_passed < m && w[1].mass_passed >= m)
-            .map(|w| {
-                let f = (m - w[0].mass_passed) / (w[1].mass_passed - w[0].mass_passed);
-                w[0].energy.roller_work + f * (w[1].energy.roller_work - w[0].energy.roller_work)
-            })
-    };
+    let t_at = |m: f64| at_mass(m, &|row| row.time);
+    let row_at = |m: f64| at_mass(m, &|row| row.energy.roller_work);
     let (m25, m75) = (0.25 * last.mass_passed, 0.75 * last.mass_passed);
     let steady = match (row_at(m25), row_at(m75)) {
         (Some(a), Some(c)) => (c - a) / (m75 - m25) / J_PER_KG_PER_KWH_PER_T,

@@ -135,14 +135,8 @@ impl Vumat {
 
     /// Loads `symbol` (usually `vumat_`) from the shared library at `path`.
     pub fn load(path: &Path, symbol: &str) -> Result<Self, String> {
-        // SAFETY: loading a library runs its initialisers; the user asked for this library.
-        let lib = unsafe { libloading::Library::new(path) }
-            .map_err(|e| format!("cannot load the VUMAT library {}: {e}", path.display()))?;
         // SAFETY: the symbol is taken to have the ABAQUS VUMAT signature, as documented.
-        let f: VumatFn = unsafe {
-            *lib.get::<VumatFn>(symbol.as_bytes())
-                .map_err(|e| format!("{} has no symbol {symbol}: {e}", path.display()))?
-        };
+        let (lib, f) = unsafe { crate::umat::load_symbol::<VumatFn>(path, symbol, "VUMAT")? };
         Ok(Vumat {
             f: Entry::Abaqus(f),
             _lib: Some(lib),
