@@ -261,7 +261,11 @@ fn run_mill(
     symbol: &str,
     plots: bool,
 ) -> Result<(), String> {
-    let (scene, stem) = load_mill_scene(&scene, mill::scene::DEFAULT_SCENE, "mill", set)?;
+    let (mut scene, stem) = load_mill_scene(&scene, mill::scene::DEFAULT_SCENE, "mill", set)?;
+    if !plots {
+        // No field pictures: no snapshots kept during the run.
+        scene.run.snapshots.clear();
+    }
     let vumat = load_vumat(vumat, symbol)?;
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(stem));
     let pb = bar(1000);
@@ -301,6 +305,9 @@ fn run_sweep(
         mill::scene::DEFAULT_SCENE
     };
     let (mut base, _) = load_mill_scene(&scene, builtin, "mill", set)?;
+    if !plots {
+        base.run.snapshots.clear();
+    }
     if is_speed && !keep_mass_scaling {
         base.set("mass_scaling.factor", "1.0")?;
         base.set("mass_scaling.target_dt", "0.0")?;

@@ -150,6 +150,16 @@ fn field_picture(
 /// Writes the pictures of a run; returns their paths.
 pub fn write_run(dir: &Path, run: &MillRun, s: &Summary) -> Result<Vec<PathBuf>, String> {
     let mut files = Vec::new();
+    if !run.snapshots.is_empty() {
+        files.extend(field_pictures(dir, run)?);
+    }
+    line_pictures(dir, run, s, &mut files)?;
+    Ok(files)
+}
+
+/// `field_B.svg` and `field_p.svg`.
+fn field_pictures(dir: &Path, run: &MillRun) -> Result<Vec<PathBuf>, String> {
+    let mut files = Vec::new();
     let b_max = run
         .snapshots
         .iter()
@@ -191,6 +201,16 @@ pub fn write_run(dir: &Path, run: &MillRun, s: &Summary) -> Result<Vec<PathBuf>,
         (0.0, p_hi * 1e-6),
     )?;
     files.push(path);
+    Ok(files)
+}
+
+/// The moment, energy, throughput and GSD charts.
+fn line_pictures(
+    dir: &Path,
+    run: &MillRun,
+    s: &Summary,
+    files: &mut Vec<PathBuf>,
+) -> Result<(), String> {
     let ms = |t: f64| t * 1e3;
     let series = |f: &dyn Fn(&super::run::Row) -> f64| -> Vec<(f64, f64)> {
         run.rows.iter().map(|r| (ms(r.time), f(r))).collect()
@@ -276,7 +296,7 @@ pub fn write_run(dir: &Path, run: &MillRun, s: &Summary) -> Result<Vec<PathBuf>,
         ],
     )?;
     files.push(path);
-    Ok(files)
+    Ok(())
 }
 
 /// Sweep pictures: specific energy, new surface and new surface per unit work against the

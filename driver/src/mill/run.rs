@@ -208,8 +208,9 @@ fn row(s: &Solver<'_>) -> Row {
     }
 }
 
-/// Runs a scene. `progress` is called now and then; snapshots are taken at the scene's
-/// fractions of the end time and at the end.
+/// Runs a scene. `progress` is called now and then. Field snapshots are kept at 1/400 of the
+/// end time and those nearest the scene's fractions of the run's duration returned; none
+/// when `run.snapshots` is empty.
 pub fn run(
     scene: &MillScene,
     vumat: &Vumat,
@@ -241,6 +242,8 @@ pub fn run(
     let mut next_row = scene.run.output_interval;
     // Snapshots are kept at a fixed interval and the pictures' times chosen at the end, as
     // fractions of the run's actual duration.
+    // None at all when no picture is asked for (run.snapshots empty).
+    let want_snaps = !scene.run.snapshots.is_empty();
     let snap_every = end / 400.0;
     let mut next_snap = snap_every;
     let ne = s.num_elements() as f64;
@@ -255,7 +258,7 @@ pub fn run(
                 rows.push(row(&s));
                 next_row += scene.run.output_interval;
             }
-            if s.time >= next_snap {
+            if want_snaps && s.time >= next_snap {
                 snaps.push(snapshot(&s));
                 next_snap += snap_every;
             }
@@ -286,7 +289,9 @@ pub fn run(
         }
     })?;
     rows.push(row(&s));
-    snaps.push(snapshot(&s));
+    if want_snaps {
+        snaps.push(snapshot(&s));
+    }
     let duration = s.time;
     let mut chosen = Vec::new();
     let mut fractions = scene.run.snapshots.clone();
