@@ -288,3 +288,34 @@ fn every_vumat_entry_gives_the_same_run() {
     }
     assert!(Vumat::load(&built_library(), "no_such_symbol").is_err());
 }
+
+/// The report's warnings fire where they should: a gap so wide that the feed pressure and
+/// gravity do more work than the rollers (not milled, left out of the sweep's optimum), and
+/// a run stopped before the feed has passed.
+#[test]
+fn the_report_warns_of_runs_that_do_not_mill_or_finish() {
+    let v = Vumat::builtin();
+    let mut wide = coarse();
+    wide.set("mesh.across", "3").unwrap();
+    wide.set("mesh.along", "24").unwrap();
+    wide.set("mill.gap", "2.5e-3").unwrap();
+    let s = summarize(&run(&wide, &v, &mut |_| {}).unwrap()).unwrap();
+    assert!(!s.milled, "{:?}", s.energy);
+    assert!(
+        s.warnings.iter().any(|w| w.contains("not milled")),
+        "{:?}",
+        s.warnings
+    );
+    let mut short = coarse();
+    short.set("run.end_time", "0.05").unwrap();
+    let s = summarize(&run(&short, &v, &mut |_| {}).unwrap()).unwrap();
+    // Nothing has reached the gap line at 50 ms: per-mass figures are undefined (NaN in
+    // the summary, null in summary.json), not zero.
+    assert_eq!(s.mass_passed_kg_per_m, 0.0);
+    assert!(
+        s.warnings.iter().any(|w| w.contains("raise run.end_time")),
+        "{:?}",
+        s.warnings
+    );
+    assert!(s.specific_energy_j_per_kg.is_nan());
+}

@@ -197,7 +197,6 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
             100.0 * e.artificial / e.internal
         ));
     }
-    let ke_peak = peak(&|row| row.energy.kinetic);
     if sc.mass_scaling.factor > 1.0 || sc.mass_scaling.target_dt > 0.0 {
         let ke_nip = mean(&|row| row.energy.kinetic);
         let ie_nip = mean(&|row| row.energy.internal);
@@ -240,7 +239,6 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
             100.0 * max_pen
         ));
     }
-    let _ = ke_peak;
     Ok(Summary {
         title: sc.title.clone(),
         gap_m: sc.mill.gap,
