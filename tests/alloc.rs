@@ -90,64 +90,22 @@ fn umat_calls_do_not_allocate() {
 
 #[test]
 fn vumat_and_c_api_calls_do_not_allocate() {
-    use std::ptr::{null, null_mut};
+    use std::ptr::null_mut;
     let n = 136;
     let mut block = common::VumatBlock::new(n, 6);
     let rho = vec![1590.0; n];
     let mut d: Vec<f64> = (0..n * 6)
         .map(|j| if j < 3 * n { -2e-2 } else { 2e-4 })
         .collect();
-    // Warm up (outputs allocated by the helper are excluded below by calling the raw entry).
+    // Warm up, then the non-allocating call into preallocated outputs.
     block.step(&common::PROPS, "SAND", 1.0, &rho, &mut d);
-    let (mut sn, mut vn, mut ei, mut ed) = (
-        vec![0.0; n * 6],
-        vec![0.0; n * 9],
-        vec![0.0; n],
-        vec![0.0; n],
-    );
-    let (nb, ndir, nshr, ns, nf, np, la, t, dt) = (n as i32, 3, 3, 9, 0, 6, 0, 1.0, 1e-6);
+    let mut out = common::VumatBlock::new(n, 6);
     let total = count(|| {
         for _ in 0..20 {
-            // SAFETY: arrays sized (136, 6) and (136, 9).
-            unsafe {
-                breakage::ffi::vumat_(
-                    &nb,
-                    &ndir,
-                    &nshr,
-                    &ns,
-                    &nf,
-                    &np,
-                    &la,
-                    &t,
-                    &t,
-                    &dt,
-                    null(),
-                    null(),
-                    null(),
-                    common::PROPS.as_ptr(),
-                    rho.as_ptr(),
-                    d.as_mut_ptr(),
-                    null(),
-                    null(),
-                    null(),
-                    null(),
-                    null(),
-                    block.stress.as_ptr(),
-                    block.state.as_ptr(),
-                    block.ei.as_ptr(),
-                    block.ed.as_ptr(),
-                    null(),
-                    null(),
-                    null(),
-                    null(),
-                    sn.as_mut_ptr(),
-                    vn.as_mut_ptr(),
-                    ei.as_mut_ptr(),
-                    ed.as_mut_ptr(),
-                );
-            }
+            block.step_into(&mut out, &common::PROPS, "SAND", 1.0, &rho, &mut d);
         }
     });
+    let vn = &out.state;
     assert!(vn[..n].iter().all(|&b| b > 0.0), "the block must crush");
     assert_eq!(total, 0, "vumat_ allocated {total} times");
     // The small C API, with and without a tangent.

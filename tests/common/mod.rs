@@ -175,8 +175,25 @@ impl VumatBlock {
         density: &[f64],
         strain_inc: &mut [f64],
     ) {
+        let mut out = VumatBlock::new(self.nblock, self.ncomp);
+        self.step_into(&mut out, props, name, t, density, strain_inc);
+        *self = out;
+    }
+
+    /// As [`VumatBlock::step`], the new values written into `out` (same sizes): no
+    /// allocation, for the allocation test.
+    pub fn step_into(
+        &self,
+        out: &mut VumatBlock,
+        props: &[f64],
+        name: &str,
+        t: f64,
+        density: &[f64],
+        strain_inc: &mut [f64],
+    ) {
         use std::ptr::null;
         let n = self.nblock;
+        assert!(out.nblock == n && out.ncomp == self.ncomp);
         assert_eq!(strain_inc.len(), n * self.ncomp);
         assert_eq!(density.len(), n);
         let (nb, ndir, nshr) = (n as i32, 3, if self.ncomp == 6 { 3 } else { 1 });
@@ -185,7 +202,6 @@ impl VumatBlock {
         for (c, b) in cm.iter_mut().zip(name.bytes()) {
             *c = b as std::ffi::c_char;
         }
-        let mut out = VumatBlock::new(n, self.ncomp);
         // SAFETY: every array is sized (nblock, ncomp), (nblock, 9) or (nblock).
         unsafe {
             breakage::ffi::vumat_(
@@ -224,7 +240,6 @@ impl VumatBlock {
                 out.ed.as_mut_ptr(),
             );
         }
-        *self = out;
     }
 }
 
