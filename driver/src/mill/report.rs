@@ -207,7 +207,8 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
             ));
         }
     }
-    if w <= e.external_work.abs() {
+    let milled = w > e.external_work.abs();
+    if !milled {
         warnings.push(format!(
             "the rollers did less work ({:.3e} J/m) than the feed pressure and gravity ({:.3e} J/m): the material is pushed through, not milled",
             w, e.external_work
@@ -269,7 +270,7 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
         steady_specific_energy_kwh_per_t: steady,
         new_surface_per_work_m2_per_j: ds * mp / w,
         new_surface_per_total_work_m2_per_j: ds * mp / (w + e.external_work),
-        milled: w > e.external_work.abs(),
+        milled,
         breakage_share_of_work: e.breakage / w,
         breakage_share_of_dissipation: e.breakage / diss,
         bond_kwh_per_t: BOND_WORK_INDEX_QUARTZ * bond_term,
