@@ -11,7 +11,8 @@ use super::convert::ExplicitLayout;
 use super::layout::{self, NPROPS_REQUIRED, NSTATV_REQUIRED};
 use super::standard::{self, Failure};
 use crate::model::{
-    self, elastic_tangent, integrate_split, IntegrationError, Params, Settings, State, Sym,
+    self, elastic_step, elastic_tangent, integrate_split, IntegrationError, Params, Settings,
+    State, Sym,
 };
 
 /// A floating-point type of the host (ABAQUS/Explicit runs in single precision unless the
@@ -223,6 +224,31 @@ pub fn explicit_update<R: Real>(
             *v = b.state_old[i + j * n].get();
         }
         let state = layout::state_from_statev(&statev[..ns.min(9)], sig_old);
+
+        // The elastic fast path: no return mapping, the state copied through.
+        if !b.packaging && !b.plane_stress {
+            if let Some(sig_new) = elastic_step(&par, &state, &d, settings) {
+                let mut sig = [0.0; 6];
+                b.layout.from_model(&sig_new, &mut sig[..nc]);
+                let ei = b.ener_intern_old[i].get() + 0.5 * (sig_old + sig_new).dot(&d) / rho;
+                let fits = |v: &f64| R::put(*v).get().is_finite();
+                if sig[..nc].iter().all(fits) && fits(&ei) {
+                    for (k, v) in sig.iter().enumerate().take(nc) {
+                        b.stress_new[i + k * n] = R::put(*v);
+                    }
+                    for j in 0..ns {
+                        b.state_new[i + j * n] = b.state_old[i + j * n];
+                    }
+                    // The opening flag and the iteration count of write_statev.
+                    for j in 7..ns.min(9) {
+                        b.state_new[i + j * n] = R::put(0.0);
+                    }
+                    b.ener_intern_new[i] = R::put(ei);
+                    b.ener_inelas_new[i] = b.ener_inelas_old[i];
+                    continue;
+                }
+            }
+        }
 
         let result = if b.packaging {
             let mut s = state;

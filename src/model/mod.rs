@@ -58,7 +58,7 @@ pub mod state;
 pub mod tensor;
 
 pub use params::{ParamError, ParamId, Params};
-pub use return_map::{backward_euler, elastic_compliance, elastic_tangent};
+pub use return_map::{backward_euler, elastic_compliance, elastic_step, elastic_tangent};
 pub use scheme::{integrate, integrate_split};
 pub use state::{
     IntegrationError, Outcome, Scheme, Settings, State, StepJacobian, Update, DEFAULT_ACCURACY,

@@ -3,10 +3,10 @@
 //! [`crate::model`] for the equations. The composite schemes built from these steps are in
 //! [`super::scheme`], which depends on this module (never the reverse).
 
+use super::elastic_strain;
 use super::params::Params;
 use super::state::{IntegrationError, Outcome, Settings, State, StepJacobian, Update};
 use super::tensor::{self, Sym, Tangent};
-use super::{breakage_energy, elastic_strain};
 use nalgebra::{Matrix4, Vector4};
 
 /// Undamaged elastic compliance `S0 = C0⁻¹ = I⊗I / (9K) + P / (2G)` (Mandel).
@@ -44,102 +44,52 @@ pub fn backward_euler(
     want_jacobian: bool,
 ) -> Result<Update, IntegrationError> {
     let want_tangent = want_tangent || want_jacobian;
-    if !dstrain.iter().all(|v| v.is_finite()) {
-        return Err(IntegrationError::NonFiniteIncrement);
-    }
-    if !state.stress.iter().all(|v| v.is_finite()) {
-        return Err(IntegrationError::NonFiniteStress);
-    }
-    let b_n = state.b;
-    if !(0.0..1.0).contains(&b_n) {
-        return Err(IntegrationError::BreakageOutOfRange(b_n));
-    }
-
-    let eps_n = elastic_strain(par, &state.stress, b_n);
-    let eps_tr = eps_n + dstrain;
-    let x_tr = tensor::trace(&eps_tr);
-    let e_tr = tensor::deviator(&eps_tr);
-    let e_norm = e_tr.norm();
-    let z_tr = R23 * e_norm;
-    let w_n = 1.0 - par.theta * b_n;
-
-    // Tension cutoff: no positive mean stress in the trial state.
-    if opens(par, x_tr, z_tr, b_n, settings) {
-        let mut u = open_step(par, state, &eps_n, dstrain, want_tangent);
-        if want_jacobian {
-            let mut j = StepJacobian::zeros();
-            j[(6, 6)] = 1.0; // B is kept; the stress is zero whatever the start.
-            u.jacobian = Some(j);
-        }
-        return Ok(u);
-    }
+    let t = Trial::new(par, state, dstrain)?;
+    let (eps_n, z_tr, w_n) = (t.eps_n, t.z_tr, t.w_n);
     // ∂ε_tr/∂σ_n = S0 / w_n and ∂ε_tr/∂B_n = ϑ ε_e,n / w_n (ε_e,n = S0 σ_n / w_n).
     let compliance = |w: f64| elastic_compliance(par) / w;
-
-    let y_tr = if x_tr > 0.0 {
-        yield_of_strains(par, x_tr, z_tr, b_n)
-    } else {
-        -1.0 // x_tr == 0 and z_tr == 0: the stress-free apex itself.
-    };
-    if y_tr <= settings.tol {
-        let mut new = *state;
-        new.stress = w_n * (par.k * x_tr * tensor::identity() + 2.0 * par.g * e_tr);
-        let jacobian = want_jacobian.then(|| {
-            // σ = w_n C0 ε_tr: ∂σ/∂σ_n = I, ∂σ/∂B_n = -ϑ C0 Δε, ∂σ/∂Δε = w_n C0; B = B_n.
-            let c0 = elastic_tangent(par, 0.0);
-            let mut j = StepJacobian::zeros();
-            j.fixed_view_mut::<6, 6>(0, 0)
-                .copy_from(&Tangent::identity());
-            j.fixed_view_mut::<6, 1>(0, 6)
-                .copy_from(&(-par.theta * c0 * dstrain));
-            j.fixed_view_mut::<6, 6>(0, 7).copy_from(&(w_n * c0));
-            j[(6, 6)] = 1.0;
-            j
-        });
-        return Ok(Update {
-            state: new,
-            tangent: want_tangent.then(|| elastic_tangent(par, b_n)),
-            outcome: Outcome::Elastic,
-            iterations: 0,
-            jacobian,
-        });
+    match t.outcome(par, state.b, settings) {
+        Outcome::Open => {
+            let mut u = open_step(par, state, &eps_n, dstrain, want_tangent);
+            if want_jacobian {
+                let mut j = StepJacobian::zeros();
+                j[(6, 6)] = 1.0; // B is kept; the stress is zero whatever the start.
+                u.jacobian = Some(j);
+            }
+            return Ok(u);
+        }
+        Outcome::Elastic => {
+            let jacobian = want_jacobian.then(|| {
+                // σ = w_n C0 ε_tr: ∂σ/∂σ_n = I, ∂σ/∂B_n = -ϑ C0 Δε, ∂σ/∂Δε = w_n C0; B = B_n.
+                let c0 = elastic_tangent(par, 0.0);
+                let mut j = StepJacobian::zeros();
+                j.fixed_view_mut::<6, 6>(0, 0)
+                    .copy_from(&Tangent::identity());
+                j.fixed_view_mut::<6, 1>(0, 6)
+                    .copy_from(&(-par.theta * c0 * dstrain));
+                j.fixed_view_mut::<6, 6>(0, 7).copy_from(&(w_n * c0));
+                j[(6, 6)] = 1.0;
+                j
+            });
+            return Ok(Update {
+                state: t.elastic_state(par, state),
+                tangent: want_tangent.then(|| elastic_tangent(par, state.b)),
+                outcome: Outcome::Elastic,
+                iterations: 0,
+                jacobian,
+            });
+        }
+        Outcome::Plastic => {}
     }
 
-    let local = Local {
-        par,
-        x_tr,
-        z_tr,
-        b_n,
-        scale: x_tr.max(z_tr).max(par.crushing_strain()),
-    };
-    let (xs, jac, iterations) = local.solve(settings)?;
-    let [x, z, b, lambda] = [xs[0], xs[1], xs[2], xs[3]];
-
-    let w = 1.0 - par.theta * b;
-    let n = if e_norm > 0.0 {
-        e_tr / e_norm
-    } else {
-        Sym::zeros()
-    };
+    let local = t.local(par, state.b);
+    let (xs, iterations) = local.solve(settings)?;
+    let [x, z, _, _] = [xs[0], xs[1], xs[2], xs[3]];
+    let (new, n, sb, w) = t.plastic_state(par, state, &xs);
     let i = tensor::identity();
-    let sb = par.k * x * i + 2.0 * par.g * R32 * z * n;
-    let stress = w * sb;
-    let (p, q) = (w * par.k * x, 3.0 * w * par.g * z);
-    let eb = breakage_energy(par, &stress, b);
-    let (d_vp, d_sp, d_b) = (x_tr - x, z_tr - z, b - b_n);
-
-    let mut new = *state;
-    new.stress = stress;
-    new.b = b;
-    new.plastic_vol += d_vp;
-    new.plastic_shear += d_sp;
-    new.diss_breakage += eb * d_b;
-    new.diss_compaction += p * d_vp;
-    new.diss_friction += q * d_sp;
-    debug_assert!(lambda >= 0.0);
 
     let (tangent, jacobian) = if want_tangent {
-        let lu = jac.lu();
+        let lu = local.eval(&xs).1.lu();
         // dX/dx_tr = -J⁻¹ ∂P/∂x_tr with ∂P/∂x_tr = (-x, 0, 0, 0); likewise for z_tr, and
         // dX/dB_n = J⁻¹ (0, 0, 1, 0) since ∂P/∂B_n = (0, 0, -1, 0).
         let c0 = lu.solve(&Vector4::new(x, 0.0, 0.0, 0.0));
@@ -202,6 +152,160 @@ pub fn backward_euler(
         iterations,
         jacobian,
     })
+}
+
+/// One backward-Euler step without a tangent: the end state, what kind of step it was and
+/// the Newton iterations. The same result as [`backward_euler`] without its tangent, for
+/// hosts that need none (the explicit update), and without building an [`Update`].
+pub fn step(
+    par: &Params,
+    state: &State,
+    dstrain: &Sym,
+    settings: &Settings,
+) -> Result<(State, Outcome, usize), IntegrationError> {
+    let t = Trial::new(par, state, dstrain)?;
+    match t.outcome(par, state.b, settings) {
+        Outcome::Open => Ok((
+            open_step(par, state, &t.eps_n, dstrain, false).state,
+            Outcome::Open,
+            0,
+        )),
+        Outcome::Elastic => Ok((t.elastic_state(par, state), Outcome::Elastic, 0)),
+        Outcome::Plastic => {
+            let (xs, iterations) = t.local(par, state.b).solve(settings)?;
+            Ok((
+                t.plastic_state(par, state, &xs).0,
+                Outcome::Plastic,
+                iterations,
+            ))
+        }
+    }
+}
+
+/// The elastic trial state of a step.
+struct Trial {
+    /// Elastic strain at the start.
+    eps_n: Sym,
+    /// Trial elastic volumetric strain, deviator, its norm and the shear invariant.
+    x_tr: f64,
+    e_tr: Sym,
+    e_norm: f64,
+    z_tr: f64,
+    /// `1 - ϑ B_n`.
+    w_n: f64,
+}
+
+impl Trial {
+    /// Checks the input and forms the trial state.
+    fn new(par: &Params, state: &State, dstrain: &Sym) -> Result<Self, IntegrationError> {
+        if !dstrain.iter().all(|v| v.is_finite()) {
+            return Err(IntegrationError::NonFiniteIncrement);
+        }
+        if !state.stress.iter().all(|v| v.is_finite()) {
+            return Err(IntegrationError::NonFiniteStress);
+        }
+        let b_n = state.b;
+        if !(0.0..1.0).contains(&b_n) {
+            return Err(IntegrationError::BreakageOutOfRange(b_n));
+        }
+        let eps_n = elastic_strain(par, &state.stress, b_n);
+        let eps_tr = eps_n + dstrain;
+        let e_tr = tensor::deviator(&eps_tr);
+        let e_norm = e_tr.norm();
+        Ok(Trial {
+            eps_n,
+            x_tr: tensor::trace(&eps_tr),
+            e_tr,
+            e_norm,
+            z_tr: R23 * e_norm,
+            w_n: 1.0 - par.theta * b_n,
+        })
+    }
+
+    /// Whether the step opens (tension cutoff: no positive mean stress in the trial
+    /// state), stays elastic or crushes.
+    fn outcome(&self, par: &Params, b_n: f64, settings: &Settings) -> Outcome {
+        if opens(par, self.x_tr, self.z_tr, b_n, settings) {
+            return Outcome::Open;
+        }
+        let y_tr = if self.x_tr > 0.0 {
+            yield_of_strains(par, self.x_tr, self.z_tr, b_n)
+        } else {
+            -1.0 // x_tr == 0 and z_tr == 0: the stress-free apex itself.
+        };
+        if y_tr <= settings.tol {
+            Outcome::Elastic
+        } else {
+            Outcome::Plastic
+        }
+    }
+
+    /// The end state of an elastic step.
+    fn elastic_state(&self, par: &Params, state: &State) -> State {
+        let mut new = *state;
+        new.stress = self.w_n * (par.k * self.x_tr * tensor::identity() + 2.0 * par.g * self.e_tr);
+        new
+    }
+
+    /// The local system of a crushing step.
+    fn local<'a>(&self, par: &'a Params, b_n: f64) -> Local<'a> {
+        Local::new(par, self.x_tr, self.z_tr, b_n)
+    }
+
+    /// The end state of a crushing step from the solution `xs = (x, z, B, λ)`, with the
+    /// flow direction `n`, the undegraded stress `sb` and `w = 1 - ϑB`.
+    fn plastic_state(
+        &self,
+        par: &Params,
+        state: &State,
+        xs: &Vector4<f64>,
+    ) -> (State, Sym, Sym, f64) {
+        let [x, z, b] = [xs[0], xs[1], xs[2]];
+        let w = 1.0 - par.theta * b;
+        let n = if self.e_norm > 0.0 {
+            self.e_tr / self.e_norm
+        } else {
+            Sym::zeros()
+        };
+        let sb = par.k * x * tensor::identity() + 2.0 * par.g * R32 * z * n;
+        let (p, q) = (w * par.k * x, 3.0 * w * par.g * z);
+        // E_B = ϑ (½ K x² + 3/2 G z²), from the elastic strains.
+        let eb = par.theta * (0.5 * par.k * x * x + 1.5 * par.g * z * z);
+        let (d_vp, d_sp, d_b) = (self.x_tr - x, self.z_tr - z, b - state.b);
+        debug_assert!(xs[3] >= 0.0);
+        let mut new = *state;
+        new.stress = w * sb;
+        new.b = b;
+        new.plastic_vol += d_vp;
+        new.plastic_shear += d_sp;
+        new.diss_breakage += eb * d_b;
+        new.diss_compaction += p * d_vp;
+        new.diss_friction += q * d_sp;
+        (new, n, sb, w)
+    }
+}
+
+/// The elastic step, where the increment from `state` stays inside the yield surface:
+/// `σ_n + (1-ϑB_n) C0 Δε`, the same stress as [`backward_euler`]'s elastic branch (up to
+/// rounding) without going through the elastic strain. `None` where the trial state
+/// crushes, opens or is not finite: then the full step decides.
+pub fn elastic_step(
+    par: &Params,
+    state: &State,
+    dstrain: &Sym,
+    settings: &Settings,
+) -> Option<Sym> {
+    let w = 1.0 - par.theta * state.b;
+    let dev = tensor::deviator(dstrain);
+    let stress = state.stress
+        + w * (par.k * tensor::trace(dstrain) * tensor::identity() + 2.0 * par.g * dev);
+    let (p, q) = tensor::stress_invariants(&stress);
+    let (x_tr, z_tr) = (p / (w * par.k), q / (3.0 * w * par.g));
+    if !(x_tr.is_finite() && z_tr.is_finite()) || opens(par, x_tr, z_tr, state.b, settings) {
+        return None;
+    }
+    let elastic = x_tr == 0.0 || yield_of_strains(par, x_tr, z_tr, state.b) <= settings.tol;
+    elastic.then_some(stress)
 }
 
 /// The opening step: stress free, breakage kept, and the elastic energy stored where the
@@ -277,9 +381,26 @@ struct Local<'a> {
     b_n: f64,
     /// Strain scale for the two strain residuals.
     scale: f64,
+    /// The reduced system's constants: `6 E_c G / (M² K²)`, `2 sin²ω / K`, `(3G / (M K))²`.
+    cs: f64,
+    cv: f64,
+    kz2: f64,
 }
 
-impl Local<'_> {
+impl<'a> Local<'a> {
+    fn new(par: &'a Params, x_tr: f64, z_tr: f64, b_n: f64) -> Self {
+        Local {
+            par,
+            x_tr,
+            z_tr,
+            b_n,
+            scale: x_tr.max(z_tr).max(par.crushing_strain()),
+            cs: 6.0 * par.ec * par.g / (par.m * par.m * par.k * par.k),
+            cv: 2.0 * par.sin2 / par.k,
+            kz2: (3.0 * par.g / (par.m * par.k)).powi(2),
+        }
+    }
+
     /// Polynomial residuals `P` and their Jacobian `∂P/∂X` at `xs = (x, z, b, λ)`.
     fn eval(&self, xs: &Vector4<f64>) -> (Vector4<f64>, Matrix4<f64>) {
         let p = self.par;
@@ -341,37 +462,131 @@ impl Local<'_> {
         (r[0] / s2).powi(2) + (r[1] / (s2 * self.scale)).powi(2) + r[2] * r[2] + (r[3] / s2).powi(2)
     }
 
-    /// Solves the local system: Newton from the trial state (the fast path); where that
-    /// fails (trial states far outside the cone with large increments), the bracketed
-    /// solve of [`Local::bracketed`], polished by Newton.
-    fn solve(
-        &self,
-        settings: &Settings,
-    ) -> Result<(Vector4<f64>, Matrix4<f64>, usize), IntegrationError> {
-        let start = Vector4::new(self.x_tr, self.z_tr, self.b_n, 0.0);
-        // Converging cases need at most ~15 iterations; beyond that, fall back early.
+    /// Solves the local system: the reduced Newton of [`Local::reduced_newton`] from the
+    /// trial state (the fast path); where that fails, Newton on the full system from the
+    /// trial state; where that fails too (trial states far outside the cone with large
+    /// increments), the bracketed solve of [`Local::bracketed`], polished by Newton. All
+    /// three stop on the same scaled residuals.
+    fn solve(&self, settings: &Settings) -> Result<(Vector4<f64>, usize), IntegrationError> {
         let fast = Settings {
             max_iter: settings.max_iter.min(FAST_PATH_ITERATIONS),
             ..*settings
         };
+        if let Some(ok) = self.reduced_newton(&fast) {
+            return Ok(ok);
+        }
+        let start = Vector4::new(self.x_tr, self.z_tr, self.b_n, 0.0);
+        // Converging cases need at most ~15 iterations; beyond that, fall back early.
         match self.newton(start, &fast) {
-            Ok(ok) => Ok(ok),
+            Ok((xs, _, it)) => Ok((xs, fast.max_iter + it)),
             Err(first) => {
                 let Some(guess) = self.bracketed() else {
                     return Err(first);
                 };
-                let (xs, j, it) = self.newton(guess, settings).map_err(|e| match e {
+                let (xs, _, it) = self.newton(guess, settings).map_err(|e| match e {
                     IntegrationError::NotConverged { residual, .. } => {
                         IntegrationError::NotConverged {
-                            iterations: fast.max_iter + settings.max_iter,
+                            iterations: 2 * fast.max_iter + settings.max_iter,
                             residual,
                         }
                     }
                     e => e,
                 })?;
-                Ok((xs, j, fast.max_iter + it))
+                Ok((xs, 2 * fast.max_iter + it))
             }
         }
+    }
+
+    /// The reduced residuals `(f_v, f_y) = (P_v / x, P_y / x²)` in the unknowns `(x, λ)`,
+    /// with `B` and `z` eliminated in closed form from `P_B = 0` and `P_s = 0` (as in
+    /// [`Local::state_at`]), their Jacobian `∂(f_v, f_y)/∂(x, λ)`, and `(z, B)`.
+    fn reduced(&self, x: f64, l: f64) -> ([f64; 2], [[f64; 2]; 2], f64, f64) {
+        let p = self.par;
+        let th = p.theta;
+        let u_n = 1.0 - self.b_n;
+        let u = 2.0 * u_n / (1.0 + (1.0 + 8.0 * l * p.cos2 * u_n).sqrt());
+        let u_l = -2.0 * p.cos2 * u * u / (1.0 + 4.0 * l * p.cos2 * u);
+        let (a, a_l) = (u * u, 2.0 * u * u_l);
+        let (w, w_l) = (1.0 - th * (1.0 - u), th * u_l);
+        let iw = 1.0 / w;
+        let kappa = l * self.cs * iw;
+        let kappa_l = self.cs * iw * (1.0 - l * w_l * iw);
+        let iden = 1.0 / (x * x + kappa);
+        let r = x * x * iden;
+        let z = r * self.z_tr;
+        let z_x = 2.0 * x * self.z_tr * kappa * iden * iden;
+        let z_l = -z * kappa_l * iden;
+        let e = th * (0.5 * p.k * x * x + 1.5 * p.g * z * z);
+        let e_x = th * (p.k * x + 3.0 * p.g * z * z_x);
+        let e_l = 3.0 * th * p.g * z * z_l;
+        let cv = self.cv;
+        let h = a * e * iw;
+        let h_x = a * e_x * iw;
+        let h_l = (a_l * e + a * e_l - h * w_l) * iw;
+        let ix = 1.0 / x;
+        let zx = z * ix;
+        let iec = 1.0 / p.ec;
+        let f = [
+            x - self.x_tr + l * cv * h * ix,
+            a * e * iec - 1.0 + self.kz2 * zx * zx,
+        ];
+        let j = [
+            [1.0 + l * cv * (h_x - h * ix) * ix, cv * (h + l * h_l) * ix],
+            [
+                a * e_x * iec + 2.0 * self.kz2 * zx * (z_x - zx) * ix,
+                (a_l * e + a * e_l) * iec + 2.0 * self.kz2 * zx * z_l * ix,
+            ],
+        ];
+        (f, j, z, 1.0 - u)
+    }
+
+    /// Newton on the reduced system of [`Local::reduced`] from the trial state `(x_tr, 0)`:
+    /// a 2 × 2 solve per iteration in place of the full system's 4 × 4, converged on the
+    /// same scaled residuals (the eliminated two are zero up to rounding). Steps keep
+    /// `x > 0`, `λ ≥ 0` and are backtracked on the residual merit; `None` where that does
+    /// not converge, for the full solve to take over.
+    fn reduced_newton(&self, settings: &Settings) -> Option<(Vector4<f64>, usize)> {
+        let (mut x, mut l) = (self.x_tr, 0.0);
+        let (mut f, mut j, _, _) = self.reduced(x, l);
+        let norm = |f: &[f64; 2]| (f[0] / self.scale).abs().max(f[1].abs());
+        let merit = |f: &[f64; 2]| (f[0] / self.scale).powi(2) + f[1] * f[1];
+        for it in 0..settings.max_iter {
+            let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+            if !(det.is_finite() && det != 0.0) {
+                return None;
+            }
+            let dx = (-f[0] * j[1][1] + f[1] * j[0][1]) / det;
+            let dl = (-f[1] * j[0][0] + f[0] * j[1][0]) / det;
+            let mut alpha: f64 = 1.0;
+            if dx < 0.0 {
+                alpha = alpha.min(0.9 * x / -dx);
+            }
+            if dl < 0.0 {
+                if l <= 0.0 {
+                    return None;
+                }
+                alpha = alpha.min(0.9 * l / -dl);
+            }
+            let m0 = merit(&f);
+            let (z, b) = loop {
+                let (xt, lt) = (x + alpha * dx, l + alpha * dl);
+                let (ft, jt, zt, bt) = self.reduced(xt, lt);
+                let mt = merit(&ft);
+                if mt.is_finite() && mt <= (1.0 - 1e-4 * alpha) * m0 {
+                    (x, l, f, j) = (xt, lt, ft, jt);
+                    break (zt, bt);
+                }
+                alpha *= 0.5;
+                if alpha < 1e-6 {
+                    return None;
+                }
+            };
+            if norm(&f) <= settings.tol {
+                let ok = l >= 0.0 && b >= self.b_n && b < 1.0 && x > 0.0 && z >= 0.0;
+                return (ok && z.is_finite()).then(|| (Vector4::new(x, z, b, l), it + 1));
+            }
+        }
+        None
     }
 
     /// Safeguarded Newton from `xs`: steps are shortened to keep `x > 0`, `z ≥ 0` and
@@ -588,4 +803,96 @@ pub(crate) fn brent(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, xtol: f64) -
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Trial states on the cap, on the cone and in between, from just outside the surface
+    /// to far outside, at several B_n.
+    fn cases(par: &Params) -> Vec<Local<'_>> {
+        let xc = par.crushing_strain();
+        let mut v = Vec::new();
+        for &b_n in &[0.0, 0.3, 0.9] {
+            for &(fx, fz) in &[
+                (1.01, 0.0),
+                (1.5, 0.1),
+                (3.0, 0.5),
+                (0.5, 0.6),
+                (0.2, 0.5),
+                (1.0, 1.0),
+            ] {
+                let (x_tr, z_tr) = (fx * xc, fz * xc);
+                if yield_of_strains(par, x_tr, z_tr, b_n) > 1e-6 {
+                    v.push(Local::new(par, x_tr, z_tr, b_n));
+                }
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn the_reduced_jacobian_is_the_derivative_of_the_reduced_residuals() {
+        let par = Params::quartz_sand();
+        for c in cases(&par) {
+            for &(fx, l) in &[(1.0, 1e-3), (0.8, 0.3), (0.95, 5.0)] {
+                let x = fx * c.x_tr;
+                let (_, j, _, _) = c.reduced(x, l);
+                let (hx, hl) = (1e-6 * x, 1e-6 * l);
+                for (r, jr) in j.iter().enumerate() {
+                    let dfx = (c.reduced(x + hx, l).0[r] - c.reduced(x - hx, l).0[r]) / (2.0 * hx);
+                    let dfl = (c.reduced(x, l + hl).0[r] - c.reduced(x, l - hl).0[r]) / (2.0 * hl);
+                    let sx = dfx.abs().max(jr[1].abs() * l / x).max(1e-12);
+                    let sl = dfl.abs().max(jr[0].abs() * x / l).max(1e-12);
+                    assert!(
+                        (dfx - jr[0]).abs() <= 1e-6 * sx,
+                        "d f{r}/dx: {dfx} vs {}",
+                        jr[0]
+                    );
+                    assert!(
+                        (dfl - jr[1]).abs() <= 1e-6 * sl,
+                        "d f{r}/dl: {dfl} vs {}",
+                        jr[1]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_reduced_newton_solves_the_full_system() {
+        let par = Params::quartz_sand();
+        let settings = Settings::backward_euler();
+        let all = cases(&par);
+        assert!(all.len() >= 12, "{} cases", all.len());
+        let mut solved = 0;
+        for c in all {
+            let Some((xs, it)) = c.reduced_newton(&settings) else {
+                continue;
+            };
+            solved += 1;
+            assert!(it <= FAST_PATH_ITERATIONS);
+            let (r, _) = c.eval(&xs);
+            assert!(
+                c.scaled_norm(&xs, &r) <= 1e-10,
+                "full residual {r:?} at {xs:?}"
+            );
+            let start = Vector4::new(c.x_tr, c.z_tr, c.b_n, 0.0);
+            let (full, _, _) = c
+                .newton(start, &settings)
+                .expect("the full Newton converges");
+            for k in 0..4 {
+                let s = full[k].abs().max(c.scale * 1e-3);
+                assert!(
+                    (xs[k] - full[k]).abs() <= 1e-8 * s,
+                    "unknown {k}: {xs:?} vs {full:?}"
+                );
+            }
+        }
+        assert!(
+            solved >= 12,
+            "the reduced Newton solved only {solved} cases"
+        );
+    }
 }

@@ -22,7 +22,7 @@
 
 use super::params::Params;
 use super::return_map::{
-    backward_euler, brent, elastic_tangent, trial_outcome, FAST_PATH_ITERATIONS,
+    backward_euler, brent, elastic_tangent, step, trial_outcome, FAST_PATH_ITERATIONS,
 };
 use super::state::{IntegrationError, Outcome, Scheme, Settings, State, Update};
 use super::tensor::{self, Sym};
@@ -327,11 +327,16 @@ pub fn integrate_split(
         let mut total = 0;
         let mut outcome = Outcome::Elastic;
         for _ in 0..pieces {
-            match integrate(par, &st, &d, settings, false) {
-                Ok(u) => {
-                    st = u.state;
-                    total += u.iterations;
-                    outcome = u.outcome;
+            let piece = if settings.scheme == Scheme::BackwardEuler {
+                step(par, &st, &d, settings)
+            } else {
+                integrate(par, &st, &d, settings, false).map(|u| (u.state, u.outcome, u.iterations))
+            };
+            match piece {
+                Ok((s, o, it)) => {
+                    st = s;
+                    total += it;
+                    outcome = o;
                 }
                 Err(e @ IntegrationError::NotConverged { .. }) => {
                     last_err = e;
