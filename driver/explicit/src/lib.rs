@@ -26,6 +26,7 @@
 //! | [`energy`] | the energy account |
 //! | [`inflow`] | a continuous feed: column rows born again at the top |
 //! | [`solver`] | the problem, the step, the hooks, the errors |
+//! | [`team`] | the threads of the parallel passes, awake between passes |
 
 pub mod contact;
 pub mod element;
@@ -34,6 +35,7 @@ pub mod inflow;
 pub mod material;
 pub mod mesh;
 pub mod solver;
+pub mod team;
 
 pub use contact::{Roller, Wall};
 pub use energy::Energy;

@@ -24,8 +24,8 @@ use crate::element::{self, char_length, defgrad, gradients, polar};
 use crate::energy::Energy;
 use crate::material::{CallStatus, Material, MAX_INTEGRATED};
 use crate::mesh::Mesh;
+use crate::team::Team;
 use abaqus_host::{BlockShape, VumatBlock};
-use rayon::prelude::*;
 
 /// Every numerical setting of the solver, with its unit and default.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
@@ -53,6 +53,9 @@ pub struct SolverParams {
     /// Elements per VUMAT call (-). Default 64 (ABAQUS uses 136); any size gives the same
     /// result.
     pub block: usize,
+    /// Threads of the element pass (-), the calling thread included. Default 0: as many as
+    /// rayon's global pool (`RAYON_NUM_THREADS`). Any number gives the same result.
+    pub threads: usize,
 }
 
 impl Default for SolverParams {
@@ -65,6 +68,7 @@ impl Default for SolverParams {
             hourglass_viscosity: 0.1,
             contact_stiffness: 0.5,
             block: 64,
+            threads: 0,
         }
     }
 }
@@ -850,6 +854,9 @@ pub struct Solver<'a> {
     f_prev: NodalForces,
     elems: Vec<Elem>,
     scratch: Vec<Scratch>,
+    /// Each block's statistics of the last element pass.
+    stats: Vec<PassStats>,
+    team: Team,
     contact: Vec<ContactNode>,
     k_contact: f64,
     /// A node this close to a surface counts as about to touch (m): 5 % of the smallest
@@ -981,7 +988,12 @@ impl<'a> Solver<'a> {
             f: NodalForces::zero(nn),
             f_prev: NodalForces::zero(nn),
             elems,
+            stats: vec![PassStats::empty(); scratch.len()],
             scratch,
+            team: Team::new(match problem.params.threads {
+                0 => rayon::current_num_threads(),
+                n => n,
+            }),
             contact,
             k_contact,
             contact_margin,
@@ -1048,13 +1060,17 @@ impl<'a> Solver<'a> {
             modulus0: self.modulus0,
             initial,
         };
+        self.team.for_chunks(
+            &mut self.elems,
+            block,
+            &mut self.scratch,
+            &mut self.stats,
+            |first, chunk, scr, st| *st = element_block(first, chunk, scr, &ctx),
+        );
         let st = self
-            .elems
-            .par_chunks_mut(block)
-            .zip(self.scratch.par_iter_mut())
-            .enumerate()
-            .map(|(b, (chunk, scr))| element_block(b * block, chunk, scr, &ctx))
-            .reduce(PassStats::empty, PassStats::merge);
+            .stats
+            .iter()
+            .fold(PassStats::empty(), |a, b| a.merge(*b));
         if let Some((element, area)) = st.error {
             return Err(SolveError::Inverted {
                 element,

@@ -516,6 +516,12 @@ impl MillScene {
         check((1..=4096).contains(&s.block), || {
             format!("solver.block = {} must be in 1..=4096", s.block)
         })?;
+        check(s.threads <= 256, || {
+            format!(
+                "solver.threads = {} must be in 0..=256 (0: as many as RAYON_NUM_THREADS or the cores)",
+                s.threads
+            )
+        })?;
         let r = &self.run;
         positive(r.end_time, "run.end_time", "s")?;
         positive(r.freeze_depth, "run.freeze_depth", "m")?;

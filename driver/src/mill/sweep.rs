@@ -34,6 +34,11 @@ pub fn sweep(
             let mut s = base.clone();
             s.set(key, &format!("{v:e}"))?;
             s.title = format!("{} ({key} = {v})", base.title);
+            // The runs share the threads: each takes one unless the scene says otherwise
+            // (a run's own team would spin against the others).
+            if s.solver.threads == 0 && values.len() > 1 {
+                s.solver.threads = 1;
+            }
             Ok(s)
         })
         .collect::<Result<_, String>>()?;

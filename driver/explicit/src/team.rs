@@ -1,0 +1,301 @@
+//! A team of threads that stays awake between the solver's parallel passes.
+//!
+//! An explicit step is short (a few hundred microseconds on the mill), and between two
+//! element passes the nodal update runs on one thread. A pool whose workers go to sleep in
+//! that gap, as rayon's do, spends a futex wake-up on every step: on this project's 2-core
+//! machine that cost more than a third of the second core (1.2x on two threads). The team's
+//! workers spin for [`SPIN`] after a pass before they park, so that a step's passes find
+//! them awake; an idle solver parks them, and dropping the team joins them.
+//!
+//! A pass is a function of the chunk index, called once for every index by whichever
+//! thread takes it; the calling thread takes chunks too, and the call returns when every
+//! chunk is done. A panic in a chunk is caught on the worker and resumed on the caller.
+
+use std::any::Any;
+use std::cell::UnsafeCell;
+use std::panic::{catch_unwind, resume_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::{JoinHandle, Thread};
+use std::time::{Duration, Instant};
+
+/// How long a worker spins for the next pass before it parks.
+pub const SPIN: Duration = Duration::from_millis(2);
+
+type Job = *const (dyn Fn(usize) + Sync);
+
+struct Shared {
+    /// Bumped for every pass; a worker takes part in each (the caller waits for all).
+    epoch: AtomicU64,
+    /// The pass's function; written before `epoch` is bumped, read after it is seen.
+    job: UnsafeCell<Option<Job>>,
+    chunks: AtomicUsize,
+    next: AtomicUsize,
+    /// Workers done with the current pass.
+    done: AtomicUsize,
+    shutdown: AtomicBool,
+    panic: Mutex<Option<Box<dyn Any + Send>>>,
+}
+
+// SAFETY: `job` is written only by the caller of `Team::run` while no worker reads it (all
+// have finished the previous pass), and read by workers only between the epoch bump that
+// publishes it (Release/Acquire) and their `done` increment, before the caller returns.
+unsafe impl Sync for Shared {}
+unsafe impl Send for Shared {}
+
+/// Threads for the solver's parallel passes; see the module documentation.
+pub struct Team {
+    shared: Arc<Shared>,
+    workers: Vec<(Thread, JoinHandle<()>)>,
+}
+
+impl Team {
+    /// A team of `threads` threads in all, the caller included (at least one).
+    pub fn new(threads: usize) -> Team {
+        let shared = Arc::new(Shared {
+            epoch: AtomicU64::new(0),
+            job: UnsafeCell::new(None),
+            chunks: AtomicUsize::new(0),
+            next: AtomicUsize::new(0),
+            done: AtomicUsize::new(0),
+            shutdown: AtomicBool::new(false),
+            panic: Mutex::new(None),
+        });
+        let workers = (1..threads.max(1))
+            .map(|k| {
+                let sh = Arc::clone(&shared);
+                let h = std::thread::Builder::new()
+                    .name(format!("explicit-fe-{k}"))
+                    .spawn(move || worker(&sh))
+                    .expect("spawning a solver thread");
+                (h.thread().clone(), h)
+            })
+            .collect();
+        Team { shared, workers }
+    }
+
+    /// Threads in the team, the caller included.
+    pub fn threads(&self) -> usize {
+        self.workers.len() + 1
+    }
+
+    /// Calls `f(i)` for every `i` in `0..chunks`, spread over the team, and returns when all
+    /// are done. A panic in `f` is resumed here (after every chunk has been taken).
+    pub fn run(&self, chunks: usize, f: &(dyn Fn(usize) + Sync)) {
+        if self.workers.is_empty() || chunks <= 1 {
+            (0..chunks).for_each(f);
+            return;
+        }
+        let sh = &*self.shared;
+        // SAFETY: the lifetime is erased only for the duration of this call: every worker
+        // increments `done` after its last use of the job, and this call waits for all.
+        let job: Job = unsafe { std::mem::transmute::<&(dyn Fn(usize) + Sync), Job>(f) };
+        // SAFETY: no worker reads `job` now (all finished the previous pass).
+        unsafe { *sh.job.get() = Some(job) };
+        sh.chunks.store(chunks, Ordering::Relaxed);
+        sh.next.store(0, Ordering::Relaxed);
+        sh.done.store(0, Ordering::Relaxed);
+        sh.epoch.fetch_add(1, Ordering::Release);
+        for (t, _) in &self.workers {
+            t.unpark();
+        }
+        let mine = catch_unwind(AssertUnwindSafe(|| take_chunks(sh, f)));
+        while sh.done.load(Ordering::Acquire) < self.workers.len() {
+            std::hint::spin_loop();
+        }
+        let theirs = sh.panic.lock().map(|mut p| p.take()).unwrap_or(None);
+        if let Err(p) = mine {
+            resume_unwind(p);
+        }
+        if let Some(p) = theirs {
+            resume_unwind(p);
+        }
+    }
+}
+
+impl Team {
+    /// Calls `f(first, chunk, scratch, out)` for each chunk of `block` consecutive items
+    /// (the last may be shorter), with the chunk's own `scratch` and `out` entry, spread
+    /// over the team. `scratch` and `out` need an entry per chunk.
+    pub fn for_chunks<T: Send, S: Send, R: Send>(
+        &self,
+        items: &mut [T],
+        block: usize,
+        scratch: &mut [S],
+        out: &mut [R],
+        f: impl Fn(usize, &mut [T], &mut S, &mut R) + Sync,
+    ) {
+        let block = block.max(1);
+        let n = items.len().div_ceil(block);
+        assert!(scratch.len() >= n && out.len() >= n, "an entry per chunk");
+        let parts = Parts {
+            items: items.as_mut_ptr(),
+            len: items.len(),
+            scratch: scratch.as_mut_ptr(),
+            out: out.as_mut_ptr(),
+        };
+        let parts = &parts;
+        self.run(n, &|i| {
+            let first = i * block;
+            let len = block.min(parts.len - first);
+            // SAFETY: `run` calls every index in 0..n exactly once, so chunk i, scratch[i] and
+            // out[i] are borrowed by one thread at a time, within the slices' bounds, for
+            // the duration of this call, while the slices themselves stay borrowed mutably.
+            let (chunk, s, r) = unsafe {
+                (
+                    std::slice::from_raw_parts_mut(parts.items.add(first), len),
+                    &mut *parts.scratch.add(i),
+                    &mut *parts.out.add(i),
+                )
+            };
+            f(first, chunk, s, r);
+        });
+    }
+}
+
+/// The raw parts of [`Team::for_chunks`]'s slices.
+struct Parts<T, S, R> {
+    items: *mut T,
+    len: usize,
+    scratch: *mut S,
+    out: *mut R,
+}
+
+// SAFETY: the pointers come from slices of Send items, and each chunk is handed to one
+// thread at a time (see `Team::for_chunks`).
+unsafe impl<T: Send, S: Send, R: Send> Sync for Parts<T, S, R> {}
+
+fn take_chunks(sh: &Shared, f: &(dyn Fn(usize) + Sync)) {
+    let n = sh.chunks.load(Ordering::Relaxed);
+    loop {
+        let i = sh.next.fetch_add(1, Ordering::Relaxed);
+        if i >= n {
+            break;
+        }
+        f(i);
+    }
+}
+
+fn worker(sh: &Shared) {
+    let mut seen = 0u64;
+    loop {
+        let since = Instant::now();
+        let mut spins = 0u32;
+        loop {
+            if sh.shutdown.load(Ordering::Acquire) {
+                return;
+            }
+            let e = sh.epoch.load(Ordering::Acquire);
+            if e != seen {
+                seen = e;
+                break;
+            }
+            spins = spins.wrapping_add(1);
+            if spins.is_multiple_of(1024) && since.elapsed() > SPIN {
+                std::thread::park_timeout(Duration::from_millis(10));
+            } else {
+                std::hint::spin_loop();
+            }
+        }
+        // SAFETY: published before the epoch this worker has just seen (Acquire).
+        if let Some(job) = unsafe { *sh.job.get() } {
+            // SAFETY: the caller of `run` keeps the function alive until `done` counts us.
+            let f = unsafe { &*job };
+            if let Err(p) = catch_unwind(AssertUnwindSafe(|| take_chunks(sh, f))) {
+                if let Ok(mut slot) = sh.panic.lock() {
+                    slot.get_or_insert(p);
+                }
+                // Take the remaining chunks' indices away so that the pass ends.
+                sh.next.store(usize::MAX / 2, Ordering::Relaxed);
+            }
+        }
+        sh.done.fetch_add(1, Ordering::Release);
+    }
+}
+
+impl Drop for Team {
+    fn drop(&mut self) {
+        self.shared.shutdown.store(true, Ordering::Release);
+        for (t, h) in self.workers.drain(..) {
+            t.unpark();
+            let _ = h.join();
+        }
+    }
+}
+
+impl Default for Team {
+    /// As many threads as rayon's global pool has (`RAYON_NUM_THREADS` sets it).
+    fn default() -> Team {
+        Team::new(rayon::current_num_threads())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::AtomicUsize;
+
+    #[test]
+    fn every_chunk_runs_once_per_pass() {
+        let team = Team::new(3);
+        let hits: Vec<AtomicUsize> = (0..100).map(|_| AtomicUsize::new(0)).collect();
+        for pass in 1..=500 {
+            team.run(hits.len(), &|i| {
+                hits[i].fetch_add(1, Ordering::Relaxed);
+            });
+            assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == pass));
+        }
+    }
+
+    #[test]
+    fn chunks_cover_the_items_once_with_their_own_scratch() {
+        let team = Team::new(2);
+        let mut items: Vec<usize> = vec![0; 1001];
+        let mut scratch = vec![0usize; 16];
+        let mut out = vec![(0usize, 0usize); 16];
+        for _ in 0..3 {
+            team.for_chunks(&mut items, 64, &mut scratch, &mut out, |first, c, s, o| {
+                c.iter_mut().for_each(|v| *v += 1);
+                *s += 1;
+                *o = (first, c.len());
+            });
+        }
+        assert!(items.iter().all(|&v| v == 3));
+        assert!(scratch.iter().all(|&v| v == 3));
+        assert_eq!(out[15], (960, 41));
+        assert_eq!(out[3], (192, 64));
+    }
+
+    #[test]
+    fn a_pass_after_the_workers_parked_still_runs() {
+        let team = Team::new(2);
+        let sum = AtomicUsize::new(0);
+        team.run(10, &|i| {
+            sum.fetch_add(i, Ordering::Relaxed);
+        });
+        std::thread::sleep(SPIN * 3);
+        team.run(10, &|i| {
+            sum.fetch_add(i, Ordering::Relaxed);
+        });
+        assert_eq!(sum.load(Ordering::Relaxed), 90);
+    }
+
+    #[test]
+    fn a_panic_in_a_chunk_reaches_the_caller_and_the_team_goes_on() {
+        let team = Team::new(2);
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            team.run(64, &|i| {
+                if i == 37 {
+                    panic!("chunk 37");
+                }
+            })
+        }));
+        let msg = r.expect_err("the panic comes back");
+        assert_eq!(msg.downcast_ref::<&str>(), Some(&"chunk 37"));
+        let n = AtomicUsize::new(0);
+        team.run(8, &|_| {
+            n.fetch_add(1, Ordering::Relaxed);
+        });
+        assert_eq!(n.load(Ordering::Relaxed), 8);
+    }
+}
