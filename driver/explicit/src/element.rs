@@ -55,6 +55,19 @@ pub fn polar(f: &[f64; 4]) -> (f64, f64) {
     (a / n, b / n)
 }
 
+/// The angle of the rotation (cos, sin) = `(c, s)`, as `s.atan2(c)`; by its Taylor series
+/// where the angle is below 1e-2 rad (every increment of a stable explicit step: the error,
+/// below t^11/11 < 1e-23, is under f64 rounding), by `atan2` elsewhere.
+pub fn small_angle(s: f64, c: f64) -> f64 {
+    if c > 0.0 && s.abs() < 1e-2 * c {
+        let t = s / c;
+        let t2 = t * t;
+        t * (1.0 - t2 * (1.0 / 3.0 - t2 * (1.0 / 5.0 - t2 * (1.0 / 7.0 - t2 / 9.0))))
+    } else {
+        s.atan2(c)
+    }
+}
+
 /// Characteristic length for the stable step: area over the largest edge or diagonal (m).
 pub fn char_length(x: &[[f64; 2]; 4], area: f64) -> f64 {
     let d = |a: [f64; 2], b: [f64; 2]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
@@ -200,6 +213,29 @@ mod tests {
             stiffness_ratio(&[-1.0, 0.0, 0.0, 0.0], &[1e-5, 0.0, 0.0, 0.0], (k, g)),
             Some(0.0)
         );
+    }
+
+    #[test]
+    fn small_angles_are_atan2() {
+        for k in -400..=400 {
+            let phi = k as f64 * 2.6e-5 + 1e-9;
+            let (s, c) = phi.sin_cos();
+            let (a, b) = (small_angle(s, c), s.atan2(c));
+            assert!(
+                (a - b).abs() <= 2.0 * f64::EPSILON * b.abs(),
+                "{phi}: {a} vs {b}"
+            );
+            // Off the unit circle (products of rotations are not normalised).
+            let (a, b) = (small_angle(1.3 * s, 1.3 * c), (1.3 * s).atan2(1.3 * c));
+            assert!(
+                (a - b).abs() <= 2.0 * f64::EPSILON * b.abs(),
+                "{phi}: {a} vs {b}"
+            );
+        }
+        for phi in [0.5f64, 2.0, -3.0, 0.0101] {
+            let (s, c) = phi.sin_cos();
+            assert_eq!(small_angle(s, c), s.atan2(c));
+        }
     }
 
     #[test]

@@ -411,22 +411,10 @@ impl NodalForces {
             &mut self.reaction,
         ]
     }
-    /// The sum of the applied forces at node `i` (all but the reactions).
-    fn applied(&self, i: usize) -> [f64; 2] {
-        let mut f = [0.0; 2];
-        for k in [
-            &self.internal,
-            &self.bulk_viscous,
-            &self.hourglass,
-            &self.contact,
-            &self.external,
-        ] {
-            f[0] += k[i][0];
-            f[1] += k[i][1];
-        }
-        f
-    }
 }
+
+/// Nodes per block of the parallel nodal passes.
+const NODE_BLOCK: usize = 256;
 
 /// Work of each kind of nodal force over one displacement (J/m).
 #[derive(Debug, Clone, Copy, Default)]
@@ -473,6 +461,9 @@ struct Elem {
     dt: f64,
     global_stress: [f64; NCOMP],
     area: f64,
+    /// The deformation gradient and its polar rotation (cos, sin) at the end of the last
+    /// increment, which start the next one (`None` before the first).
+    f_old: Option<([f64; 4], (f64, f64))>,
 }
 
 /// The element kinematics of one increment that the force computation needs after the
@@ -486,6 +477,7 @@ struct Kin {
     q: [f64; 2],
     drot: (f64, f64),
     rot_new: (f64, f64),
+    f_new: [f64; 4],
     deps: [f64; NCOMP],
     div: f64,
     len: f64,
@@ -593,10 +585,14 @@ fn kinematics(e: &Elem, j: usize, b: &mut VumatBlock, c: &Ctx<'_, '_>) -> Result
     let l = defgrad(&vh, &bm);
     let d = [l[0], l[3], 0.5 * (l[1] + l[2])];
     let spin = 0.5 * (l[2] - l[1]);
-    let fo = defgrad(&xo, &e.b0);
+    // The start of the increment is the end of the last one (the same coordinates).
+    let (fo, (co, so)) = e.f_old.unwrap_or_else(|| {
+        let fo = defgrad(&xo, &e.b0);
+        (fo, polar(&fo))
+    });
     let fnew = defgrad(&xn, &e.b0);
     let fm: [f64; 4] = std::array::from_fn(|i| 0.5 * (fo[i] + fnew[i]));
-    let ((co, so), (cn, sn), (cm, sm)) = (polar(&fo), polar(&fnew), polar(&fm));
+    let ((cn, sn), (cm, sm)) = (polar(&fnew), polar(&fm));
     let dt = c.dt;
     // Green–Naghdi: strainInc = R_midᵀ D R_mid dt.
     let e11 = (cm * cm * d[0] + 2.0 * cm * sm * d[2] + sm * sm * d[1]) * dt;
@@ -604,7 +600,7 @@ fn kinematics(e: &Elem, j: usize, b: &mut VumatBlock, c: &Ctx<'_, '_>) -> Result
     let e12 = ((cm * cm - sm * sm) * d[2] + cm * sm * (d[1] - d[0])) * dt;
     // Rotation of the corotational frame over the increment.
     let (cd, sd) = (cn * co + sn * so, sn * co - cn * so);
-    let dphi = sd.atan2(cd);
+    let dphi = element::small_angle(sd, cd);
     let gamma = element::hourglass_gamma(&xm, &bm);
     let q = [
         (0..4).map(|i| gamma[i] * vh[i][0]).sum::<f64>(),
@@ -663,6 +659,7 @@ fn kinematics(e: &Elem, j: usize, b: &mut VumatBlock, c: &Ctx<'_, '_>) -> Result
         q,
         drot: (cd, sd),
         rot_new: (cn, sn),
+        f_new: fnew,
         deps: [e11, e22, 0.0, e12],
         div: d[0] + d[1],
         len: char_length(&xn, an),
@@ -777,6 +774,7 @@ fn element_block(first: usize, elems: &mut [Elem], s: &mut Scratch, c: &Ctx<'_, 
             }
         }
         e.stress = sig;
+        e.f_old = Some((kin.f_new, kin.rot_new));
         for v in 0..nsv {
             e.state[v] = b.state_new[b.at(j, v)];
         }
@@ -869,6 +867,12 @@ pub struct Solver<'a> {
     packaged: bool,
     node_active: Vec<bool>,
     node_elems: Vec<u32>,
+    /// The elements at each node, in element order: `inc[inc_start[n]..inc_start[n + 1]]`
+    /// holds `4 e + i` for node `i` of element `e` (rebuilt when elements are born).
+    inc_start: Vec<u32>,
+    inc: Vec<u32>,
+    /// Each node block's work and kinetic energy at the last nodal update.
+    node_sums: Vec<(NodalWork, f64)>,
     frozen_count: usize,
     /// Physical mass of the elements the hooks marked (kg/m).
     pub mass_marked: f64,
@@ -1002,6 +1006,9 @@ impl<'a> Solver<'a> {
             packaged: packaged.is_some(),
             node_active: vec![true; nn],
             node_elems,
+            inc_start: vec![0; nn + 1],
+            inc: vec![0; 4 * ne],
+            node_sums: vec![(NodalWork::default(), 0.0); nn.div_ceil(NODE_BLOCK)],
             frozen_count: 0,
             mass_marked: 0.0,
             ke_node: vec![0.0; nn],
@@ -1025,6 +1032,7 @@ impl<'a> Solver<'a> {
             material_message: None,
             problem,
         };
+        s.build_incidence();
         s.element_pass(true)?;
         s.contact_pass();
         s.external_forces();
@@ -1103,25 +1111,37 @@ impl<'a> Solver<'a> {
         self.pending.internal_elements = st.internal;
         self.pending.inelastic = st.inelastic;
         self.pending.state = st.state;
-        for f in [
-            &mut self.f.internal,
-            &mut self.f.bulk_viscous,
-            &mut self.f.hourglass,
-        ] {
-            f.iter_mut().for_each(|f| *f = [0.0; 2]);
-        }
-        let mut active = 0u64;
-        for e in self.elems.iter().filter(|e| !e.frozen) {
-            active += 1;
-            for (i, &n) in e.n.iter().enumerate() {
-                for d in 0..2 {
-                    self.f.internal[n][d] += e.force[2 * i + d];
-                    self.f.bulk_viscous[n][d] += e.force_bv[2 * i + d];
-                    self.f.hourglass[n][d] += e.force_hg[2 * i + d];
+        // Each node gathers its elements' forces, in element order (the sums of a scatter
+        // over the elements, bit for bit), in parallel over blocks of nodes.
+        let (elems, start, inc) = (&self.elems, &self.inc_start, &self.inc);
+        let f = &mut self.f;
+        self.team.for_zip3(
+            &mut f.internal,
+            &mut f.bulk_viscous,
+            &mut f.hourglass,
+            NODE_BLOCK,
+            &mut self.node_sums,
+            |first, fi, fb, fh, _| {
+                for k in 0..fi.len() {
+                    let n = first + k;
+                    let (mut a, mut b, mut c) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+                    for &code in &inc[start[n] as usize..start[n + 1] as usize] {
+                        let e = &elems[(code >> 2) as usize];
+                        if e.frozen {
+                            continue;
+                        }
+                        let i = (code & 3) as usize;
+                        for d in 0..2 {
+                            a[d] += e.force[2 * i + d];
+                            b[d] += e.force_bv[2 * i + d];
+                            c[d] += e.force_hg[2 * i + d];
+                        }
+                    }
+                    (fi[k], fb[k], fh[k]) = (a, b, c);
                 }
-            }
-        }
-        self.element_updates += active;
+            },
+        );
+        self.element_updates += (self.elems.len() - self.frozen_count) as u64;
         self.mass_marked += st.marked_mass;
         if st.dt.is_finite() {
             self.dt_elements = st.dt;
@@ -1218,47 +1238,89 @@ impl<'a> Solver<'a> {
     /// Velocities at n+½ from the forces at n, the work of every force over the last
     /// displacement, and the kinetic energy at mid-step.
     fn update_velocities(&mut self, dt_avg: f64) -> (NodalWork, f64) {
-        let mut w = NodalWork::default();
-        let mut ke = 0.0;
-        for i in 0..self.x.len() {
-            if !self.node_active[i] {
-                continue;
-            }
-            let ftot = self.f.applied(i);
-            let vold = self.v[i];
-            let mut vnew = [
-                vold[0] + dt_avg * ftot[0] / self.mass[i],
-                vold[1] + dt_avg * ftot[1] / self.mass[i],
-            ];
-            let mut reaction = [0.0; 2];
-            for d in 0..2 {
-                if let Some(vp) = self.presc[i][d] {
-                    vnew[d] = vp;
-                    reaction[d] = self.mass[i] * (vp - vold[d]) / dt_avg - ftot[d];
+        let (x, x_old, mass, presc, active) = (
+            &self.x,
+            &self.x_old,
+            &self.mass,
+            &self.presc,
+            &self.node_active,
+        );
+        let (p, f) = (&self.f_prev, &mut self.f);
+        let (internal, bulk_viscous, hourglass, contact, external) = (
+            &f.internal,
+            &f.bulk_viscous,
+            &f.hourglass,
+            &f.contact,
+            &f.external,
+        );
+        // In parallel over blocks of nodes; the blocks' sums added in block order, so the
+        // account does not depend on the number of threads.
+        self.team.for_zip3(
+            &mut self.v,
+            &mut f.reaction,
+            &mut self.ke_node,
+            NODE_BLOCK,
+            &mut self.node_sums,
+            |first, v, reaction, ke_node, sums| {
+                let mut w = NodalWork::default();
+                let mut ke = 0.0;
+                for k in 0..v.len() {
+                    let i = first + k;
+                    if !active[i] {
+                        continue;
+                    }
+                    let mut ftot = [0.0; 2];
+                    for kind in [internal, bulk_viscous, hourglass, contact, external] {
+                        ftot[0] += kind[i][0];
+                        ftot[1] += kind[i][1];
+                    }
+                    let vold = v[k];
+                    let mut vnew = [
+                        vold[0] + dt_avg * ftot[0] / mass[i],
+                        vold[1] + dt_avg * ftot[1] / mass[i],
+                    ];
+                    let mut r = [0.0; 2];
+                    for d in 0..2 {
+                        if let Some(vp) = presc[i][d] {
+                            vnew[d] = vp;
+                            r[d] = mass[i] * (vp - vold[d]) / dt_avg - ftot[d];
+                        }
+                    }
+                    reaction[k] = r;
+                    let dx = [x[i][0] - x_old[i][0], x[i][1] - x_old[i][1]];
+                    let work = |prev: [f64; 2], now: [f64; 2]| {
+                        0.5 * ((prev[0] + now[0]) * dx[0] + (prev[1] + now[1]) * dx[1])
+                    };
+                    w.internal += work(p.internal[i], internal[i]);
+                    w.bulk_viscous += work(p.bulk_viscous[i], bulk_viscous[i]);
+                    w.hourglass += work(p.hourglass[i], hourglass[i]);
+                    w.contact += work(p.contact[i], contact[i]);
+                    w.external += work(p.external[i], external[i]);
+                    w.reaction += work(p.reaction[i], r);
+                    let vm = [0.5 * (vold[0] + vnew[0]), 0.5 * (vold[1] + vnew[1])];
+                    let ke_i = 0.5 * mass[i] * (vm[0] * vm[0] + vm[1] * vm[1]);
+                    ke_node[k] = ke_i;
+                    ke += ke_i;
+                    v[k] = vnew;
                 }
-            }
-            self.f.reaction[i] = reaction;
-            let dx = [
-                self.x[i][0] - self.x_old[i][0],
-                self.x[i][1] - self.x_old[i][1],
-            ];
-            let work = |prev: &[[f64; 2]], now: &[[f64; 2]]| {
-                0.5 * ((prev[i][0] + now[i][0]) * dx[0] + (prev[i][1] + now[i][1]) * dx[1])
-            };
-            let (p, f) = (&self.f_prev, &self.f);
-            w.internal += work(&p.internal, &f.internal);
-            w.bulk_viscous += work(&p.bulk_viscous, &f.bulk_viscous);
-            w.hourglass += work(&p.hourglass, &f.hourglass);
-            w.contact += work(&p.contact, &f.contact);
-            w.external += work(&p.external, &f.external);
-            w.reaction += work(&p.reaction, &f.reaction);
-            let vm = [0.5 * (vold[0] + vnew[0]), 0.5 * (vold[1] + vnew[1])];
-            let ke_i = 0.5 * self.mass[i] * (vm[0] * vm[0] + vm[1] * vm[1]);
-            self.ke_node[i] = ke_i;
-            ke += ke_i;
-            self.v[i] = vnew;
-        }
-        (w, ke)
+                *sums = (w, ke);
+            },
+        );
+        self.node_sums
+            .iter()
+            .fold((NodalWork::default(), 0.0), |(a, ka), (b, kb)| {
+                (
+                    NodalWork {
+                        internal: a.internal + b.internal,
+                        bulk_viscous: a.bulk_viscous + b.bulk_viscous,
+                        hourglass: a.hourglass + b.hourglass,
+                        contact: a.contact + b.contact,
+                        external: a.external + b.external,
+                        reaction: a.reaction + b.reaction,
+                    },
+                    ka + kb,
+                )
+            })
     }
 
     /// Books the last displacement's work and what the force evaluation left pending.
@@ -1338,6 +1400,35 @@ impl<'a> Solver<'a> {
             self.freeze();
         }
         Ok(())
+    }
+
+    /// The element-node incidence of [`Solver::inc`] from the connectivity: a counting sort
+    /// over the elements in order, into the preallocated tables (nothing is allocated).
+    fn build_incidence(&mut self) {
+        let (start, inc) = (&mut self.inc_start, &mut self.inc);
+        start.iter_mut().for_each(|v| *v = 0);
+        for e in &self.elems {
+            for &n in &e.n {
+                start[n + 1] += 1;
+            }
+        }
+        for n in 0..start.len() - 1 {
+            start[n + 1] += start[n];
+        }
+        // Fill from each node's end backwards over the elements in reverse order, so that
+        // each list ends up in element order and `start` is restored.
+        for (k, e) in self.elems.iter().enumerate().rev() {
+            for (i, &n) in e.n.iter().enumerate().rev() {
+                start[n + 1] -= 1;
+                inc[start[n + 1] as usize] = (4 * k + i) as u32;
+            }
+        }
+        // start[n + 1] now holds the first entry of node n: shift back into place.
+        for n in 0..start.len() - 1 {
+            start[n] = start[n + 1];
+        }
+        let last = start.len() - 1;
+        start[last] = inc.len() as u32;
     }
 
     /// The centroid of element `e` (m).
@@ -1477,6 +1568,7 @@ impl<'a> Solver<'a> {
         }
         self.energy.kinetic_in += ke_in;
         self.energy.kinetic += ke_in;
+        self.build_incidence();
         Ok(())
     }
 
@@ -1625,6 +1717,7 @@ fn fresh_element(
         dt: f64::INFINITY,
         global_stress: [0.0; NCOMP],
         area: a0,
+        f_old: None,
     })
 }
 

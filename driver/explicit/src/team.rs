@@ -1,15 +1,17 @@
 //! A team of threads that stays awake between the solver's parallel passes.
 //!
 //! An explicit step is short (a few hundred microseconds on the mill), and between two
-//! element passes the nodal update runs on one thread. A pool whose workers go to sleep in
-//! that gap, as rayon's do, spends a futex wake-up on every step: on this project's 2-core
+//! parallel passes the contact pass runs on one thread. A pool whose workers go to sleep in
+//! such a gap, as rayon's do, spends a futex wake-up on every pass: on this project's 2-core
 //! machine that cost more than a third of the second core (1.2x on two threads). The team's
 //! workers spin for [`SPIN`] after a pass before they park, so that a step's passes find
 //! them awake; an idle solver parks them, and dropping the team joins them.
 //!
 //! A pass is a function of the chunk index, called once for every index by whichever
-//! thread takes it; the calling thread takes chunks too, and the call returns when every
-//! chunk is done. A panic in a chunk is caught on the worker and resumed on the caller.
+//! thread takes it; the calling thread takes chunks from the front, the first worker from
+//! the back, so each tends to get the same chunks every pass (their data stay in its cache)
+//! and the pass still ends together. The call returns when every chunk is done. A panic in
+//! a chunk is caught on the worker and resumed on the caller.
 
 use std::any::Any;
 use std::cell::UnsafeCell;
@@ -29,8 +31,10 @@ struct Shared {
     epoch: AtomicU64,
     /// The pass's function; written before `epoch` is bumped, read after it is seen.
     job: UnsafeCell<Option<Job>>,
-    chunks: AtomicUsize,
-    next: AtomicUsize,
+    /// The chunks not yet taken, `lo..hi`, as `hi << 32 | lo`: the caller takes from the
+    /// front, the first worker from the back, so that each thread tends to get the same
+    /// chunks pass after pass (their data stay in its cache) while the pass stays balanced.
+    range: AtomicU64,
     /// Workers done with the current pass.
     done: AtomicUsize,
     shutdown: AtomicBool,
@@ -55,8 +59,7 @@ impl Team {
         let shared = Arc::new(Shared {
             epoch: AtomicU64::new(0),
             job: UnsafeCell::new(None),
-            chunks: AtomicUsize::new(0),
-            next: AtomicUsize::new(0),
+            range: AtomicU64::new(0),
             done: AtomicUsize::new(0),
             shutdown: AtomicBool::new(false),
             panic: Mutex::new(None),
@@ -66,7 +69,7 @@ impl Team {
                 let sh = Arc::clone(&shared);
                 let h = std::thread::Builder::new()
                     .name(format!("explicit-fe-{k}"))
-                    .spawn(move || worker(&sh))
+                    .spawn(move || worker(&sh, k == 1))
                     .expect("spawning a solver thread");
                 (h.thread().clone(), h)
             })
@@ -92,14 +95,17 @@ impl Team {
         let job: Job = unsafe { std::mem::transmute::<&(dyn Fn(usize) + Sync), Job>(f) };
         // SAFETY: no worker reads `job` now (all finished the previous pass).
         unsafe { *sh.job.get() = Some(job) };
-        sh.chunks.store(chunks, Ordering::Relaxed);
-        sh.next.store(0, Ordering::Relaxed);
+        assert!(chunks < u32::MAX as usize, "at most 2^32 - 1 chunks");
+        sh.range.store((chunks as u64) << 32, Ordering::Relaxed);
         sh.done.store(0, Ordering::Relaxed);
         sh.epoch.fetch_add(1, Ordering::Release);
         for (t, _) in &self.workers {
             t.unpark();
         }
-        let mine = catch_unwind(AssertUnwindSafe(|| take_chunks(sh, f)));
+        let mine = catch_unwind(AssertUnwindSafe(|| take_chunks(sh, f, false)));
+        if mine.is_err() {
+            sh.range.store(0, Ordering::Relaxed);
+        }
         while sh.done.load(Ordering::Acquire) < self.workers.len() {
             std::hint::spin_loop();
         }
@@ -153,6 +159,62 @@ impl Team {
     }
 }
 
+impl Team {
+    /// Calls `f(first, a, b, c, out)` for each chunk of `block` consecutive indices of three
+    /// slices of one length (the matching chunks of each, the last may be shorter), with
+    /// the chunk's own `out` entry, spread over the team. `out` needs an entry per chunk.
+    #[allow(clippy::too_many_arguments)]
+    pub fn for_zip3<A: Send, B: Send, C: Send, R: Send>(
+        &self,
+        a: &mut [A],
+        b: &mut [B],
+        c: &mut [C],
+        block: usize,
+        out: &mut [R],
+        f: impl Fn(usize, &mut [A], &mut [B], &mut [C], &mut R) + Sync,
+    ) {
+        let block = block.max(1);
+        let len = a.len();
+        assert!(b.len() == len && c.len() == len, "slices of one length");
+        let n = len.div_ceil(block);
+        assert!(out.len() >= n, "an entry per chunk");
+        let parts = Zip3 {
+            a: a.as_mut_ptr(),
+            b: b.as_mut_ptr(),
+            c: c.as_mut_ptr(),
+            out: out.as_mut_ptr(),
+        };
+        let parts = &parts;
+        self.run(n, &|i| {
+            let first = i * block;
+            let m = block.min(len - first);
+            // SAFETY: `run` calls every i in 0..n exactly once, so the chunks [first, first +
+            // m) of the three slices and out[i] are borrowed by one thread at a time, within
+            // bounds, while the slices themselves stay borrowed mutably.
+            let (ca, cb, cc, r) = unsafe {
+                (
+                    std::slice::from_raw_parts_mut(parts.a.add(first), m),
+                    std::slice::from_raw_parts_mut(parts.b.add(first), m),
+                    std::slice::from_raw_parts_mut(parts.c.add(first), m),
+                    &mut *parts.out.add(i),
+                )
+            };
+            f(first, ca, cb, cc, r);
+        });
+    }
+}
+
+/// The raw parts of [`Team::for_zip3`]'s slices.
+struct Zip3<A, B, C, R> {
+    a: *mut A,
+    b: *mut B,
+    c: *mut C,
+    out: *mut R,
+}
+
+// SAFETY: as for `Parts`: Send items, each chunk handed to one thread at a time.
+unsafe impl<A: Send, B: Send, C: Send, R: Send> Sync for Zip3<A, B, C, R> {}
+
 /// The raw parts of [`Team::for_chunks`]'s slices.
 struct Parts<T, S, R> {
     items: *mut T,
@@ -165,18 +227,33 @@ struct Parts<T, S, R> {
 // thread at a time (see `Team::for_chunks`).
 unsafe impl<T: Send, S: Send, R: Send> Sync for Parts<T, S, R> {}
 
-fn take_chunks(sh: &Shared, f: &(dyn Fn(usize) + Sync)) {
-    let n = sh.chunks.load(Ordering::Relaxed);
+/// Takes chunks from the front (or the back) of the range until none is left.
+fn take_chunks(sh: &Shared, f: &(dyn Fn(usize) + Sync), from_back: bool) {
+    let mut r = sh.range.load(Ordering::Relaxed);
     loop {
-        let i = sh.next.fetch_add(1, Ordering::Relaxed);
-        if i >= n {
+        let (lo, hi) = (r & 0xffff_ffff, r >> 32);
+        if lo >= hi {
             break;
         }
-        f(i);
+        let (next, i) = if from_back {
+            ((hi - 1) << 32 | lo, hi - 1)
+        } else {
+            (hi << 32 | (lo + 1), lo)
+        };
+        match sh
+            .range
+            .compare_exchange_weak(r, next, Ordering::Relaxed, Ordering::Relaxed)
+        {
+            Ok(_) => {
+                f(i as usize);
+                r = sh.range.load(Ordering::Relaxed);
+            }
+            Err(now) => r = now,
+        }
     }
 }
 
-fn worker(sh: &Shared) {
+fn worker(sh: &Shared, from_back: bool) {
     let mut seen = 0u64;
     loop {
         let since = Instant::now();
@@ -201,12 +278,12 @@ fn worker(sh: &Shared) {
         if let Some(job) = unsafe { *sh.job.get() } {
             // SAFETY: the caller of `run` keeps the function alive until `done` counts us.
             let f = unsafe { &*job };
-            if let Err(p) = catch_unwind(AssertUnwindSafe(|| take_chunks(sh, f))) {
+            if let Err(p) = catch_unwind(AssertUnwindSafe(|| take_chunks(sh, f, from_back))) {
                 if let Ok(mut slot) = sh.panic.lock() {
                     slot.get_or_insert(p);
                 }
-                // Take the remaining chunks' indices away so that the pass ends.
-                sh.next.store(usize::MAX / 2, Ordering::Relaxed);
+                // Take the remaining chunks away so that the pass ends.
+                sh.range.store(0, Ordering::Relaxed);
             }
         }
         sh.done.fetch_add(1, Ordering::Release);
@@ -264,6 +341,26 @@ mod tests {
         assert!(scratch.iter().all(|&v| v == 3));
         assert_eq!(out[15], (960, 41));
         assert_eq!(out[3], (192, 64));
+    }
+
+    #[test]
+    fn zipped_chunks_match_across_the_slices() {
+        let team = Team::new(2);
+        let (mut a, mut b, mut c) = (vec![0usize; 300], vec![0.0f64; 300], vec![0u8; 300]);
+        let mut out = vec![0usize; 10];
+        team.for_zip3(&mut a, &mut b, &mut c, 32, &mut out, |first, a, b, c, o| {
+            for k in 0..a.len() {
+                a[k] = first + k;
+                b[k] = (first + k) as f64;
+                c[k] = 1;
+            }
+            *o = a.iter().sum();
+        });
+        assert!(a.iter().enumerate().all(|(i, &v)| v == i));
+        assert!(b.iter().enumerate().all(|(i, &v)| v == i as f64));
+        assert!(c.iter().all(|&v| v == 1));
+        assert_eq!(out.iter().sum::<usize>(), 299 * 300 / 2);
+        assert_eq!(out[9], (288..300).sum());
     }
 
     #[test]

@@ -640,3 +640,54 @@ fn a_column_fed_at_its_top_runs_through_a_sink() {
     let err = s.rebirth(&[], &[(active, [0, 1, 5, 4])]);
     assert!(matches!(err, Err(SolveError::Invalid(_))), "{err:?}");
 }
+
+/// The threads share the element and nodal passes; any number of them gives the same run,
+/// bit for bit (each block's sums are added in block order). A plastic block on the turning
+/// roller, 40 x 10 elements in blocks of 16 (25 blocks, 2 blocks of nodes), 400 steps.
+#[test]
+fn any_number_of_threads_gives_the_same_run() {
+    let v = perfectly_plastic();
+    let r = 0.1;
+    let run = |threads: usize| {
+        let mesh = Mesh::rectangle(-2e-3, 2e-3, r, r + 1e-3, 40, 10);
+        let mut p = problem(
+            mesh.clone(),
+            Material {
+                vumat: &v,
+                name: "J2".into(),
+                props: vec![K, G, 1.0e6],
+                state0: vec![0.0; 2],
+                density: RHO,
+                moduli: (K, G),
+                integrated_state: vec![1],
+            },
+        );
+        p.mass_scaling = 100.0;
+        p.pressure = 3e6;
+        p.pressure_ramp = 1e-4;
+        p.pressure_edges = mesh.top_edges();
+        p.contact_nodes = mesh.boundary_nodes();
+        p.roller = Some(Roller {
+            center: [0.0, 0.0],
+            radius: r,
+            speed: 0.5,
+            ramp: 1e-4,
+            friction: 0.3,
+        });
+        p.params.block = 16;
+        p.params.threads = threads;
+        let mut s = Solver::new(p).unwrap();
+        for _ in 0..400 {
+            s.step().unwrap();
+        }
+        let stress: Vec<[f64; 4]> = (0..s.num_elements()).map(|e| s.stress(e)).collect();
+        let state: Vec<f64> = (0..s.num_elements()).flat_map(|e| s.state(e).to_vec()).collect();
+        (s.x.clone(), s.v.clone(), stress, state, s.energy, s.moment)
+    };
+    let one = run(1);
+    assert!(one.3.iter().any(|&p| p > 0.0), "the block yields");
+    for threads in [2, 3] {
+        let other = run(threads);
+        assert!(other == one, "{threads} threads differ from one");
+    }
+}
