@@ -30,14 +30,51 @@ fn case(crushing: bool) -> ([f64; 6], [f64; 9], [f64; 6]) {
     (s, v, d)
 }
 
+/// The plain C reference materials (`benches/c/hooke.c`: linear elasticity as a UMAT and a
+/// VUMAT), compiled here with the system's C compiler at -O2.
+fn reference_library() -> abaqus_host::Library {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let out = dir.join("libhooke_reference.so");
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/c/hooke.c");
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let ok = std::process::Command::new(&cc)
+        .args([
+            "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-o",
+        ])
+        .arg(&out)
+        .arg(&src)
+        .status()
+        .unwrap_or_else(|e| panic!("{cc}: {e}"))
+        .success();
+    assert!(ok, "benches/c/hooke.c did not compile");
+    abaqus_host::Library::open(&out).expect("the reference library loads")
+}
+
 fn umat_call(s: &mut [f64; 6], v: &mut [f64; 9], d: &[f64; 6]) {
     let mut ddsdde = [0.0; 36];
     common::umat_call(&PROPS, 3, 3, s, v, d, &mut ddsdde);
 }
 
 fn bench_umat(c: &mut Criterion) {
+    let reference = reference_library();
+    // SAFETY: hooke.c's umat_ has the UMAT signature; `reference` outlives the calls.
+    let hooke: abaqus_host::UmatFn = unsafe { reference.function("umat_") }.unwrap();
     let mut g = c.benchmark_group("umat_");
     g.throughput(Throughput::Elements(1));
+    {
+        let (s0, v0, d) = case(false);
+        let mut call = UmatCall::new(3, 3, PROPS.to_vec(), 9, "HOOKE");
+        call.dstran = d;
+        g.bench_function("plain C linear-elastic UMAT (reference)", |b| {
+            b.iter(|| {
+                call.stress = s0;
+                call.statev.copy_from_slice(&v0);
+                // SAFETY: a UMAT; the call owns arrays of the declared sizes.
+                unsafe { call.call(black_box(hooke)) };
+                black_box(call.stress)
+            })
+        });
+    }
     for crushing in [false, true] {
         let (s0, v0, d) = case(crushing);
         let name = if crushing { "crushing" } else { "elastic" };
@@ -99,6 +136,9 @@ fn tile<const N: usize>(x: &[f64; N]) -> Vec<f64> {
 }
 
 fn bench_vumat(c: &mut Criterion) {
+    let reference = reference_library();
+    // SAFETY: hooke.c's vumat_ has the VUMAT signature; `reference` outlives the calls.
+    let hooke: abaqus_host::VumatFn = unsafe { reference.function("vumat_") }.unwrap();
     let mut g = c.benchmark_group("vumat_136");
     g.throughput(Throughput::Elements(NB as u64));
     let (nb, ndir, nshr, ns, nf, np, la) = (NB as i32, 3, 3, 9, 0, 6, 0);
@@ -123,6 +163,16 @@ fn bench_vumat(c: &mut Criterion) {
                 black_box(&block.stress_new);
             })
         });
+        if !crushing {
+            g.bench_function("f64/plain C Hooke VUMAT (reference)", |b| {
+                b.iter(|| {
+                    block.strain_inc.copy_from_slice(&dd);
+                    // SAFETY: a VUMAT; the block's arrays have the sizes of its shape.
+                    unsafe { block.call(black_box(hooke)) };
+                    black_box(&block.stress_new);
+                })
+            });
+        }
         let (vn, ei, ed) = (block.state_new.clone(), vec![0.0; NB], vec![0.0; NB]);
         let f = |x: &[f64]| x.iter().map(|&v| v as f32).collect::<Vec<f32>>();
         let (so32, vo32, dd32, rho32, ei32, ed32) =

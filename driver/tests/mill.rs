@@ -377,12 +377,14 @@ fn six_state_variables_are_enough_for_the_breakage_figures() {
 /// The default scene feeds continuously: on a coarse mesh it reaches steady state, holds it
 /// over run.steady_mass and stops; the rows that passed were born again on top, every
 /// element that left is accounted for, the account closes with the kinetic energy the born
-/// feed brought in, and the steady figures follow from the steady stretch.
+/// feed brought in, and the steady figures follow from the steady stretch. (On 3 x 24 the
+/// run need not settle: measured, its moment drifted from 951 to 854 N m/m between 16 and
+/// 52 g/m passed and no 6 g/m stretch held within 5 % by 0.3 s; 4 x 32 settles at 52 g/m.)
 #[test]
 fn the_default_scene_feeds_continuously_to_steady_state() {
     let mut scene = MillScene::builtin_default();
-    scene.set("mesh.across", "3").unwrap();
-    scene.set("mesh.along", "24").unwrap();
+    scene.set("mesh.across", "4").unwrap();
+    scene.set("mesh.along", "32").unwrap();
     let r = run(&scene, &Vumat::builtin(), &mut |_| {}).unwrap();
     let s = summarize(&r).unwrap();
     assert!(r.ended.contains("steady state from"), "{}", r.ended);

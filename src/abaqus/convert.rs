@@ -71,8 +71,9 @@ fn gather(idx: &[usize], ndi: usize, v: &[f64], shear: f64) -> Sym {
 
 /// The inverse of [`gather`], into `out[..idx.len()]`.
 fn scatter(idx: &[usize], ndi: usize, m: &Sym, shear: f64, out: &mut [f64]) {
+    let inv = 1.0 / shear;
     for (i, &k) in idx.iter().enumerate() {
-        out[i] = -m[k] / if i >= ndi { shear } else { 1.0 };
+        out[i] = -m[k] * if i >= ndi { inv } else { 1.0 };
     }
 }
 
@@ -154,6 +155,27 @@ pub fn tangent_to_host(h: Hypothesis, c: &Tangent, out: &mut [f64]) {
     }
 }
 
+/// An isotropic tangent with bulk and shear moduli `k`, `g` (Pa) as the host's 3D or
+/// plane-strain DDSDDE, column-major `ntens × ntens` into `out`: `k - 2g/3 + 2g δij` on the
+/// direct block and `g` on the (engineering) shear diagonal. The same matrix as
+/// [`tangent_to_host`] of the Mandel form `3k I⊗I/3 + 2g P`, without forming it.
+pub fn isotropic_to_host(h: Hypothesis, k: f64, g: f64, out: &mut [f64]) {
+    debug_assert!(h != Hypothesis::PlaneStress, "use plane_stress_tangent");
+    let n = h.ntens();
+    let lam = k - 2.0 / 3.0 * g;
+    out[..n * n].iter_mut().for_each(|v| *v = 0.0);
+    for j in 0..n {
+        for i in 0..n {
+            if !h.is_shear(i) && !h.is_shear(j) {
+                out[j * n + i] = lam + if i == j { 2.0 * g } else { 0.0 };
+            }
+        }
+        if h.is_shear(j) {
+            out[j * n + j] = g;
+        }
+    }
+}
+
 /// The plane-stress (condensed) DDSDDE, column-major 3×3, from the full model tangent:
 /// `D_ab - D_a3 D_3b / D_33` with `a, b` in (11, 22, 12). Returns `false` (and writes
 /// nothing) when `D_33` vanishes.
@@ -178,6 +200,27 @@ pub fn plane_stress_tangent(c: &Tangent, out: &mut [f64]) -> bool {
 mod tests {
     use super::*;
     use crate::model::{elastic_tangent, Params};
+
+    #[test]
+    fn the_isotropic_ddsdde_is_the_converted_elastic_tangent() {
+        let par = Params::quartz_sand();
+        let b = 0.37;
+        let (k, g) = crate::model::elastic_moduli(&par, b);
+        for h in [Hypothesis::Tridimensional, Hypothesis::PlaneStrain] {
+            let n = h.ntens();
+            let (mut a, mut e) = ([7.0; 36], [0.0; 36]);
+            isotropic_to_host(h, k, g, &mut a);
+            tangent_to_host(h, &elastic_tangent(&par, b), &mut e);
+            for i in 0..n * n {
+                assert!(
+                    (a[i] - e[i]).abs() <= 1e-14 * k,
+                    "{h:?} entry {i}: {} vs {}",
+                    a[i],
+                    e[i]
+                );
+            }
+        }
+    }
 
     #[test]
     fn elastic_ddsdde_is_the_textbook_matrix() {

@@ -11,8 +11,8 @@ use super::convert::ExplicitLayout;
 use super::layout::{self, NPROPS_REQUIRED, NSTATV_REQUIRED};
 use super::standard::{self, Failure};
 use crate::model::{
-    self, elastic_step, elastic_tangent, integrate_split, IntegrationError, Params, Settings,
-    State, Sym,
+    self, elastic_tangent, integrate_split, ElasticStep, IntegrationError, Params, Settings, State,
+    Sym,
 };
 
 /// A floating-point type of the host (ABAQUS/Explicit runs in single precision unless the
@@ -207,6 +207,7 @@ pub fn explicit_update<R: Real>(
     }
 
     let c0 = elastic_tangent(&par, 0.0);
+    let elastic = ElasticStep::new(&par, settings);
     let mut report = BlockReport::default();
     for i in 0..n {
         let mut buf = [0.0; 6];
@@ -227,7 +228,7 @@ pub fn explicit_update<R: Real>(
 
         // The elastic fast path: no return mapping, the state copied through.
         if !b.packaging && !b.plane_stress {
-            if let Some(sig_new) = elastic_step(&par, &state, &d, settings) {
+            if let Some(sig_new) = elastic.stress(&state, &d) {
                 let mut sig = [0.0; 6];
                 b.layout.from_model(&sig_new, &mut sig[..nc]);
                 let ei = b.ener_intern_old[i].get() + 0.5 * (sig_old + sig_new).dot(&d) / rho;

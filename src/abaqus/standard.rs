@@ -8,8 +8,8 @@
 use super::convert::{self, Hypothesis};
 use super::layout::{self, NPROPS_REQUIRED, NSTATV_REQUIRED};
 use crate::model::{
-    self, elastic_tangent, integrate, IntegrationError, Outcome, Params, Scheme, Settings, State,
-    Sym, Tangent, Update,
+    self, elastic_tangent, integrate, ElasticStep, IntegrationError, Outcome, Params, Scheme,
+    Settings, State, Sym, Tangent, Update,
 };
 use std::fmt;
 
@@ -254,44 +254,58 @@ pub fn standard_update(
             "breakage UMAT: {e}; asking for a smaller increment ({at})"
         ))
     };
-    let (update, iterations) = match h {
-        Hypothesis::PlaneStress => {
+    // The elastic fast path: every scheme gives the elastic step where the trial state
+    // stays inside the yield surface.
+    let elastic = match h {
+        Hypothesis::PlaneStress => None,
+        _ => ElasticStep::new(&par, settings).stress(&state, &dstrain),
+    };
+    // (end state, outcome, the tangent where the step computed one, iterations).
+    let (new, outcome, tangent, iterations) = match (h, elastic) {
+        (_, Some(stress)) => (State { stress, ..state }, Outcome::Elastic, None, 0),
+        (Hypothesis::PlaneStress, None) => {
             let (u, it, _) = plane_stress(&par, &state, dstrain, settings).map_err(cut)?;
-            (u, it)
+            (u.state, u.outcome, u.tangent, it)
         }
-        _ => {
+        (_, None) => {
             let u = integrate(&par, &state, &dstrain, settings, want_tangent).map_err(cut)?;
-            (u, u.iterations)
+            (u.state, u.outcome, u.tangent, u.iterations)
         }
     };
 
     let mut out = StandardResult {
         stress: [0.0; 6],
-        state: update.state,
-        open: update.outcome == Outcome::Open,
+        state: new,
+        open: outcome == Outcome::Open,
         iterations,
         ddsdde: [0.0; 36],
-        sse: model::free_energy(&par, &update.state.stress, update.state.b),
-        spd: update.state.dissipation(),
+        sse: model::free_energy(&par, &new.stress, new.b),
+        spd: new.dissipation(),
     };
-    convert::stress_to_host(h, &update.state.stress, &mut out.stress);
+    convert::stress_to_host(h, &new.stress, &mut out.stress);
     if want_tangent {
-        let c = match (update.outcome, update.tangent) {
-            (Outcome::Open, _) | (_, None) => {
-                OPEN_STIFFNESS_RATIO * elastic_tangent(&par, update.state.b)
+        if elastic.is_some() {
+            // The elastic tangent (1-ϑB)(K, G), isotropic: written in the host's layout.
+            let (k, g) = model::elastic_moduli(&par, state.b);
+            convert::isotropic_to_host(h, k, g, &mut out.ddsdde);
+        } else {
+            let c = match (outcome, tangent) {
+                (Outcome::Open, _) | (_, None) => {
+                    OPEN_STIFFNESS_RATIO * elastic_tangent(&par, new.b)
+                }
+                (_, Some(c)) => c,
+            };
+            let written = match h {
+                Hypothesis::PlaneStress => convert::plane_stress_tangent(&c, &mut out.ddsdde),
+                _ => {
+                    convert::tangent_to_host(h, &c, &mut out.ddsdde);
+                    true
+                }
+            };
+            if !written {
+                let soft = OPEN_STIFFNESS_RATIO * elastic_tangent(&par, new.b);
+                convert::plane_stress_tangent(&soft, &mut out.ddsdde);
             }
-            (_, Some(c)) => c,
-        };
-        let written = match h {
-            Hypothesis::PlaneStress => convert::plane_stress_tangent(&c, &mut out.ddsdde),
-            _ => {
-                convert::tangent_to_host(h, &c, &mut out.ddsdde);
-                true
-            }
-        };
-        if !written {
-            let soft = OPEN_STIFFNESS_RATIO * elastic_tangent(&par, update.state.b);
-            convert::plane_stress_tangent(&soft, &mut out.ddsdde);
         }
     }
     let n = h.ntens();

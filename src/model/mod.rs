@@ -58,7 +58,7 @@ pub mod state;
 pub mod tensor;
 
 pub use params::{ParamError, ParamId, Params};
-pub use return_map::{backward_euler, elastic_compliance, elastic_step, elastic_tangent};
+pub use return_map::{backward_euler, elastic_compliance, elastic_tangent, ElasticStep};
 pub use scheme::{integrate, integrate_split};
 pub use state::{
     IntegrationError, Outcome, Scheme, Settings, State, StepJacobian, Update, DEFAULT_ACCURACY,
@@ -76,6 +76,12 @@ pub fn free_energy(par: &Params, sig: &Sym, b: f64) -> f64 {
 pub fn breakage_energy(par: &Params, sig: &Sym, b: f64) -> f64 {
     let w = 1.0 - par.theta * b;
     par.theta * free_energy(par, sig, b) / w
+}
+
+/// The degraded elastic moduli `((1-ϑB) K, (1-ϑB) G)` (Pa) at breakage `b`.
+pub fn elastic_moduli(par: &Params, b: f64) -> (f64, f64) {
+    let w = 1.0 - par.theta * b;
+    (w * par.k, w * par.g)
 }
 
 /// Yield function `y` (dimensionless; `y ≤ 0` is admissible) of a stress state with `p > 0`.

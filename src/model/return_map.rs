@@ -285,27 +285,58 @@ impl Trial {
     }
 }
 
-/// The elastic step, where the increment from `state` stays inside the yield surface:
-/// `σ_n + (1-ϑB_n) C0 Δε`, the same stress as [`backward_euler`]'s elastic branch (up to
-/// rounding) without going through the elastic strain. `None` where the trial state
-/// crushes, opens or is not finite: then the full step decides.
-pub fn elastic_step(
-    par: &Params,
-    state: &State,
-    dstrain: &Sym,
-    settings: &Settings,
-) -> Option<Sym> {
-    let w = 1.0 - par.theta * state.b;
-    let dev = tensor::deviator(dstrain);
-    let stress = state.stress
-        + w * (par.k * tensor::trace(dstrain) * tensor::identity() + 2.0 * par.g * dev);
-    let (p, q) = tensor::stress_invariants(&stress);
-    let (x_tr, z_tr) = (p / (w * par.k), q / (3.0 * w * par.g));
-    if !(x_tr.is_finite() && z_tr.is_finite()) || opens(par, x_tr, z_tr, state.b, settings) {
-        return None;
+/// The elastic step, where the increment from a state stays inside the yield surface:
+/// `σ_n + (1-ϑB_n) C0 Δε`, the stress of [`backward_euler`]'s elastic branch (up to
+/// rounding) without the elastic strain, and the yield condition multiplied out so that it
+/// needs neither a division nor a square root: `y ≤ tol` with `p > 0` is, times
+/// `6 E_c G K M² p²`,
+/// `(1-B)² ϑ M² (3G p² + K q²) p² + (1-ϑB)² 6 E_c G K (q² - M² (1 + tol) p²) ≤ 0`.
+pub struct ElasticStep {
+    k: f64,
+    g: f64,
+    theta: f64,
+    theta_m2: f64,
+    g3: f64,
+    ec6_gk: f64,
+    m2_tol: f64,
+}
+
+impl ElasticStep {
+    /// The constants of `par` and `settings` (no division).
+    pub fn new(par: &Params, settings: &Settings) -> ElasticStep {
+        let m2 = par.m * par.m;
+        ElasticStep {
+            k: par.k,
+            g: par.g,
+            theta: par.theta,
+            theta_m2: par.theta * m2,
+            g3: 3.0 * par.g,
+            ec6_gk: 6.0 * par.ec * par.g * par.k,
+            m2_tol: m2 * (1.0 + settings.tol),
+        }
     }
-    let elastic = x_tr == 0.0 || yield_of_strains(par, x_tr, z_tr, state.b) <= settings.tol;
-    elastic.then_some(stress)
+
+    /// The end stress where the step from `state` with `dstrain` is elastic; `None` where it
+    /// crushes, opens, lies at the apex or is not finite: then the full step decides.
+    #[inline]
+    pub fn stress(&self, state: &State, dstrain: &Sym) -> Option<Sym> {
+        let w = 1.0 - self.theta * state.b;
+        let tr = tensor::trace(dstrain);
+        let dev = tensor::deviator(dstrain);
+        let stress = state.stress + w * (self.k * tr * tensor::identity() + 2.0 * self.g * dev);
+        let p = tensor::trace(&stress) / 3.0;
+        let s = tensor::deviator(&stress);
+        let q2 = 1.5 * s.dot(&s);
+        // x_tr = p / (w K) at or below the apex strain: opening or the apex.
+        if p.is_nan() || p <= APEX_STRAIN * w * self.k {
+            return None;
+        }
+        let u = 1.0 - state.b;
+        let p2 = p * p;
+        let y = u * u * self.theta_m2 * (self.g3 * p2 + self.k * q2) * p2
+            + w * w * self.ec6_gk * (q2 - self.m2_tol * p2);
+        (y <= 0.0 && y.is_finite()).then_some(stress)
+    }
 }
 
 /// The opening step: stress free, breakage kept, and the elastic energy stored where the
@@ -540,6 +571,35 @@ impl<'a> Local<'a> {
         (f, j, z, 1.0 - u)
     }
 
+    /// [`Local::reduced`] at the trial state `(x_tr, λ = 0)`, where it simplifies (`B = B_n`,
+    /// `z = z_tr`, `f_v = 0`): two divisions instead of five and a square root.
+    fn reduced_at_trial(&self) -> ([f64; 2], [[f64; 2]; 2]) {
+        let p = self.par;
+        let th = p.theta;
+        let (x, z) = (self.x_tr, self.z_tr);
+        let u = 1.0 - self.b_n;
+        let u_l = -2.0 * p.cos2 * u * u;
+        let (a, a_l) = (u * u, 2.0 * u * u_l);
+        let iw = 1.0 / (1.0 - th * self.b_n);
+        let ix = 1.0 / x;
+        let kappa_l = self.cs * iw;
+        let z_l = -z * kappa_l * ix * ix;
+        let e = th * (0.5 * p.k * x * x + 1.5 * p.g * z * z);
+        let e_x = th * p.k * x;
+        let e_l = 3.0 * th * p.g * z * z_l;
+        let zx = z * ix;
+        let iec = 1.0 / p.ec;
+        let f = [0.0, a * e * iec - 1.0 + self.kz2 * zx * zx];
+        let j = [
+            [1.0, self.cv * a * e * iw * ix],
+            [
+                a * e_x * iec - 2.0 * self.kz2 * zx * zx * ix,
+                (a_l * e + a * e_l) * iec + 2.0 * self.kz2 * zx * z_l * ix,
+            ],
+        ];
+        (f, j)
+    }
+
     /// Newton on the reduced system of [`Local::reduced`] from the trial state `(x_tr, 0)`:
     /// a 2 × 2 solve per iteration in place of the full system's 4 × 4, converged on the
     /// same scaled residuals (the eliminated two are zero up to rounding). Steps keep
@@ -547,7 +607,7 @@ impl<'a> Local<'a> {
     /// not converge, for the full solve to take over.
     fn reduced_newton(&self, settings: &Settings) -> Option<(Vector4<f64>, usize)> {
         let (mut x, mut l) = (self.x_tr, 0.0);
-        let (mut f, mut j, _, _) = self.reduced(x, l);
+        let (mut f, mut j) = self.reduced_at_trial();
         let norm = |f: &[f64; 2]| (f[0] / self.scale).abs().max(f[1].abs());
         let merit = |f: &[f64; 2]| (f[0] / self.scale).powi(2) + f[1] * f[1];
         for it in 0..settings.max_iter {
@@ -854,6 +914,28 @@ mod tests {
                         (dfl - jr[1]).abs() <= 1e-6 * sl,
                         "d f{r}/dl: {dfl} vs {}",
                         jr[1]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_reduced_system_at_the_trial_state_is_its_general_form_there() {
+        let par = Params::quartz_sand();
+        for c in cases(&par) {
+            let (f0, j0) = c.reduced_at_trial();
+            let (f, j, _, _) = c.reduced(c.x_tr, 0.0);
+            for r in 0..2 {
+                assert!(
+                    (f0[r] - f[r]).abs() <= 1e-13 * (1.0 + f[r].abs()),
+                    "f{r}: {f0:?} {f:?}"
+                );
+                for k in 0..2 {
+                    let s = j[r][k].abs().max(1e-300);
+                    assert!(
+                        (j0[r][k] - j[r][k]).abs() <= 1e-12 * s,
+                        "j{r}{k}: {j0:?} {j:?}"
                     );
                 }
             }

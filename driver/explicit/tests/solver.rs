@@ -681,7 +681,9 @@ fn any_number_of_threads_gives_the_same_run() {
             s.step().unwrap();
         }
         let stress: Vec<[f64; 4]> = (0..s.num_elements()).map(|e| s.stress(e)).collect();
-        let state: Vec<f64> = (0..s.num_elements()).flat_map(|e| s.state(e).to_vec()).collect();
+        let state: Vec<f64> = (0..s.num_elements())
+            .flat_map(|e| s.state(e).to_vec())
+            .collect();
         (s.x.clone(), s.v.clone(), stress, state, s.energy, s.moment)
     };
     let one = run(1);
