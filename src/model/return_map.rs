@@ -47,7 +47,6 @@ pub fn backward_euler(
     let t = Trial::new(par, state, dstrain)?;
     let (eps_n, z_tr, w_n) = (t.eps_n, t.z_tr, t.w_n);
     // ∂ε_tr/∂σ_n = S0 / w_n and ∂ε_tr/∂B_n = ϑ ε_e,n / w_n (ε_e,n = S0 σ_n / w_n).
-    let compliance = |w: f64| elastic_compliance(par) / w;
     match t.outcome(par, state.b, settings) {
         Outcome::Open => {
             let mut u = open_step(par, state, &eps_n, dstrain, want_tangent);
@@ -104,21 +103,31 @@ pub fn backward_euler(
                 // Gradient of unknown k with respect to the total strain.
                 let grad = |k: usize| c0[k] * i + c1[k] * R23 * n;
                 let ratio = if z_tr > 0.0 { z / z_tr } else { c1[1] };
-                let pdev = tensor::deviatoric_projector();
-                let c = -par.theta * sb * grad(2).transpose()
-                    + w * (par.k * i * grad(0).transpose()
-                        + 2.0 * par.g * R32 * n * grad(1).transpose()
-                        + 2.0 * par.g * ratio * (pdev - n * n.transpose()));
+                // C = -ϑ sb ⊗ ∇B + w (K I ⊗ ∇x + 2G √(3/2) n ⊗ ∇z + 2G r (P - n ⊗ n)),
+                // entry by entry (P = 𝕀 - I⊗I/3).
+                let (g0, g1, g2) = (grad(0), grad(1), grad(2));
+                let c = Tangent::from_fn(|r, col| {
+                    let p_rc = if r == col { 1.0 } else { 0.0 }
+                        - if r < 3 && col < 3 { 1.0 / 3.0 } else { 0.0 };
+                    -par.theta * sb[r] * g2[col]
+                        + w * (par.k * i[r] * g0[col]
+                            + 2.0 * par.g * R32 * n[r] * g1[col]
+                            + 2.0 * par.g * ratio * (p_rc - n[r] * n[col]))
+                });
                 let jacobian = want_jacobian.then(|| {
                     // C S0 / w_n without the 6×6×6 product: S0 = I⊗I/(9K) + P/(2G), so
-                    // C S0 = (C I) Iᵀ/(9K) + (C - (C I) Iᵀ/3)/(2G).
+                    // C S0 = (C I) Iᵀ (1/(9K) - 1/(6G)) + C/(2G).
                     let ci = c * i;
-                    let c_s0 = (ci * i.transpose() / (9.0 * par.k)
-                        + (c - ci * i.transpose() / 3.0) / (2.0 * par.g))
-                        / w_n;
-                    let s0 = compliance(w_n);
+                    let (a, h) = (1.0 / (9.0 * par.k) - 1.0 / (6.0 * par.g), 0.5 / par.g);
+                    let c_s0 = Tangent::from_fn(|r, col| {
+                        (if col < 3 { ci[r] * a } else { 0.0 } + c[(r, col)] * h) / w_n
+                    });
+                    // S0 g / w_n = (tr g / (9K) I + dev g / (2G)) / w_n.
+                    let s0 = |g: &Sym| {
+                        (tensor::trace(g) / (9.0 * par.k) * i + tensor::deviator(g) * h) / w_n
+                    };
                     let de_db = par.theta / w_n * eps_n;
-                    let gb = grad(2);
+                    let gb = g2;
                     let ds_db_fixed = w * par.k * cb[0] * i + 2.0 * par.g * w * R32 * cb[1] * n
                         - par.theta * cb[2] * sb;
                     let mut j = StepJacobian::zeros();
@@ -127,7 +136,7 @@ pub fn backward_euler(
                         .copy_from(&(c * de_db + ds_db_fixed));
                     j.fixed_view_mut::<6, 6>(0, 7).copy_from(&c);
                     j.fixed_view_mut::<1, 6>(6, 0)
-                        .copy_from(&(s0 * gb).transpose());
+                        .copy_from(&s0(&gb).transpose());
                     j[(6, 6)] = gb.dot(&de_db) + cb[2];
                     j.fixed_view_mut::<1, 6>(6, 7).copy_from(&gb.transpose());
                     j
