@@ -165,6 +165,9 @@ fn main() {
                 table,
                 "- {name}: {}; finest pair {:+.2} %",
                 match richardson(f, ratios[0]) {
+                    _ if f.iter().any(|v| v.is_nan()) => {
+                        "no value: a mesh did not reach steady state".into()
+                    }
                     Some((p, x)) => format!("{x:.4} (order {p:.2})"),
                     None => "no monotone convergence (the differences change sign)".into(),
                 },

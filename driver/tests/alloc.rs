@@ -42,10 +42,9 @@ fn explicit_steps_do_not_allocate() {
     let mut feed = breakage_driver::mill::run::inflow(&scene, &p.mesh).expect("inflow");
     let mut s = Solver::new(p).unwrap();
     let mut left = 0.0;
-    // As `run` does: the time loop on a worker of the pool. Warm up (the pool's threads,
-    // the first steps), then into the nip, where contact, crushing, freezing and births all
-    // happen.
-    let (n, steps0, births0) = rayon::scope(|_| {
+    // Warm up (the first steps), then into the nip, where contact, crushing, freezing and
+    // births all happen, with the solver's team of threads at work.
+    let (n, steps0, births0) = {
         let mut step = |s: &mut Solver<'_>, feed: &mut explicit_fe::ColumnInflow| {
             s.step().unwrap();
             feed.cycle(s, |s, e| left += s.element_mass(e)).unwrap();
@@ -63,7 +62,7 @@ fn explicit_steps_do_not_allocate() {
             steps0,
             births0,
         )
-    });
+    };
     assert!(s.steps - steps0 > 1000);
     assert!(s.touching() > 0 && left > 0.0);
     assert!(

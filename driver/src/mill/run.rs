@@ -358,9 +358,7 @@ pub fn run(
     let feed_mass: f64 = (0..s.num_elements()).map(|e| s.element_mass(e)).sum();
     let steady_spec = super::steady::SteadySpec::of(scene, feed_mass);
     let mut last_report = std::time::Instant::now();
-    // The time loop runs on a worker of the pool, so that the element passes push their
-    // jobs on its own deque: injecting them from outside allocates now and then.
-    let ended = rayon::scope(|_| -> Result<String, String> {
+    let ended = (|| -> Result<String, String> {
         loop {
             s.step().map_err(|e| fail(e, feed.as_ref()))?;
             if let Some(feed) = feed.as_mut() {
@@ -426,7 +424,7 @@ pub fn run(
                 return Ok(format!("run.end_time = {end} s reached"));
             }
         }
-    })?;
+    })()?;
     rows.push(row(&s, layout, &left));
     let modulus_ratio = {
         let m0 = s.initial_modulus();
