@@ -27,15 +27,12 @@ fn problem(mesh: Mesh, material: Material<'_>) -> Problem<'_> {
     Problem::new(mesh, material)
 }
 
-/// A block (8 x 4 elements, 1 x 0.5 mm) pressed by 1 MPa (ramped over 0.2 ms) onto a roller
-/// of radius 0.1 m at the origin turning at `speed`, held in x; mass scaled 100 times.
-fn block_on_roller<'a>(v: &'a Vumat, speed: f64) -> (Mesh, Problem<'a>) {
-    let r = 0.1;
-    let mesh = Mesh::rectangle(-0.5e-3, 0.5e-3, r, r + 0.5e-3, 8, 4);
-    let mut p = problem(mesh.clone(), elastic(v));
+/// Mass scaling 100, `pressure` (Pa, ramped over `ramp` s) on the mesh's top, every boundary
+/// node in contact with a roller of radius `r` at the origin turning at `speed` (friction 0.3).
+fn press_on_roller(p: &mut Problem<'_>, mesh: &Mesh, pressure: f64, ramp: f64, r: f64, speed: f64) {
     p.mass_scaling = 100.0;
-    p.pressure = 1e6;
-    p.pressure_ramp = 2e-4;
+    p.pressure = pressure;
+    p.pressure_ramp = ramp;
     p.pressure_edges = mesh.top_edges();
     p.contact_nodes = mesh.boundary_nodes();
     p.roller = Some(Roller {
@@ -45,6 +42,15 @@ fn block_on_roller<'a>(v: &'a Vumat, speed: f64) -> (Mesh, Problem<'a>) {
         ramp: 1e-4,
         friction: 0.3,
     });
+}
+
+/// A block (8 x 4 elements, 1 x 0.5 mm) pressed by 1 MPa (ramped over 0.2 ms) onto a roller
+/// of radius 0.1 m at the origin turning at `speed`, held in x; mass scaled 100 times.
+fn block_on_roller<'a>(v: &'a Vumat, speed: f64) -> (Mesh, Problem<'a>) {
+    let r = 0.1;
+    let mesh = Mesh::rectangle(-0.5e-3, 0.5e-3, r, r + 0.5e-3, 8, 4);
+    let mut p = problem(mesh.clone(), elastic(v));
+    press_on_roller(&mut p, &mesh, 1e6, 2e-4, r, speed);
     for n in 0..mesh.nodes.len() {
         p.prescribed.push((n, 0, 0.0));
     }
@@ -662,18 +668,7 @@ fn any_number_of_threads_gives_the_same_run() {
                 integrated_state: vec![1],
             },
         );
-        p.mass_scaling = 100.0;
-        p.pressure = 3e6;
-        p.pressure_ramp = 1e-4;
-        p.pressure_edges = mesh.top_edges();
-        p.contact_nodes = mesh.boundary_nodes();
-        p.roller = Some(Roller {
-            center: [0.0, 0.0],
-            radius: r,
-            speed: 0.5,
-            ramp: 1e-4,
-            friction: 0.3,
-        });
+        press_on_roller(&mut p, &mesh, 3e6, 1e-4, r, 0.5);
         p.params.block = 16;
         p.params.threads = threads;
         let mut s = Solver::new(p).unwrap();
