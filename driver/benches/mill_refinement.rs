@@ -38,14 +38,15 @@ fn figures(m: &Summary) -> [f64; 6] {
 }
 
 /// Richardson extrapolation from three meshes refined by `ratio`: the observed order and
-/// the extrapolated value; `None` when the differences change sign (no asymptotic range).
+/// the extrapolated value; `None` when the differences change sign or grow with refinement
+/// (no asymptotic range).
 fn richardson(f: [f64; 3], ratio: f64) -> Option<(f64, f64)> {
     let (d1, d2) = (f[1] - f[0], f[2] - f[1]);
     if d1 == 0.0 || d2 == 0.0 || d1.signum() != d2.signum() || !(d1 / d2).is_finite() {
         return None;
     }
     let p = (d1 / d2).ln() / ratio.ln();
-    Some((p, f[2] + d2 / (ratio.powf(p) - 1.0)))
+    (p > 0.0).then(|| (p, f[2] + d2 / (ratio.powf(p) - 1.0)))
 }
 
 fn main() {
@@ -169,7 +170,9 @@ fn main() {
                         "no value: a mesh did not reach steady state".into()
                     }
                     Some((p, x)) => format!("{x:.4} (order {p:.2})"),
-                    None => "no monotone convergence (the differences change sign)".into(),
+                    None => {
+                        "no convergence (the differences change sign or grow)".into()
+                    }
                 },
                 100.0 * change
             );

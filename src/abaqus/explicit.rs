@@ -209,7 +209,17 @@ pub fn explicit_update<R: Real>(
     let c0 = elastic_tangent(&par, 0.0);
     let elastic = ElasticStep::new(&par, settings);
     let mut report = BlockReport::default();
+    let mut swept = [false; SWEEP];
     for i in 0..n {
+        // Every SWEEP points, the elastic ones are done column by column first.
+        if i % SWEEP == 0 && !b.packaging && !b.plane_stress {
+            let m = SWEEP.min(n - i);
+            swept = [false; SWEEP];
+            elastic_sweep(b, &elastic, i, &mut swept[..m]);
+        }
+        if swept[i % SWEEP] {
+            continue;
+        }
         let mut buf = [0.0; 6];
         for (k, v) in buf.iter_mut().enumerate().take(nc) {
             *v = b.stress_old[i + k * n].get();
@@ -225,31 +235,6 @@ pub fn explicit_update<R: Real>(
             *v = b.state_old[i + j * n].get();
         }
         let state = layout::state_from_statev(&statev[..ns.min(9)], sig_old);
-
-        // The elastic fast path: no return mapping, the state copied through.
-        if !b.packaging && !b.plane_stress {
-            if let Some(sig_new) = elastic.stress(&state, &d) {
-                let mut sig = [0.0; 6];
-                b.layout.from_model(&sig_new, &mut sig[..nc]);
-                let ei = b.ener_intern_old[i].get() + 0.5 * (sig_old + sig_new).dot(&d) / rho;
-                let fits = |v: &f64| R::put(*v).get().is_finite();
-                if sig[..nc].iter().all(fits) && fits(&ei) {
-                    for (k, v) in sig.iter().enumerate().take(nc) {
-                        b.stress_new[i + k * n] = R::put(*v);
-                    }
-                    for j in 0..ns {
-                        b.state_new[i + j * n] = b.state_old[i + j * n];
-                    }
-                    // The opening flag and the iteration count of write_statev.
-                    for j in 7..ns.min(9) {
-                        b.state_new[i + j * n] = R::put(0.0);
-                    }
-                    b.ener_intern_new[i] = R::put(ei);
-                    b.ener_inelas_new[i] = b.ener_inelas_old[i];
-                    continue;
-                }
-            }
-        }
 
         let result = if b.packaging {
             let mut s = state;
@@ -323,6 +308,76 @@ pub fn explicit_update<R: Real>(
         }
     }
     Ok(report)
+}
+
+/// Points per elastic sweep (its buffers live on the stack).
+const SWEEP: usize = 128;
+
+/// The elastic points among `done.len()` points from `first`, in the host's layout column by
+/// column (no conversion to the model's; contiguous loops the compiler vectorises): the trial
+/// stress `σ_n + (1-ϑB)(λ tr Δε I + 2G Δε)` (tension positive, tensor shear: the model's
+/// Mandel form with its signs and weights undone), its `p` and `q²` for
+/// [`ElasticStep::admits`], and the outputs (the state copied through, the opening flag and
+/// iteration count zero). They are written for every point, and the points admitted are
+/// marked in `done`; the point-by-point update then overwrites every output of the others.
+fn elastic_sweep<R: Real>(b: &mut Block<'_, R>, es: &ElasticStep, first: usize, done: &mut [bool]) {
+    let (n, ns, m) = (b.nblock, b.nstatev, done.len());
+    let nc = b.layout.ncomp();
+    let col = |k: usize| first + k * n..first + k * n + m;
+    let mut s = [[0.0f64; SWEEP]; 6];
+    let mut work = [0.0f64; SWEEP];
+    let mut wk = [0.0f64; SWEEP];
+    let mut wg = [0.0f64; SWEEP];
+    let bcol = &b.state_old[col(0)];
+    for j in 0..m {
+        (wk[j], wg[j]) = es.moduli(bcol[j].get());
+    }
+    let mut tr = [0.0f64; SWEEP];
+    for k in 0..3 {
+        for (t, d) in tr[..m].iter_mut().zip(&b.strain_inc[col(k)]) {
+            *t += d.get();
+        }
+    }
+    for (k, sk) in s.iter_mut().enumerate().take(nc) {
+        let (d, so) = (&b.strain_inc[col(k)], &b.stress_old[col(k)]);
+        let weight = if k < 3 { 1.0 } else { 2.0 };
+        for j in 0..m {
+            let lam = if k < 3 {
+                (wk[j] - 2.0 / 3.0 * wg[j]) * tr[j]
+            } else {
+                0.0
+            };
+            let (dj, oj) = (d[j].get(), so[j].get());
+            sk[j] = oj + 2.0 * wg[j] * dj + lam;
+            work[j] += weight * 0.5 * (oj + sk[j]) * dj;
+        }
+    }
+    for j in 0..m {
+        let mean = (s[0][j] + s[1][j] + s[2][j]) / 3.0;
+        let dev2 = (s[0][j] - mean).powi(2) + (s[1][j] - mean).powi(2) + (s[2][j] - mean).powi(2);
+        let shear2: f64 = (3..nc).map(|k| s[k][j] * s[k][j]).sum();
+        let ei = b.ener_intern_old[first + j].get() + work[j] / b.density[first + j].get();
+        let fits = |v: f64| R::put(v).get().is_finite();
+        done[j] = es.admits(bcol[j].get(), -mean, 1.5 * (dev2 + 2.0 * shear2))
+            && (0..nc).all(|k| fits(s[k][j]))
+            && fits(ei);
+        b.ener_intern_new[first + j] = R::put(ei);
+    }
+    for (k, sk) in s.iter().enumerate().take(nc) {
+        for (out, v) in b.stress_new[col(k)].iter_mut().zip(sk) {
+            *out = R::put(*v);
+        }
+    }
+    for v in 0..ns {
+        let c = col(v);
+        if (7..9).contains(&v) {
+            // The opening flag and the iteration count of write_statev.
+            b.state_new[c].iter_mut().for_each(|x| *x = R::put(0.0));
+        } else {
+            b.state_new[c.clone()].copy_from_slice(&b.state_old[c]);
+        }
+    }
+    b.ener_inelas_new[first..first + m].copy_from_slice(&b.ener_inelas_old[first..first + m]);
 }
 
 /// One point: plane stress when asked (its `Δε33` is written into `d`), otherwise the

@@ -335,16 +335,30 @@ impl ElasticStep {
         let stress = state.stress + w * (self.k * tr * tensor::identity() + 2.0 * self.g * dev);
         let p = tensor::trace(&stress) / 3.0;
         let s = tensor::deviator(&stress);
-        let q2 = 1.5 * s.dot(&s);
-        // x_tr = p / (w K) at or below the apex strain: opening or the apex.
+        self.admits(state.b, p, 1.5 * s.dot(&s)).then_some(stress)
+    }
+
+    /// Whether a trial state with breakage `b`, mean stress `p` (compression positive) and
+    /// `q²` is elastic: inside the yield surface and clear of the apex (where x_tr = p/(wK)
+    /// is at or below the apex strain the full step decides: opening or the apex).
+    #[inline]
+    pub fn admits(&self, b: f64, p: f64, q2: f64) -> bool {
+        let w = 1.0 - self.theta * b;
         if p.is_nan() || p <= APEX_STRAIN * w * self.k {
-            return None;
+            return false;
         }
-        let u = 1.0 - state.b;
+        let u = 1.0 - b;
         let p2 = p * p;
         let y = u * u * self.theta_m2 * (self.g3 * p2 + self.k * q2) * p2
             + w * w * self.ec6_gk * (q2 - self.m2_tol * p2);
-        (y <= 0.0 && y.is_finite()).then_some(stress)
+        y <= 0.0 && y.is_finite()
+    }
+
+    /// The degraded moduli `((1-ϑB) K, (1-ϑB) G)` of the elastic step at breakage `b`.
+    #[inline]
+    pub fn moduli(&self, b: f64) -> (f64, f64) {
+        let w = 1.0 - self.theta * b;
+        (w * self.k, w * self.g)
     }
 }
 
