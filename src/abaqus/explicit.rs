@@ -363,6 +363,9 @@ fn elastic_sweep<R: Real>(b: &mut Block<'_, R>, es: &ElasticStep, first: usize, 
             && fits(ei);
         b.ener_intern_new[first + j] = R::put(ei);
     }
+    if !done.contains(&true) {
+        return; // All crushing or opening: nothing to write.
+    }
     for (k, sk) in s.iter().enumerate().take(nc) {
         for (out, v) in b.stress_new[col(k)].iter_mut().zip(sk) {
             *out = R::put(*v);
