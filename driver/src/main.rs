@@ -283,6 +283,9 @@ fn run_mill(
     }
     let vumat = load_vumat(vumat, symbol)?;
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(stem));
+    for w in scene.pre_run_warnings() {
+        eprintln!("WARNING (before the run): {w}");
+    }
     let pb = bar(1000);
     pb.set_prefix("mill");
     let r = mill::run::run(&scene, &vumat, &mut |p| {

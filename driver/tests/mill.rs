@@ -448,3 +448,57 @@ fn the_default_scene_feeds_continuously_to_steady_state() {
     assert!(p.product_b > 0.3 && p.product_b < 1.0, "{p:?}");
     assert!(report::text(&r, &s).contains("steady product: B"));
 }
+
+/// With the rollers at rest (`mill.speed = 0`) the moment work vanishes: the energy account's
+/// shares are then shares of all the work put in (feed pressure and gravity), and the report
+/// says so; no share is a ratio to zero. Where they turn, the shares are of the moment work.
+#[test]
+fn shares_fall_back_to_a_stated_reference_when_the_rollers_do_no_work() {
+    let mut scene = coarse();
+    scene.set("mill.speed", "0").unwrap();
+    scene.set("run.end_time", "0.01").unwrap();
+    let r = run(&scene, &Vumat::builtin(), &mut |_| {}).unwrap();
+    assert_eq!(r.energy.roller_work, 0.0);
+    let s = summarize(&r).unwrap();
+    let text = report::text(&r, &s);
+    assert!(text.contains("shares in % of all work put in"), "{text}");
+    // Every share in the account is finite and of a sane size (the absurd ones were 1e300 %).
+    let shares: Vec<f64> = text
+        .lines()
+        .filter(|l| l.trim_end().ends_with('%') && l.starts_with("  ") && l.contains('e'))
+        .filter_map(|l| l.split_whitespace().rev().nth(1)?.parse().ok())
+        .collect();
+    assert!(shares.len() > 8, "{text}");
+    assert!(
+        shares.iter().all(|v| v.is_finite() && v.abs() <= 1000.0),
+        "{shares:?}"
+    );
+    assert!(s.fig(|p| p.breakage_share_of_work).is_nan() || s.product.is_none());
+    assert!(!text.contains("inf %"), "{text}");
+    let turning = coarse();
+    let (reference, of) = report::share_reference(&{
+        let mut e = r.energy;
+        e.roller_work = 2.0;
+        e
+    });
+    assert_eq!(reference, Some(2.0));
+    assert!(of.contains("roller moment work"));
+    assert!(
+        turning.pre_run_warnings().len() == 1,
+        "the column's factor 1000 is warned of"
+    );
+}
+
+/// A mass-scaling factor that makes the roller speed more than 1 % of the scaled wave speed is
+/// warned of before the run; the default scene's 250 is not.
+#[test]
+fn a_mass_scaling_that_is_not_quasi_static_is_warned_of_before_the_run() {
+    let default = MillScene::builtin_default();
+    assert!(default.pre_run_warnings().is_empty());
+    assert!((default.speed_over_wave_speed() - 6.621e-3).abs() < 1e-5);
+    let mut fast = MillScene::builtin_default();
+    fast.set("mass_scaling.factor", "1000").unwrap();
+    let w = fast.pre_run_warnings();
+    assert_eq!(w.len(), 1);
+    assert!(w[0].contains("U/c = 1.32e-2"), "{w:?}");
+}

@@ -140,7 +140,8 @@ pub struct Product {
     /// New surface per unit of all the work put in: rollers, feed pressure and gravity
     /// (m²/J).
     pub new_surface_per_total_work_m2_per_j: f64,
-    /// Breakage dissipation over the moment work.
+    /// Breakage dissipation over the moment work (NaN, null in summary.json, where the
+    /// rollers did no work).
     pub breakage_share_of_work: f64,
     /// Breakage dissipation over all material dissipation.
     pub breakage_share_of_dissipation: f64,
@@ -334,7 +335,11 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
                 new_surface_m2_per_kg: ds,
                 new_surface_per_work_m2_per_j: ds * mp / w,
                 new_surface_per_total_work_m2_per_j: ds * mp / (w + e.external_work),
-                breakage_share_of_work: split.breakage / w,
+                breakage_share_of_work: if w > 0.0 {
+                    split.breakage / w
+                } else {
+                    f64::NAN
+                },
                 breakage_share_of_dissipation: split.breakage / split.material(),
                 bond_kwh_per_t: BOND_WORK_INDEX_QUARTZ * bond_term,
                 bond_work_index_implied_kwh_per_t: spec_kwh / bond_term,
@@ -396,7 +401,7 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
     };
     let peak = |f: &dyn Fn(&super::run::Row) -> f64| r.rows.iter().map(f).fold(0.0, f64::max);
     let max_pen = peak(&|row| row.penetration) / (0.5 * sc.mill.gap);
-    let mut warnings = Vec::new();
+    let mut warnings = sc.pre_run_warnings();
     if e.artificial > 0.05 * e.internal {
         warnings.push(format!(
             "artificial (hourglass) energy is {:.1} % of the internal energy (> 5 %): refine the mesh or raise solver.hourglass_stiffness",
@@ -500,11 +505,33 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
     })
 }
 
+/// What the energy account's shares are shares of, and its name: the roller moment work
+/// where the rollers do work (at least 1e-6 of all work put in); otherwise all work put in
+/// (rollers, feed pressure and gravity: a resting roller, `mill.speed = 0`); `None` (a
+/// dash) when no work went in at all.
+pub fn share_reference(e: &explicit_fe::Energy) -> (Option<f64>, &'static str) {
+    let all = e.roller_work + e.external_work;
+    if e.roller_work > 0.0 && e.roller_work >= 1e-6 * all.abs() {
+        (Some(e.roller_work), "in % of the roller moment work")
+    } else if all > 0.0 {
+        (
+            Some(all),
+            "in % of all work put in (feed pressure and gravity: the rollers did no work)",
+        )
+    } else {
+        (None, "none: no work was put in")
+    }
+}
+
 /// The text report.
 pub fn text(r: &MillRun, s: &Summary) -> String {
     let mm = |v: f64| v * 1e3;
     let e = &s.energy;
-    let pc = |v: f64| 100.0 * v / e.roller_work.max(1e-300);
+    let (reference, of) = share_reference(e);
+    let pc = |v: f64| match reference {
+        Some(r) => format!("{:>7.2} %", 100.0 * v / r),
+        None => format!("{:>7}  ", "-"),
+    };
     let (stored, balance) = (s.stored_energy, s.energy_balance);
     let mut o = String::new();
     use std::fmt::Write;
@@ -541,7 +568,7 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
     let _ = writeln!(o);
     let _ = writeln!(
         o,
-        "Energy account (J per m of roller, half model; the mill is twice):"
+        "Energy account (J per m of roller, half model; the mill is twice; shares {of}):"
     );
     let mut lines = vec![
         ("roller moment work  ALLWK", e.roller_work),
@@ -569,7 +596,7 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
         ("balance            ETOTAL", balance),
     ]);
     for (name, v) in lines {
-        let _ = writeln!(o, "  {name:<28} {v:>12.5e}   {:>7.2} %", pc(v));
+        let _ = writeln!(o, "  {name:<28} {v:>12.5e}   {}", pc(v));
     }
     let _ = writeln!(
         o,
@@ -652,7 +679,7 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
         None => {
             let _ = writeln!(
                 o,
-                "  never reached steady state: no stretch of {:.3} g/m passed{} whose windows of {:.3} g/m agree within {:.0} % (the closest first pair: {:.0} % over {} pairs)",
+                "  never reached steady state: no stretch of {:.3} g/m passed{} whose windows of {:.3} g/m agree within {:.0} % ({})",
                 1e3 * r.scene.run.steady_mass,
                 if r.scene.feed.inflow {
                     format!(" after the start-up's {:.2} g/m", 1e3 * r.initial_mass)
@@ -661,8 +688,15 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
                 },
                 1e3 * r.scene.run.steady_window,
                 100.0 * r.scene.run.steady_tolerance,
-                100.0 * s.steady_state.closest,
-                s.steady_state.pairs
+                if s.steady_state.pairs == 0 {
+                    "not even two windows passed to compare".to_string()
+                } else {
+                    format!(
+                        "the closest first pair: {:.0} % over {} pairs",
+                        100.0 * s.steady_state.closest,
+                        s.steady_state.pairs
+                    )
+                }
             );
         }
     }
@@ -722,10 +756,18 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
                 1e4 * p.new_surface_per_work_m2_per_j,
                 1e4 * p.new_surface_per_total_work_m2_per_j
             );
+        let breakage = s
+            .dissipation_split
+            .as_ref()
+            .map_or(f64::NAN, |d| d.breakage);
         let _ = writeln!(
             o,
-            "  breakage dissipation: {:.2} % of the work, {:.2} % of the material dissipation",
-            100.0 * p.breakage_share_of_work,
+            "  breakage dissipation: {}, {:.2} % of the material dissipation",
+            match reference {
+                Some(r) if breakage.is_finite() =>
+                    format!("{:.2} % {of}", 100.0 * breakage / r).replacen("in % ", "", 1),
+                _ => "- of the work (none was put in)".into(),
+            },
             100.0 * p.breakage_share_of_dissipation
         );
         let _ = writeln!(

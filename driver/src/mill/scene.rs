@@ -391,6 +391,33 @@ impl MillScene {
         self.feed.bottom.map_or(wall, |b| b.min(wall))
     }
 
+    /// The peripheral speed over the mass-scaled dilatational wave speed of the material's
+    /// first moduli, `U / sqrt((K + 4G/3) / (f rho))` (-), as the scene sets it (a
+    /// `mass_scaling.target_dt` may scale more).
+    pub fn speed_over_wave_speed(&self) -> f64 {
+        let m = &self.material;
+        let rho = self.feed.density * self.mass_scaling.factor;
+        self.mill.speed / ((m.K + 4.0 / 3.0 * m.G) / rho).sqrt()
+    }
+
+    /// What the scene makes doubtful before it runs: a mass-scaling factor that makes the
+    /// roller speed more than 1 % of the scaled wave speed (then the kinetic energy is no
+    /// longer small: on the default scene, factor 1000 at U/c = 1.3e-2 lowered the steady
+    /// moment by 5 % and the separating force by 13 % against factor 30).
+    pub fn pre_run_warnings(&self) -> Vec<String> {
+        let r = self.speed_over_wave_speed();
+        let mut w = Vec::new();
+        if self.mass_scaling.factor > 1.0 && r > 1e-2 {
+            w.push(format!(
+                "mass_scaling.factor = {} makes the roller speed {:.2} % of the scaled wave speed (U/c = {:.2e} > 1e-2): the kinetic energy will not be small and the flow not quasi-static; lower the factor (the default scene's 250 gives U/c = 6.6e-3)",
+                self.mass_scaling.factor,
+                100.0 * r,
+                r
+            ));
+        }
+        w
+    }
+
     /// Rows of elements: `mesh.along` per `mesh.along_length`, rounded, over the whole
     /// column from `feed_bottom` to its top.
     pub fn rows(&self) -> usize {
