@@ -909,3 +909,77 @@ fn vanishing_trial_states_at_the_apex_open() {
         }
     }
 }
+
+/// The return mapping's 2 x 2 Newton (B and eps_se eliminated) converges by itself on 300
+/// random paths of 60 increments each, with sizes from 1e-5 to 3e-2 and shear: no crushing
+/// step needs the 4 x 4 fallback (which would report more than 20 iterations). Continued
+/// crushing at the explicit solver's increments (1e-7 to 1e-5) takes 2 iterations.
+#[test]
+fn the_reduced_newton_needs_no_fallback_on_random_paths() {
+    use breakage::model::return_map::step;
+    let par = sand();
+    let set = Settings::backward_euler();
+    let mut seed = 12345u64;
+    let mut rnd = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let (mut plastic, mut worst, mut total) = (0usize, 0usize, 0usize);
+    for case in 0..300 {
+        let mut st = State::virgin();
+        let size = [1e-5, 1e-4, 1e-3, 1e-2, 3e-2][case % 5];
+        for _ in 0..60 {
+            let c = 0.6 + 0.4 * rnd();
+            let d = Sym::new(
+                size * (c + 0.5 * rnd()),
+                size * (c + 0.5 * rnd()),
+                size * (c + 0.5 * rnd()),
+                size * 0.5 * rnd(),
+                size * 0.5 * rnd(),
+                size * 0.5 * rnd(),
+            );
+            let (new, outcome, it) = step(&par, &st, &d, &set).expect("every increment converges");
+            if outcome == Outcome::Plastic {
+                plastic += 1;
+                total += it;
+                worst = worst.max(it);
+            }
+            st = new;
+        }
+    }
+    eprintln!(
+        "reduced Newton: {plastic} crushing steps, mean {:.2} iterations, worst {worst}",
+        total as f64 / plastic as f64
+    );
+    assert!(plastic > 5000, "{plastic} crushing steps");
+    assert!(
+        worst <= 20,
+        "a step fell back to the 4 x 4 system ({worst} iterations)"
+    );
+    // Continued crushing at small increments from a precompressed state.
+    for size in [1e-7, 1e-6, 1e-5] {
+        let mut st = State::virgin();
+        for _ in 0..20 {
+            st = step(&par, &st, &Sym::new(3e-3, 3e-3, 3e-3, 0.0, 0.0, 0.0), &set)
+                .unwrap()
+                .0;
+        }
+        for k in 0..500 {
+            let ph = k as f64 * 0.01;
+            let d = Sym::new(
+                size * (1.0 + 0.3 * ph.sin()),
+                size * 0.8,
+                size * 0.9,
+                size * 0.3 * ph.cos(),
+                0.1 * size,
+                0.2 * size,
+            );
+            let (new, outcome, it) = step(&par, &st, &d, &set).unwrap();
+            assert_eq!(outcome, Outcome::Plastic, "size {size}: still crushing");
+            assert!(it <= 2, "size {size}: {it} iterations");
+            st = new;
+        }
+    }
+}

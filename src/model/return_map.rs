@@ -801,21 +801,15 @@ impl<'a> Local<'a> {
 }
 
 /// What the step from `state` with `dstrain` is, from its trial state alone (no solve).
+/// Input the step refuses (non-finite, B out of range) counts as plastic: the full step
+/// then reports it.
 pub(crate) fn trial_outcome(
     par: &Params,
     state: &State,
     dstrain: &Sym,
     settings: &Settings,
 ) -> Outcome {
-    let eps_tr = elastic_strain(par, &state.stress, state.b) + dstrain;
-    let (x_tr, z_tr) = tensor::strain_invariants(&eps_tr);
-    if opens(par, x_tr, z_tr, state.b, settings) {
-        Outcome::Open
-    } else if x_tr == 0.0 || yield_of_strains(par, x_tr, z_tr, state.b) <= settings.tol {
-        Outcome::Elastic
-    } else {
-        Outcome::Plastic
-    }
+    Trial::new(par, state, dstrain).map_or(Outcome::Plastic, |t| t.outcome(par, state.b, settings))
 }
 
 /// Brent's method for a root of `f` in `[a, b]`, where `f(a)` and `f(b)` have opposite

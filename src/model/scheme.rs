@@ -34,8 +34,8 @@ type IncrementJacobian = nalgebra::SMatrix<f64, 7, 6>;
 /// Deepest halving of an increment by the error-controlled schemes (2^8 sub-steps).
 pub const MAX_DEPTH: u32 = 8;
 
-/// Work one call may spend on refinement, in backward-Euler solves (a solve that needs the
-/// bracketed fallback counts 8). Once spent, the error-controlled schemes stop halving and
+/// Work one call may spend on refinement, in backward-Euler solves (a solve that needs a
+/// fallback, the full 4 × 4 Newton or the bracketed solve, counts 8). Once spent, the error-controlled schemes stop halving and
 /// accept the level they are at, so that no input makes a call slow: the work left is the
 /// pending half-increments of the current recursion, a few solves each. Legitimate
 /// increments (up to 2 % strain at the default accuracy) use a few dozen.
