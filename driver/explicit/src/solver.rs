@@ -210,6 +210,12 @@ impl<'a> Problem<'a> {
         if p.block == 0 {
             return bad("params.block must be at least 1".into());
         }
+        if p.threads > 1024 {
+            return bad(format!(
+                "params.threads = {} is more than 1024 (0: as many as rayon's pool)",
+                p.threads
+            ));
+        }
         if m.integrated_state.len() > MAX_INTEGRATED {
             return bad(format!(
                 "material.integrated_state names {} state variables; at most {MAX_INTEGRATED}",
@@ -838,7 +844,9 @@ fn element_block(first: usize, elems: &mut [Elem], s: &mut Scratch, c: &Ctx<'_, 
 pub struct Solver<'a> {
     /// The problem.
     pub problem: Problem<'a>,
-    /// Current nodal coordinates (m).
+    /// Current nodal coordinates (m). Read them; move nodes only through [`Solver::rebirth`]
+    /// (each element keeps the deformation gradient it reached, the start of its next
+    /// increment).
     pub x: Vec<[f64; 2]>,
     x_old: Vec<[f64; 2]>,
     /// Nodal velocities at the last half step (m/s).

@@ -83,8 +83,9 @@ impl Team {
     }
 
     /// Calls `f(i)` for every `i` in `0..chunks`, spread over the team, and returns when all
-    /// are done. A panic in `f` is resumed here (after every chunk has been taken).
-    pub fn run(&self, chunks: usize, f: &(dyn Fn(usize) + Sync)) {
+    /// are done. A panic in `f` is resumed here (after every chunk has been taken). It takes
+    /// the team mutably: one pass at a time (the pass's job and range are the team's own).
+    pub fn run(&mut self, chunks: usize, f: &(dyn Fn(usize) + Sync)) {
         if self.workers.is_empty() || chunks <= 1 {
             (0..chunks).for_each(f);
             return;
@@ -124,7 +125,7 @@ impl Team {
     /// (the last may be shorter), with the chunk's own `scratch` and `out` entry, spread
     /// over the team. `scratch` and `out` need an entry per chunk.
     pub fn for_chunks<T: Send, S: Send, R: Send>(
-        &self,
+        &mut self,
         items: &mut [T],
         block: usize,
         scratch: &mut [S],
@@ -165,7 +166,7 @@ impl Team {
     /// the chunk's own `out` entry, spread over the team. `out` needs an entry per chunk.
     #[allow(clippy::too_many_arguments)]
     pub fn for_zip3<A: Send, B: Send, C: Send, R: Send>(
-        &self,
+        &mut self,
         a: &mut [A],
         b: &mut [B],
         c: &mut [C],
@@ -314,7 +315,7 @@ mod tests {
 
     #[test]
     fn every_chunk_runs_once_per_pass() {
-        let team = Team::new(3);
+        let mut team = Team::new(3);
         let hits: Vec<AtomicUsize> = (0..100).map(|_| AtomicUsize::new(0)).collect();
         for pass in 1..=500 {
             team.run(hits.len(), &|i| {
@@ -326,7 +327,7 @@ mod tests {
 
     #[test]
     fn chunks_cover_the_items_once_with_their_own_scratch() {
-        let team = Team::new(2);
+        let mut team = Team::new(2);
         let mut items: Vec<usize> = vec![0; 1001];
         let mut scratch = vec![0usize; 16];
         let mut out = vec![(0usize, 0usize); 16];
@@ -345,7 +346,7 @@ mod tests {
 
     #[test]
     fn zipped_chunks_match_across_the_slices() {
-        let team = Team::new(2);
+        let mut team = Team::new(2);
         let (mut a, mut b, mut c) = (vec![0usize; 300], vec![0.0f64; 300], vec![0u8; 300]);
         let mut out = vec![0usize; 10];
         team.for_zip3(&mut a, &mut b, &mut c, 32, &mut out, |first, a, b, c, o| {
@@ -365,7 +366,7 @@ mod tests {
 
     #[test]
     fn a_pass_after_the_workers_parked_still_runs() {
-        let team = Team::new(2);
+        let mut team = Team::new(2);
         let sum = AtomicUsize::new(0);
         team.run(10, &|i| {
             sum.fetch_add(i, Ordering::Relaxed);
@@ -379,7 +380,7 @@ mod tests {
 
     #[test]
     fn a_panic_in_a_chunk_reaches_the_caller_and_the_team_goes_on() {
-        let team = Team::new(2);
+        let mut team = Team::new(2);
         let r = catch_unwind(AssertUnwindSafe(|| {
             team.run(64, &|i| {
                 if i == 37 {

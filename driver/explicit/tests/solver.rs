@@ -363,13 +363,14 @@ fn invalid_problems_are_refused() {
     let v = linear_elastic();
     let mesh = Mesh::rectangle(0.0, 1e-3, 0.0, 1e-3, 2, 2);
     type Edit = fn(&mut Problem<'_>);
-    let cases: [(Edit, &str); 8] = [
+    let cases: [(Edit, &str); 9] = [
         (
             |p| p.params.contact_stiffness = 0.0,
             "params.contact_stiffness = 0",
         ),
         (|p| p.params.safety = f64::NAN, "params.safety = NaN"),
         (|p| p.params.block = 0, "params.block"),
+        (|p| p.params.threads = 5000, "params.threads = 5000"),
         (|p| p.mass_scaling = -1.0, "mass_scaling = -1"),
         (|p| p.prescribed.push((99, 0, 0.0)), "node 99"),
         (
