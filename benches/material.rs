@@ -30,12 +30,12 @@ fn case(crushing: bool) -> ([f64; 6], [f64; 9], [f64; 6]) {
     (s, v, d)
 }
 
-/// The plain C reference materials (`benches/c/hooke.c`: linear elasticity as a UMAT and a
-/// VUMAT), compiled here with the system's C compiler at -O2.
-fn reference_library() -> abaqus_host::Library {
+/// A plain C reference material compiled here with the system's C compiler at -O2: `src`
+/// (relative to the crate) into `lib<name>.so`.
+fn reference_library(src: &str, name: &str) -> abaqus_host::Library {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
-    let out = dir.join("libhooke_reference.so");
-    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/c/hooke.c");
+    let out = dir.join(format!("lib{name}.so"));
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(src);
     let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
     let ok = std::process::Command::new(&cc)
         .args([
@@ -43,10 +43,11 @@ fn reference_library() -> abaqus_host::Library {
         ])
         .arg(&out)
         .arg(&src)
+        .arg("-lm")
         .status()
         .unwrap_or_else(|e| panic!("{cc}: {e}"))
         .success();
-    assert!(ok, "benches/c/hooke.c did not compile");
+    assert!(ok, "{} did not compile", src.display());
     abaqus_host::Library::open(&out).expect("the reference library loads")
 }
 
@@ -56,14 +57,20 @@ fn umat_call(s: &mut [f64; 6], v: &mut [f64; 9], d: &[f64; 6]) {
 }
 
 fn bench_umat(c: &mut Criterion) {
-    let reference = reference_library();
-    // SAFETY: hooke.c's umat_ has the UMAT signature; `reference` outlives the calls.
+    // The driver tests' plain linear-elastic C UMAT (PROPS: E, nu).
+    let reference = reference_library("driver/tests/c/linear_umat.c", "linear_umat_reference");
+    // SAFETY: linear_umat.c's umat_ has the UMAT signature; `reference` outlives the calls.
     let hooke: abaqus_host::UmatFn = unsafe { reference.function("umat_") }.unwrap();
+    let (k, g) = (PROPS[0], PROPS[1]);
+    let e_nu = vec![
+        9.0 * k * g / (3.0 * k + g),
+        (3.0 * k - 2.0 * g) / (2.0 * (3.0 * k + g)),
+    ];
     let mut g = c.benchmark_group("umat_");
     g.throughput(Throughput::Elements(1));
     {
         let (s0, v0, d) = case(false);
-        let mut call = UmatCall::new(3, 3, PROPS.to_vec(), 9, "HOOKE");
+        let mut call = UmatCall::new(3, 3, e_nu, 9, "LINEAR");
         call.dstran = d;
         g.bench_function("plain C linear-elastic UMAT (reference)", |b| {
             b.iter(|| {
@@ -136,7 +143,7 @@ fn tile<const N: usize>(x: &[f64; N]) -> Vec<f64> {
 }
 
 fn bench_vumat(c: &mut Criterion) {
-    let reference = reference_library();
+    let reference = reference_library("benches/c/hooke.c", "hooke_reference");
     // SAFETY: hooke.c's vumat_ has the VUMAT signature; `reference` outlives the calls.
     let hooke: abaqus_host::VumatFn = unsafe { reference.function("vumat_") }.unwrap();
     let mut g = c.benchmark_group("vumat_136");
@@ -173,6 +180,10 @@ fn bench_vumat(c: &mut Criterion) {
                 })
             });
         }
+        // One call outside the timing, whatever the filter ran: the sanity check below.
+        block.strain_inc.copy_from_slice(&dd);
+        // SAFETY: as above.
+        unsafe { block.call(vumat_ as abaqus_host::VumatFn) };
         let (vn, ei, ed) = (block.state_new.clone(), vec![0.0; NB], vec![0.0; NB]);
         let f = |x: &[f64]| x.iter().map(|&v| v as f32).collect::<Vec<f32>>();
         let (so32, vo32, dd32, rho32, ei32, ed32) =
