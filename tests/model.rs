@@ -983,3 +983,79 @@ fn the_reduced_newton_needs_no_fallback_on_random_paths() {
         }
     }
 }
+
+/// The UMAT's elastic fast path, worked in the host's layout, against the model's own
+/// integration of the same increment (Mandel form, its own elastic test): the same
+/// classification, stress, SSE, SPD and DDSDDE, in 3D and plane strain, from crushed states
+/// along random unloading and reloading increments.
+#[test]
+fn the_host_layout_elastic_step_is_the_models_elastic_step() {
+    use breakage::abaqus::standard::{check_inputs, elastic_step, stepped_update};
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    let mut rand = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let (mut elastic, mut other) = (0, 0);
+    for h in [Hypothesis::Tridimensional, Hypothesis::PlaneStrain] {
+        let n = h.ntens();
+        let mut host = Host::new(h, &sand().to_array());
+        let mut pre = vec![-2e-3; n];
+        pre[3..].iter_mut().for_each(|v| *v = 0.0);
+        for _ in 0..6 {
+            host.step(&pre); // crushed: B > 0, dissipations non-zero
+        }
+        for _ in 0..400 {
+            // Compressive on average, so that some increments crush and some unload.
+            let d: Vec<f64> = (0..n)
+                .map(|i| 2e-4 * rand() - if i < 3 { 0.7e-4 } else { 0.0 })
+                .collect();
+            let set = check_inputs(
+                h,
+                &host.props,
+                &host.stress,
+                &host.statev,
+                &d,
+                &Settings::default(),
+                Where::default(),
+            )
+            .unwrap();
+            let full = stepped_update(
+                h,
+                &host.props,
+                &host.stress,
+                &host.statev,
+                &d,
+                &set,
+                true,
+                Where::default(),
+            )
+            .unwrap();
+            let fast = elastic_step(h, &host.props, &set, &host.stress, &host.statev, &d);
+            let Some(e) = fast else {
+                assert!(full.iterations > 0 || full.open, "{h:?} {d:?}: elastic missed");
+                other += 1;
+                host.step(&d);
+                continue;
+            };
+            elastic += 1;
+            assert_eq!((full.iterations, full.open), (0, false), "{h:?} {d:?}");
+            let scale = full.stress[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for i in 0..n {
+                assert!((e.stress[i] - full.stress[i]).abs() <= 1e-13 * scale, "{h:?} {i}");
+            }
+            assert!((e.sse - full.sse).abs() <= 1e-12 * full.sse);
+            assert_eq!(e.spd, full.spd);
+            let mut dd = [0.0; 36];
+            breakage::abaqus::convert::isotropic_to_host(h, e.k, e.g, &mut dd);
+            for (a, b) in dd[..n * n].iter().zip(&full.ddsdde[..n * n]) {
+                assert!((a - b).abs() <= 1e-12 * sand().k, "{h:?}: {a} vs {b}");
+            }
+            host.step(&d);
+        }
+    }
+    // Both branches are exercised.
+    assert!(elastic > 200 && other > 50, "{elastic} elastic, {other} not");
+}

@@ -8,8 +8,8 @@
 use super::convert::{self, Hypothesis};
 use super::layout::{self, NPROPS_REQUIRED, NSTATV_REQUIRED};
 use crate::model::{
-    self, elastic_tangent, integrate, ElasticStep, IntegrationError, Outcome, Params, Scheme,
-    Settings, State, Sym, Tangent, Update,
+    self, elastic_tangent, integrate, ElasticStep, IntegrationError, Outcome, ParamId, Params,
+    Scheme, Settings, State, Sym, Tangent, Update,
 };
 use std::fmt;
 
@@ -75,6 +75,7 @@ fn fatal<T>(at: Where, msg: String) -> Result<T, Failure> {
 }
 
 /// Checks NDI, NSHR, NTENS, NSTATV and NPROPS before anything is read.
+#[inline]
 pub fn check_sizes(
     ndi: i32,
     nshr: i32,
@@ -133,6 +134,7 @@ pub fn params_from_props(props: &[f64], at: Where) -> Result<Params, Failure> {
 /// The integration settings PROPS(7) asks for, over `base`: absent or 0, the default
 /// scheme and accuracy; in (0, 0.1], the accuracy of the error-controlled (Richardson)
 /// scheme; negative, plain backward Euler.
+#[inline(always)]
 pub fn settings_from_props(props: &[f64], base: &Settings, at: Where) -> Result<Settings, Failure> {
     let Some(&v) = props.get(6) else {
         return Ok(*base);
@@ -187,31 +189,51 @@ impl StandardResult {
     }
 }
 
-/// One UMAT update. `stress` and `dstran` have NTENS entries (host order, tension positive,
-/// engineering shear in `dstran`), `statev` at least [`NSTATV_REQUIRED`]. Sizes must have
-/// passed [`check_sizes`]. The total strain STRAN is not needed: the elastic strain is
-/// recovered from the stress.
-#[allow(clippy::too_many_arguments)]
-pub fn standard_update(
+/// The elastic step of a UMAT call in the host's layout (3D and plane strain): the end
+/// stress, the degraded moduli of its isotropic DDSDDE, SSE and SPD. STATEV is unchanged but
+/// for the diagnostics (opening flag and iteration count, both zero).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HostElastic {
+    /// STRESS at the end (first NTENS entries used).
+    pub stress: [f64; 6],
+    /// Degraded bulk modulus `(1-ϑB) K` (Pa).
+    pub k: f64,
+    /// Degraded shear modulus `(1-ϑB) G` (Pa).
+    pub g: f64,
+    /// SSE: free energy per unit volume at the end (J/m³).
+    pub sse: f64,
+    /// SPD: total dissipation per unit volume (J/m³), unchanged by the step.
+    pub spd: f64,
+}
+
+/// Checks everything a UMAT call's arrays must satisfy before a step is taken: PROPS
+/// (fatal), plane stress with a small M (fatal), STRESS, STATEV and B (fatal), and DSTRAN
+/// (not finite: a cut-back). Returns the integration settings PROPS(7) asks for over `base`.
+#[inline(always)]
+pub fn check_inputs(
     h: Hypothesis,
     props: &[f64],
     stress: &[f64],
     statev: &[f64],
     dstran: &[f64],
-    settings: &Settings,
-    want_tangent: bool,
+    base: &Settings,
     at: Where,
-) -> Result<StandardResult, Failure> {
-    let par = params_from_props(props, at)?;
-    let settings = &settings_from_props(props, settings, at)?;
-    if h == Hypothesis::PlaneStress && par.m <= 1.5 {
+) -> Result<Settings, Failure> {
+    Params::check_slice(props).or_else(|e| {
+        fatal(
+            at,
+            format!("PROPS({}) = {}", layout::props_index(e.param) + 1, e),
+        )
+    })?;
+    let settings = settings_from_props(props, base, at)?;
+    let m = props[layout::props_index(ParamId::M)];
+    if h == Hypothesis::PlaneStress && m <= 1.5 {
         return fatal(
             at,
             format!(
-                "PROPS(4) = M = {} is too small for plane stress (NDI = 2): with sigma33 = 0 \
+                "PROPS(4) = M = {m} is too small for plane stress (NDI = 2): with sigma33 = 0 \
                  every compressive state has q/p >= 3/2, so a cohesionless material with \
-                 M <= 1.5 carries no load; use plane strain (NDI = 3, NSHR = 1)",
-                par.m
+                 M <= 1.5 carries no load; use plane strain (NDI = 3, NSHR = 1)"
             ),
         );
     }
@@ -246,7 +268,105 @@ pub fn standard_update(
             dstran[i]
         )));
     }
+    Ok(settings)
+}
 
+/// The elastic step of a call whose inputs passed [`check_inputs`], worked in the host's
+/// layout (tension positive, engineering shear in `dstran`) with no conversion and no
+/// trigonometry: `σ_n + (1-ϑB)(λ tr Δε I + 2G Δε)`. `None` where the step is not elastic
+/// (crushing, opening, the apex, plane stress, a non-finite result): the full step decides.
+#[inline(always)]
+pub fn elastic_step(
+    h: Hypothesis,
+    props: &[f64],
+    settings: &Settings,
+    stress: &[f64],
+    statev: &[f64],
+    dstran: &[f64],
+) -> Option<HostElastic> {
+    if h == Hypothesis::PlaneStress {
+        return None;
+    }
+    let es = ElasticStep::from_slice(props, settings).ok()?;
+    let (b, n) = (statev[0], h.ntens());
+    let (k, g) = es.moduli(b);
+    let lam_tr = (k - 2.0 / 3.0 * g) * (dstran[0] + dstran[1] + dstran[2]);
+    let mut out = [0.0; 6];
+    for i in 0..3 {
+        out[i] = stress[i] + 2.0 * g * dstran[i] + lam_tr;
+    }
+    for i in 3..n {
+        out[i] = stress[i] + g * dstran[i];
+    }
+    let mean = (out[0] + out[1] + out[2]) / 3.0;
+    let dev2 = (out[0] - mean).powi(2) + (out[1] - mean).powi(2) + (out[2] - mean).powi(2);
+    let shear2: f64 = out[3..n].iter().map(|v| v * v).sum();
+    let q2 = 1.5 * (dev2 + 2.0 * shear2);
+    if !es.admits(b, -mean, q2) {
+        return None;
+    }
+    let sse = 0.5 * (mean * mean / k + q2 / (3.0 * g));
+    let spd = statev[3] + statev[4] + statev[5] + statev.get(6).copied().unwrap_or(0.0);
+    let finite = out[..n].iter().all(|v| v.is_finite()) && sse.is_finite() && spd.is_finite();
+    finite.then_some(HostElastic {
+        stress: out,
+        k,
+        g,
+        sse,
+        spd,
+    })
+}
+
+/// One UMAT update. `stress` and `dstran` have NTENS entries (host order, tension positive,
+/// engineering shear in `dstran`), `statev` at least [`NSTATV_REQUIRED`]. Sizes must have
+/// passed [`check_sizes`]. The total strain STRAN is not needed: the elastic strain is
+/// recovered from the stress.
+#[allow(clippy::too_many_arguments)]
+pub fn standard_update(
+    h: Hypothesis,
+    props: &[f64],
+    stress: &[f64],
+    statev: &[f64],
+    dstran: &[f64],
+    settings: &Settings,
+    want_tangent: bool,
+    at: Where,
+) -> Result<StandardResult, Failure> {
+    let settings = &check_inputs(h, props, stress, statev, dstran, settings, at)?;
+    // The elastic fast path: every scheme gives the elastic step where the trial state
+    // stays inside the yield surface.
+    if let Some(e) = elastic_step(h, props, settings, stress, statev, dstran) {
+        let mut out = StandardResult {
+            stress: e.stress,
+            state: layout::state_from_statev(statev, convert::stress_from_host(h, &e.stress)),
+            open: false,
+            iterations: 0,
+            ddsdde: [0.0; 36],
+            sse: e.sse,
+            spd: e.spd,
+        };
+        if want_tangent {
+            convert::isotropic_to_host(h, e.k, e.g, &mut out.ddsdde);
+        }
+        return Ok(out);
+    }
+    stepped_update(h, props, stress, statev, dstran, settings, want_tangent, at)
+}
+
+/// The update of a call whose inputs passed [`check_inputs`] and whose step is not elastic
+/// (or is plane stress): the integration with its tangent.
+#[allow(clippy::too_many_arguments)]
+pub fn stepped_update(
+    h: Hypothesis,
+    props: &[f64],
+    stress: &[f64],
+    statev: &[f64],
+    dstran: &[f64],
+    settings: &Settings,
+    want_tangent: bool,
+    at: Where,
+) -> Result<StandardResult, Failure> {
+    let par = params_from_props(props, at)?;
     let state = layout::state_from_statev(statev, convert::stress_from_host(h, stress));
     let dstrain = convert::strain_from_host(h, dstran);
     let cut = |e: IntegrationError| {
@@ -254,20 +374,13 @@ pub fn standard_update(
             "breakage UMAT: {e}; asking for a smaller increment ({at})"
         ))
     };
-    // The elastic fast path: every scheme gives the elastic step where the trial state
-    // stays inside the yield surface.
-    let elastic = match h {
-        Hypothesis::PlaneStress => None,
-        _ => ElasticStep::new(&par, settings).stress(&state, &dstrain),
-    };
     // (end state, outcome, the tangent where the step computed one, iterations).
-    let (new, outcome, tangent, iterations) = match (h, elastic) {
-        (_, Some(stress)) => (State { stress, ..state }, Outcome::Elastic, None, 0),
-        (Hypothesis::PlaneStress, None) => {
+    let (new, outcome, tangent, iterations) = match h {
+        Hypothesis::PlaneStress => {
             let (u, it, _) = plane_stress(&par, &state, dstrain, settings).map_err(cut)?;
             (u.state, u.outcome, u.tangent, it)
         }
-        (_, None) => {
+        _ => {
             let u = integrate(&par, &state, &dstrain, settings, want_tangent).map_err(cut)?;
             (u.state, u.outcome, u.tangent, u.iterations)
         }
@@ -284,28 +397,20 @@ pub fn standard_update(
     };
     convert::stress_to_host(h, &new.stress, &mut out.stress);
     if want_tangent {
-        if elastic.is_some() {
-            // The elastic tangent (1-ϑB)(K, G), isotropic: written in the host's layout.
-            let (k, g) = model::elastic_moduli(&par, state.b);
-            convert::isotropic_to_host(h, k, g, &mut out.ddsdde);
-        } else {
-            let c = match (outcome, tangent) {
-                (Outcome::Open, _) | (_, None) => {
-                    OPEN_STIFFNESS_RATIO * elastic_tangent(&par, new.b)
-                }
-                (_, Some(c)) => c,
-            };
-            let written = match h {
-                Hypothesis::PlaneStress => convert::plane_stress_tangent(&c, &mut out.ddsdde),
-                _ => {
-                    convert::tangent_to_host(h, &c, &mut out.ddsdde);
-                    true
-                }
-            };
-            if !written {
-                let soft = OPEN_STIFFNESS_RATIO * elastic_tangent(&par, new.b);
-                convert::plane_stress_tangent(&soft, &mut out.ddsdde);
+        let c = match (outcome, tangent) {
+            (Outcome::Open, _) | (_, None) => OPEN_STIFFNESS_RATIO * elastic_tangent(&par, new.b),
+            (_, Some(c)) => c,
+        };
+        let written = match h {
+            Hypothesis::PlaneStress => convert::plane_stress_tangent(&c, &mut out.ddsdde),
+            _ => {
+                convert::tangent_to_host(h, &c, &mut out.ddsdde);
+                true
             }
+        };
+        if !written {
+            let soft = OPEN_STIFFNESS_RATIO * elastic_tangent(&par, new.b);
+            convert::plane_stress_tangent(&soft, &mut out.ddsdde);
         }
     }
     let n = h.ntens();

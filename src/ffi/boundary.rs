@@ -47,13 +47,24 @@ pub(crate) unsafe fn write_message(buf: *mut c_char, len: usize, msg: &str) {
 /// Largest array length accepted from a host; anything larger is taken for garbage.
 pub(crate) const MAX_LEN: i32 = 1 << 20;
 
+#[cold]
+fn null_message(name: &str) -> String {
+    format!("{name} is NULL")
+}
+
+#[cold]
+fn length_message(name: &str, n: i32) -> String {
+    format!("{name}: length {n} is not plausible")
+}
+
 /// Reads an `int` argument by reference, naming it when NULL.
 ///
 /// # Safety
 /// `p` must be NULL or point to a readable `int`.
+#[inline]
 pub(crate) unsafe fn read_int(p: *const i32, name: &str) -> Result<i32, String> {
     if p.is_null() {
-        Err(format!("{name} is NULL"))
+        Err(null_message(name))
     } else {
         Ok(*p)
     }
@@ -63,12 +74,13 @@ pub(crate) unsafe fn read_int(p: *const i32, name: &str) -> Result<i32, String> 
 ///
 /// # Safety
 /// `p` must be NULL or point to `n` readable values.
+#[inline]
 pub(crate) unsafe fn slice<'a, T>(p: *const T, n: i32, name: &str) -> Result<&'a [T], String> {
     if p.is_null() {
-        return Err(format!("{name} is NULL"));
+        return Err(null_message(name));
     }
     if !(0..=MAX_LEN).contains(&n) {
-        return Err(format!("{name}: length {n} is not plausible"));
+        return Err(length_message(name, n));
     }
     Ok(std::slice::from_raw_parts(p, n as usize))
 }
@@ -77,16 +89,17 @@ pub(crate) unsafe fn slice<'a, T>(p: *const T, n: i32, name: &str) -> Result<&'a
 ///
 /// # Safety
 /// `p` must be NULL or point to `n` writable values not aliased elsewhere.
+#[inline]
 pub(crate) unsafe fn slice_mut<'a, T>(
     p: *mut T,
     n: i32,
     name: &str,
 ) -> Result<&'a mut [T], String> {
     if p.is_null() {
-        return Err(format!("{name} is NULL"));
+        return Err(null_message(name));
     }
     if !(0..=MAX_LEN).contains(&n) {
-        return Err(format!("{name}: length {n} is not plausible"));
+        return Err(length_message(name, n));
     }
     Ok(std::slice::from_raw_parts_mut(p, n as usize))
 }

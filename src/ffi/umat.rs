@@ -2,6 +2,7 @@
 //! the Fortran shim, with a status and a message).
 
 use super::boundary::{guard, read_int, slice, slice_mut, write_message, BreakageStatus};
+use crate::abaqus::convert;
 use crate::abaqus::standard::{self, check_sizes, lowered_pnewdt, Failure, Where};
 use crate::model::Settings;
 use std::ffi::{c_char, c_int};
@@ -51,38 +52,53 @@ unsafe fn umat_call(a: &UmatArgs) -> Result<(), Failure> {
             return Err(fatal(format!("{name} is NULL")));
         }
     }
-    let r = standard::standard_update(
+    let settings = standard::check_inputs(
         h,
         props,
         stress_in,
         statev_in,
         dstran,
         &Settings::default(),
-        true,
         at,
-    );
-    match r {
-        Ok(r) => {
-            let n = h.ntens();
-            slice_mut(a.stress, ntens, "STRESS")
-                .map_err(fatal)?
-                .copy_from_slice(&r.stress[..n]);
-            r.write_statev(slice_mut(a.statev, nstatv, "STATEV").map_err(fatal)?);
-            slice_mut(a.ddsdde, ntens * ntens, "DDSDDE")
-                .map_err(fatal)?
-                .copy_from_slice(&r.ddsdde[..n * n]);
-            *a.sse = r.sse;
-            *a.spd = r.spd;
-            Ok(())
-        }
-        Err(Failure::CutBack(m)) => {
-            if !a.pnewdt.is_null() {
-                *a.pnewdt = lowered_pnewdt(*a.pnewdt);
-            }
-            Err(Failure::CutBack(m))
-        }
-        Err(f) => Err(f),
+    )
+    .map_err(|f| cut_back(a, f))?;
+    let n = h.ntens();
+    if let Some(e) = standard::elastic_step(h, props, &settings, stress_in, statev_in, dstran) {
+        // Elastic: straight into the host's arrays (STATEV changes only in its diagnostics).
+        let stress = slice_mut(a.stress, ntens, "STRESS").map_err(fatal)?;
+        // Element by element: a memcpy call costs more than these few stores.
+        stress.iter_mut().zip(e.stress).for_each(|(o, v)| *o = v);
+        let statev = slice_mut(a.statev, nstatv, "STATEV").map_err(fatal)?;
+        statev.iter_mut().take(9).skip(7).for_each(|v| *v = 0.0);
+        let ddsdde = slice_mut(a.ddsdde, ntens * ntens, "DDSDDE").map_err(fatal)?;
+        convert::isotropic_to_host(h, e.k, e.g, ddsdde);
+        *a.sse = e.sse;
+        *a.spd = e.spd;
+        return Ok(());
     }
+    let r = standard::stepped_update(h, props, stress_in, statev_in, dstran, &settings, true, at)
+        .map_err(|f| cut_back(a, f))?;
+    slice_mut(a.stress, ntens, "STRESS")
+        .map_err(fatal)?
+        .copy_from_slice(&r.stress[..n]);
+    r.write_statev(slice_mut(a.statev, nstatv, "STATEV").map_err(fatal)?);
+    slice_mut(a.ddsdde, ntens * ntens, "DDSDDE")
+        .map_err(fatal)?
+        .copy_from_slice(&r.ddsdde[..n * n]);
+    *a.sse = r.sse;
+    *a.spd = r.spd;
+    Ok(())
+}
+
+/// A failure passed on; a cut-back first lowers PNEWDT (the only output it writes).
+///
+/// # Safety
+/// `a.pnewdt` must be NULL or valid.
+unsafe fn cut_back(a: &UmatArgs, f: Failure) -> Failure {
+    if matches!(f, Failure::CutBack(_)) && !a.pnewdt.is_null() {
+        *a.pnewdt = lowered_pnewdt(*a.pnewdt);
+    }
+    f
 }
 
 macro_rules! umat_args {

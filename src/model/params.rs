@@ -135,13 +135,8 @@ impl Params {
     /// # Panics
     /// Never; a slice shorter than six is reported as a missing (NaN) parameter.
     pub fn from_slice(v: &[f64]) -> Result<Self, ParamError> {
-        let get = |id: ParamId| v.get(id as usize).copied().unwrap_or(f64::NAN);
-        for id in ParamId::ALL {
-            let value = get(id);
-            if !id.admits(value) {
-                return Err(ParamError { param: id, value });
-            }
-        }
+        Self::check_slice(v)?;
+        let get = |id: ParamId| v[id as usize];
         let omega = get(ParamId::Omega).to_radians();
         Ok(Params {
             k: get(ParamId::K),
@@ -153,6 +148,19 @@ impl Params {
             cos2: omega.cos().powi(2),
             sin2: omega.sin().powi(2),
         })
+    }
+
+    /// Checks parameters given in canonical order, as [`Params::from_slice`] does, without
+    /// building them (no trigonometry: the elastic fast paths need no `ω`).
+    #[inline(always)]
+    pub fn check_slice(v: &[f64]) -> Result<(), ParamError> {
+        for id in ParamId::ALL {
+            let value = v.get(id as usize).copied().unwrap_or(f64::NAN);
+            if !id.admits(value) {
+                return Err(ParamError { param: id, value });
+            }
+        }
+        Ok(())
     }
 
     /// Illustrative (not calibrated) quartz-sand values of the specification; `ϑ = 0.871`

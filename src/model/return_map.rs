@@ -4,7 +4,7 @@
 //! [`super::scheme`], which depends on this module (never the reverse).
 
 use super::elastic_strain;
-use super::params::Params;
+use super::params::{ParamError, Params};
 use super::state::{IntegrationError, Outcome, Settings, State, StepJacobian, Update};
 use super::tensor::{self, Sym, Tangent};
 use nalgebra::{Matrix4, Vector4};
@@ -313,14 +313,27 @@ pub struct ElasticStep {
 impl ElasticStep {
     /// The constants of `par` and `settings` (no division).
     pub fn new(par: &Params, settings: &Settings) -> ElasticStep {
-        let m2 = par.m * par.m;
+        Self::of([par.k, par.g, par.ec, par.m, par.theta], settings)
+    }
+
+    /// The constants of parameters in canonical order (`K, G, Ec, M, omega, theta`),
+    /// checked as [`Params::from_slice`] checks them, without `Params`' trigonometry.
+    #[inline(always)]
+    pub fn from_slice(v: &[f64], settings: &Settings) -> Result<ElasticStep, ParamError> {
+        Params::check_slice(v)?;
+        Ok(Self::of([v[0], v[1], v[2], v[3], v[5]], settings))
+    }
+
+    #[inline]
+    fn of([k, g, ec, m, theta]: [f64; 5], settings: &Settings) -> ElasticStep {
+        let m2 = m * m;
         ElasticStep {
-            k: par.k,
-            g: par.g,
-            theta: par.theta,
-            theta_m2: par.theta * m2,
-            g3: 3.0 * par.g,
-            ec6_gk: 6.0 * par.ec * par.g * par.k,
+            k,
+            g,
+            theta,
+            theta_m2: theta * m2,
+            g3: 3.0 * g,
+            ec6_gk: 6.0 * ec * g * k,
             m2_tol: m2 * (1.0 + settings.tol),
         }
     }

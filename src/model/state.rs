@@ -161,8 +161,11 @@ impl fmt::Display for IntegrationError {
 
 impl std::error::Error for IntegrationError {}
 
-/// The integration scheme of [`crate::model::integrate`].
+/// The integration scheme of [`crate::model::integrate`]. A word wide, so that
+/// [`Settings`] has no padding: copying padding bytes cost the UMAT's elastic call a
+/// store-forwarding stall on every copy of its settings.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[repr(u64)]
 pub enum Scheme {
     /// One backward-Euler step.
     BackwardEuler,
