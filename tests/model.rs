@@ -1035,7 +1035,10 @@ fn the_host_layout_elastic_step_is_the_models_elastic_step() {
             .unwrap();
             let fast = elastic_step(h, &host.props, &set, &host.stress, &host.statev, &d);
             let Some(e) = fast else {
-                assert!(full.iterations > 0 || full.open, "{h:?} {d:?}: elastic missed");
+                assert!(
+                    full.iterations > 0 || full.open,
+                    "{h:?} {d:?}: elastic missed"
+                );
                 other += 1;
                 host.step(&d);
                 continue;
@@ -1044,7 +1047,10 @@ fn the_host_layout_elastic_step_is_the_models_elastic_step() {
             assert_eq!((full.iterations, full.open), (0, false), "{h:?} {d:?}");
             let scale = full.stress[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
             for i in 0..n {
-                assert!((e.stress[i] - full.stress[i]).abs() <= 1e-13 * scale, "{h:?} {i}");
+                assert!(
+                    (e.stress[i] - full.stress[i]).abs() <= 1e-13 * scale,
+                    "{h:?} {i}"
+                );
             }
             assert!((e.sse - full.sse).abs() <= 1e-12 * full.sse);
             assert_eq!(e.spd, full.spd);
@@ -1057,5 +1063,8 @@ fn the_host_layout_elastic_step_is_the_models_elastic_step() {
         }
     }
     // Both branches are exercised.
-    assert!(elastic > 200 && other > 50, "{elastic} elastic, {other} not");
+    assert!(
+        elastic > 200 && other > 50,
+        "{elastic} elastic, {other} not"
+    );
 }

@@ -22,9 +22,13 @@ pub trait Real: Copy {
     fn get(self) -> f64;
     /// From `f64` (rounded for `f32`).
     fn put(v: f64) -> Self;
+    /// The largest finite value of the host's precision, as `f64`: `|v| <= LARGEST` is a
+    /// branch-free test that `v` stays finite there (a hair stricter than rounding for f32).
+    const LARGEST: f64;
 }
 
 impl Real for f64 {
+    const LARGEST: f64 = f64::MAX;
     #[inline]
     fn get(self) -> f64 {
         self
@@ -36,6 +40,7 @@ impl Real for f64 {
 }
 
 impl Real for f32 {
+    const LARGEST: f64 = f32::MAX as f64;
     #[inline]
     fn get(self) -> f64 {
         self as f64
@@ -127,6 +132,69 @@ pub fn check_sizes(
     Ok(layout)
 }
 
+/// Whether every point's density is positive, its B in [0, 1) and its old stress and
+/// state finite: branch-free column sweeps.
+fn block_inputs_valid<R: Real>(b: &Block<'_, R>) -> bool {
+    let n = b.nblock;
+    let finite = |col: &[R]| {
+        col.iter()
+            .fold(true, |ok, v| ok & (v.get().abs() <= R::LARGEST))
+    };
+    let rho = b.density[..n]
+        .iter()
+        .fold(true, |ok, v| ok & (v.get() > 0.0) & v.get().is_finite());
+    let bcol = b.state_old[..n]
+        .iter()
+        .fold(true, |ok, v| ok & (v.get() >= 0.0) & (v.get() < 1.0));
+    rho && bcol
+        && finite(&b.stress_old[..n * b.layout.ncomp()])
+        && finite(&b.state_old[..n * NSTATV_REQUIRED])
+}
+
+/// The fatal error naming the first point with bad input (`Ok` if there is none).
+fn report_bad_input<R: Real>(b: &Block<'_, R>) -> Result<(), Failure> {
+    let (n, nc) = (b.nblock, b.layout.ncomp());
+    for i in 0..n {
+        let rho = b.density[i].get();
+        if !(rho.is_finite() && rho > 0.0) {
+            return Err(Failure::Fatal(format!(
+                "breakage VUMAT: density({}) = {rho} kg/m^3 must be positive (block point {})",
+                i + 1,
+                i + 1
+            )));
+        }
+        let bi = b.state_old[i].get();
+        if !(0.0..1.0).contains(&bi) {
+            return Err(Failure::Fatal(format!(
+                "breakage VUMAT: stateOld({}, 1) = B = {bi} is outside [0, 1) (block point {})",
+                i + 1,
+                i + 1
+            )));
+        }
+        for k in 0..nc {
+            if !b.stress_old[i + k * n].get().is_finite() {
+                return Err(Failure::Fatal(format!(
+                    "breakage VUMAT: stressOld({}, {}) is not finite (block point {})",
+                    i + 1,
+                    k + 1,
+                    i + 1
+                )));
+            }
+        }
+        for j in 0..NSTATV_REQUIRED {
+            if !b.state_old[i + j * n].get().is_finite() {
+                return Err(Failure::Fatal(format!(
+                    "breakage VUMAT: stateOld({}, {}) is not finite (block point {})",
+                    i + 1,
+                    j + 1,
+                    i + 1
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Whether a material name asks for plane stress: its trimmed, upper-cased form ends in
 /// `PSTRESS` (e.g. `SAND_PSTRESS`).
 pub fn name_is_plane_stress(name: &[u8]) -> bool {
@@ -166,44 +234,10 @@ pub fn explicit_update<R: Real>(
             par.m
         )));
     }
-    // Validate every point before writing anything.
-    for i in 0..n {
-        let rho = b.density[i].get();
-        if !(rho.is_finite() && rho > 0.0) {
-            return Err(Failure::Fatal(format!(
-                "breakage VUMAT: density({}) = {rho} kg/m^3 must be positive (block point {})",
-                i + 1,
-                i + 1
-            )));
-        }
-        let bi = b.state_old[i].get();
-        if !(0.0..1.0).contains(&bi) {
-            return Err(Failure::Fatal(format!(
-                "breakage VUMAT: stateOld({}, 1) = B = {bi} is outside [0, 1) (block point {})",
-                i + 1,
-                i + 1
-            )));
-        }
-        for k in 0..nc {
-            if !b.stress_old[i + k * n].get().is_finite() {
-                return Err(Failure::Fatal(format!(
-                    "breakage VUMAT: stressOld({}, {}) is not finite (block point {})",
-                    i + 1,
-                    k + 1,
-                    i + 1
-                )));
-            }
-        }
-        for j in 0..NSTATV_REQUIRED {
-            if !b.state_old[i + j * n].get().is_finite() {
-                return Err(Failure::Fatal(format!(
-                    "breakage VUMAT: stateOld({}, {}) is not finite (block point {})",
-                    i + 1,
-                    j + 1,
-                    i + 1
-                )));
-            }
-        }
+    // Validate every point before writing anything: column by column first, and point by
+    // point (for the message naming the first bad one) only when something is wrong.
+    if !block_inputs_valid(b) {
+        report_bad_input(b)?;
     }
 
     let c0 = elastic_tangent(&par, 0.0);
@@ -352,15 +386,30 @@ fn elastic_sweep<R: Real>(b: &mut Block<'_, R>, es: &ElasticStep, first: usize, 
             work[j] += weight * 0.5 * (oj + sk[j]) * dj;
         }
     }
+    // Finite in the host's precision: column by column, branch-free.
+    let fits = |v: f64| v.abs() <= R::LARGEST;
+    let mut finite = [true; SWEEP];
+    let mut shear2 = [0.0f64; SWEEP];
+    for sk in s.iter().take(nc) {
+        for j in 0..m {
+            finite[j] &= fits(sk[j]);
+        }
+    }
+    for sk in s.iter().take(nc).skip(3) {
+        for j in 0..m {
+            shear2[j] += sk[j] * sk[j];
+        }
+    }
+    let (eo, rho) = (
+        &b.ener_intern_old[first..first + m],
+        &b.density[first..first + m],
+    );
     for j in 0..m {
         let mean = (s[0][j] + s[1][j] + s[2][j]) / 3.0;
         let dev2 = (s[0][j] - mean).powi(2) + (s[1][j] - mean).powi(2) + (s[2][j] - mean).powi(2);
-        let shear2: f64 = (3..nc).map(|k| s[k][j] * s[k][j]).sum();
-        let ei = b.ener_intern_old[first + j].get() + work[j] / b.density[first + j].get();
-        let fits = |v: f64| R::put(v).get().is_finite();
-        done[j] = es.admits(bcol[j].get(), -mean, 1.5 * (dev2 + 2.0 * shear2))
-            && (0..nc).all(|k| fits(s[k][j]))
-            && fits(ei);
+        let ei = eo[j].get() + work[j] / rho[j].get();
+        done[j] =
+            es.admits(bcol[j].get(), -mean, 1.5 * (dev2 + 2.0 * shear2[j])) & finite[j] & fits(ei);
         b.ener_intern_new[first + j] = R::put(ei);
     }
     if !done.contains(&true) {

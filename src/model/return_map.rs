@@ -357,14 +357,12 @@ impl ElasticStep {
     #[inline]
     pub fn admits(&self, b: f64, p: f64, q2: f64) -> bool {
         let w = 1.0 - self.theta * b;
-        if p.is_nan() || p <= APEX_STRAIN * w * self.k {
-            return false;
-        }
         let u = 1.0 - b;
         let p2 = p * p;
         let y = u * u * self.theta_m2 * (self.g3 * p2 + self.k * q2) * p2
             + w * w * self.ec6_gk * (q2 - self.m2_tol * p2);
-        y <= 0.0 && y.is_finite()
+        // Branch-free (so that a sweep over points vectorises); a NaN p fails the first test.
+        (p > APEX_STRAIN * w * self.k) & (y <= 0.0) & y.is_finite()
     }
 
     /// The degraded moduli `((1-ϑB) K, (1-ϑB) G)` of the elastic step at breakage `b`.
