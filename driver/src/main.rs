@@ -43,6 +43,14 @@ enum Command {
         /// Skip the pictures.
         #[arg(long)]
         no_plots: bool,
+        /// Write the field history for ParaView into OUT/vtk (mill.pvd; the scene key
+        /// run.vtk = true).
+        #[arg(long)]
+        vtk: bool,
+        /// Interval of the ParaView frames (s; the scene key run.vtk_interval; implies
+        /// --vtk) [default: a hundredth of run.end_time].
+        #[arg(long, value_name = "SECONDS")]
+        vtk_interval: Option<f64>,
         /// Print the built-in default scene and exit.
         #[arg(long)]
         print_default: bool,
@@ -121,11 +129,20 @@ fn main() {
             vumat,
             symbol,
             no_plots,
+            vtk,
+            vtk_interval,
             print_default,
         } => {
             if print_default {
                 print!("{}", mill::scene::DEFAULT_SCENE);
                 return;
+            }
+            let mut set = set;
+            if vtk || vtk_interval.is_some() {
+                set.push("run.vtk=true".into());
+            }
+            if let Some(dt) = vtk_interval {
+                set.push(format!("run.vtk_interval={dt}"));
             }
             run_mill(scene, out, &set, vumat, &symbol, !no_plots)
         }

@@ -222,11 +222,21 @@ fn a_johnson_cook_vumat_runs_the_mill() {
         lib.to_str().unwrap(),
         "--out",
         dir.join("out").to_str().unwrap(),
+        "--vtk",
     ]);
     assert!(
         out.status.success(),
         "{}",
         String::from_utf8_lossy(&out.stderr)
+    );
+    // The ParaView frames carry its two state variables by position, and no B.
+    let vtu = std::fs::read_to_string(dir.join("out/vtk/sand_0001.vtu")).unwrap();
+    assert!(
+        vtu.contains("Name=\"SDV1\"")
+            && vtu.contains("Name=\"SDV2\"")
+            && !vtu.contains("Name=\"B\""),
+        "{}",
+        &vtu[..vtu.len().min(2000)]
     );
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(

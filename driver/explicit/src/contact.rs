@@ -26,6 +26,19 @@ impl Roller {
         };
         f * self.speed / self.radius
     }
+
+    /// Angle turned by time `t` (rad, counter-clockwise positive): the integral of
+    /// [`Roller::omega`] from 0, in closed form (quadratic over the ramp, then linear).
+    pub fn angle(&self, t: f64) -> f64 {
+        let w = self.speed / self.radius;
+        if t <= 0.0 {
+            0.0
+        } else if self.ramp > 0.0 && t < self.ramp {
+            0.5 * w * t * t / self.ramp
+        } else {
+            w * (t - 0.5 * self.ramp.max(0.0))
+        }
+    }
 }
 
 /// A frictionless wall `x <= x_wall` for `y >= y_min`.
@@ -147,4 +160,33 @@ pub(crate) fn pass(
         force[n] = f;
     }
     r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_angle_is_the_integral_of_omega() {
+        for ramp in [0.0, 0.01] {
+            let r = Roller {
+                center: [0.0, 0.0],
+                radius: 0.05,
+                speed: 0.25,
+                ramp,
+                friction: 0.3,
+            };
+            // Midpoint rule on a fine grid, through the ramp's kink.
+            let (t_end, n) = (0.03, 30_000);
+            let h = t_end / n as f64;
+            let mut sum = 0.0;
+            for i in 0..n {
+                sum += r.omega((i as f64 + 0.5) * h) * h;
+                let t = (i + 1) as f64 * h;
+                if (i + 1) % 3000 == 0 {
+                    assert!((r.angle(t) - sum).abs() < 1e-9, "ramp {ramp}, t {t}");
+                }
+            }
+        }
+    }
 }

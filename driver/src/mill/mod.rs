@@ -8,6 +8,7 @@ pub mod run;
 pub mod scene;
 pub mod steady;
 pub mod sweep;
+pub mod vtk;
 pub mod vumat;
 
 use std::path::{Path, PathBuf};
@@ -30,7 +31,8 @@ fn write(path: &Path, text: &str) -> Result<(), String> {
 }
 
 /// Writes `mill.csv` (time series), `summary.json`, `report.txt`, the scene as run
-/// (`scene.toml`) and, if asked, the pictures into `dir`.
+/// (`scene.toml`), if asked the pictures, and the ParaView frames (`vtk/mill.pvd` and its
+/// files) where the run kept any, into `dir`.
 pub fn write_outputs(dir: &Path, r: &run::MillRun, pictures: bool) -> Result<Written, String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let summary = report::summarize(r)?;
@@ -54,6 +56,9 @@ pub fn write_outputs(dir: &Path, r: &run::MillRun, pictures: bool) -> Result<Wri
     }
     if pictures {
         files.extend(plots::write_run(dir, r, &summary)?);
+    }
+    if !r.frames.is_empty() {
+        files.extend(vtk::write_series(&dir.join("vtk"), r)?);
     }
     Ok(Written {
         summary,

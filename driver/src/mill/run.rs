@@ -79,6 +79,8 @@ pub struct MillRun {
     pub rows: Vec<Row>,
     /// Field snapshots.
     pub snapshots: Vec<Snapshot>,
+    /// The ParaView frames (empty unless `run.vtk`).
+    pub frames: Vec<super::vtk::Frame>,
     /// Per element: those that left the computation (continuous feed: their rows were
     /// born again at the top), then every element at the end.
     pub elements: Vec<ElementResult>,
@@ -358,6 +360,18 @@ pub fn run(
     let feed_mass: f64 = (0..s.num_elements()).map(|e| s.element_mass(e)).sum();
     let steady_spec = super::steady::SteadySpec::of(scene, feed_mass);
     let mut last_report = std::time::Instant::now();
+    // ParaView frames: at t = 0, every vtk interval and at the end; none at all when off.
+    let vtk_every = scene.vtk_every();
+    let statev = super::vtk::statev_names(
+        vumat.breakage.as_ref().map(|b| b.statev.as_slice()),
+        scene.material.nstatev,
+    );
+    let mut frames = Vec::new();
+    let mut next_frame = 0.0;
+    if let Some(every) = vtk_every {
+        frames.push(super::vtk::frame(&s, &statev, scene.feed.density));
+        next_frame = every;
+    }
     let ended = (|| -> Result<String, String> {
         loop {
             s.step().map_err(|e| fail(e, feed.as_ref()))?;
@@ -389,6 +403,10 @@ pub fn run(
                         }
                     }
                 }
+            }
+            if let Some(every) = vtk_every.filter(|_| s.time >= next_frame) {
+                frames.push(super::vtk::frame(&s, &statev, scene.feed.density));
+                next_frame += every;
             }
             if want_snaps && s.time >= next_snap {
                 snaps.push(snapshot(&s, layout));
@@ -435,6 +453,9 @@ pub fn run(
     if want_snaps {
         snaps.push(snapshot(&s, layout));
     }
+    if vtk_every.is_some() && frames.last().is_none_or(|f| f.time < s.time) {
+        frames.push(super::vtk::frame(&s, &statev, scene.feed.density));
+    }
     let duration = s.time;
     let mut chosen = Vec::new();
     let mut fractions = scene.run.snapshots.clone();
@@ -461,6 +482,7 @@ pub fn run(
         scene: scene.clone(),
         rows,
         snapshots: snaps,
+        frames,
         elements,
         births,
         initial_mass: feed_mass,

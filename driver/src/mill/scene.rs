@@ -231,6 +231,10 @@ pub struct RunSpec {
     /// two windows that agree (kg/m, at least two windows); a continuous-feed run stops
     /// once that much has passed.
     pub steady_mass: f64,
+    /// Write the field history for ParaView (`vtk/mill.pvd` and its `.vtu`/`.vtp` files).
+    pub vtk: bool,
+    /// Interval of the ParaView frames (s); 0 takes a hundredth of `end_time`.
+    pub vtk_interval: f64,
 }
 
 impl Default for RunSpec {
@@ -245,6 +249,8 @@ impl Default for RunSpec {
             steady_tolerance: 0.05,
             steady_b_tolerance: 0.01,
             steady_mass: 6.0e-3,
+            vtk: false,
+            vtk_interval: 0.0,
         }
     }
 }
@@ -570,7 +576,31 @@ impl MillScene {
             r.snapshots.iter().all(|&t| t > 0.0 && t <= 1.0) && r.snapshots.len() <= 12,
             || "run.snapshots must be at most 12 fractions in (0, 1]".into(),
         )?;
+        check(
+            r.vtk_interval.is_finite()
+                && r.vtk_interval >= 0.0
+                && (r.vtk_interval == 0.0 || r.end_time / r.vtk_interval <= 10_000.0),
+            || {
+                format!(
+                    "run.vtk_interval = {} s must be 0 (a hundredth of run.end_time) or positive \
+                     with at most 10,000 frames up to run.end_time = {} s",
+                    r.vtk_interval, r.end_time
+                )
+            },
+        )?;
         Ok(())
+    }
+
+    /// The interval of the ParaView frames (s), `None` when none are asked for.
+    pub fn vtk_every(&self) -> Option<f64> {
+        let r = &self.run;
+        r.vtk.then(|| {
+            if r.vtk_interval > 0.0 {
+                r.vtk_interval
+            } else {
+                r.end_time / 100.0
+            }
+        })
     }
 
     /// Solver parameters.
