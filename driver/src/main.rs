@@ -81,6 +81,14 @@ enum Command {
         /// Skip the per-run pictures (the sweep's own are always drawn).
         #[arg(long)]
         no_plots: bool,
+        /// Run nothing: write one complete scene per value (DIR/000.toml, …), a Slurm array
+        /// job (DIR/slurm.sh) and a local runner (DIR/run_local.sh, xargs -P) into DIR.
+        #[arg(long, value_name = "DIR", conflicts_with = "collect")]
+        export: Option<PathBuf>,
+        /// Run nothing: gather the summaries of an exported sweep's runs (DIR/NNN/) into
+        /// DIR/sweep.csv and the sweep's pictures.
+        #[arg(long, value_name = "DIR")]
+        collect: Option<PathBuf>,
     },
     /// Drive one material point through a scene (TOML; see the README for the schema). With
     /// no scene, the built-in default: oedometric compression of quartz sand to 20 %.
@@ -154,15 +162,21 @@ fn main() {
             set,
             keep_mass_scaling,
             no_plots,
-        } => run_sweep(
-            scene,
-            &param,
-            values,
-            out,
-            &set,
-            keep_mass_scaling,
-            !no_plots,
-        ),
+            export,
+            collect,
+        } => match collect {
+            Some(dir) => collect_sweep(&dir),
+            None => run_sweep(
+                scene,
+                &param,
+                values,
+                out,
+                &set,
+                keep_mass_scaling,
+                !no_plots,
+                export,
+            ),
+        },
         Command::Point {
             scene,
             out,
@@ -319,6 +333,7 @@ fn run_mill(
     Ok(())
 }
 
+#[allow(clippy::too_many_arguments)]
 fn run_sweep(
     scene: Option<PathBuf>,
     param: &str,
@@ -327,6 +342,7 @@ fn run_sweep(
     set: &[String],
     keep_mass_scaling: bool,
     plots: bool,
+    export: Option<PathBuf>,
 ) -> Result<(), String> {
     let key = match param {
         "gap" => "mill.gap",
@@ -357,6 +373,21 @@ fn run_sweep(
         return Err(format!("--values is needed for --param {param}"));
     };
     let short = key.rsplit('.').next().unwrap_or(key);
+    if let Some(dir) = export {
+        let files = mill::sweep::export(&dir, &base, key, &values, plots)?;
+        println!(
+            "{key} sweep of {} runs exported; run them with {} or {}, then gather them \
+             with: breakage sweep --collect {}",
+            values.len(),
+            dir.join("slurm.sh").display(),
+            dir.join("run_local.sh").display(),
+            dir.display()
+        );
+        for f in files {
+            println!("wrote {}", f.display());
+        }
+        return Ok(());
+    }
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(format!("sweep_{short}")));
     let vumat = mill::vumat::Vumat::builtin();
     let multi = indicatif::MultiProgress::new();
@@ -383,19 +414,50 @@ fn run_sweep(
             mill::write_outputs(&sub, r, plots)?;
         }
     }
-    let table = mill::sweep::table(key, &points);
+    println!(
+        "{key} sweep of {} runs in {:.1} s wall ({} threads)",
+        points.len(),
+        t0.elapsed().as_secs_f64(),
+        rayon::current_num_threads()
+    );
+    report_sweep(&dir, key, &mill::sweep::rows(&points))?;
+    if is_speed && !keep_mass_scaling {
+        println!("note: mass scaling was turned off for this sweep");
+    }
+    Ok(())
+}
+
+/// `sweep --collect DIR`: the table and pictures of an exported sweep's runs.
+fn collect_sweep(dir: &std::path::Path) -> Result<(), String> {
+    let (meta, rows) = mill::sweep::collect(dir)?;
+    let done = rows.iter().filter(|r| r.figures.is_ok()).count();
+    println!(
+        "{} sweep collected from {}: {done} of {} runs have a summary",
+        meta.key,
+        dir.display(),
+        rows.len()
+    );
+    report_sweep(dir, &meta.key, &rows)
+}
+
+/// Writes a sweep's sweep.csv and pictures into `dir` and prints its table.
+fn report_sweep(dir: &std::path::Path, key: &str, rows: &[mill::sweep::Row]) -> Result<(), String> {
+    let short = key.rsplit('.').next().unwrap_or(key);
+    let is_speed = key == "mill.speed";
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let table = mill::sweep::table(key, rows);
     std::fs::write(dir.join("sweep.csv"), &table)
         .map_err(|e| format!("cannot write sweep.csv: {e}"))?;
-    let best = mill::sweep::best_surface_per_work(&points);
-    let ok: Vec<_> = points
+    let best = mill::sweep::best_surface_per_work(rows);
+    let ok: Vec<_> = rows
         .iter()
-        .filter_map(|p| p.run.as_ref().ok().map(|(_, s)| (p.value, s.clone())))
+        .filter_map(|r| r.figures.as_ref().ok().map(|f| (r.value, f.clone())))
         .collect();
     // Gaps are read in mm.
     let x_scale = if key == "mill.gap" { 1e3 } else { 1.0 };
     let xs: Vec<f64> = ok.iter().map(|(v, _)| x_scale * *v).collect();
-    let sums: Vec<_> = ok.iter().map(|(_, s)| s.clone()).collect();
-    let best_ok = best.and_then(|b| ok.iter().position(|(v, _)| *v == points[b].value));
+    let figs: Vec<_> = ok.iter().map(|(_, f)| f.clone()).collect();
+    let best_ok = best.and_then(|b| ok.iter().position(|(v, _)| *v == rows[b].value));
     let label = if key == "mill.gap" {
         "gap [mm]".to_string()
     } else if is_speed {
@@ -403,13 +465,7 @@ fn run_sweep(
     } else {
         key.to_string()
     };
-    let files = mill::plots::write_sweep(&dir, &label, &xs, &sums, best_ok)?;
-    println!(
-        "{key} sweep of {} runs in {:.1} s wall ({} threads)",
-        points.len(),
-        t0.elapsed().as_secs_f64(),
-        rayon::current_num_threads()
-    );
+    let files = mill::plots::write_sweep(dir, &label, &xs, &figs, best_ok)?;
     println!(
         "{:>10} {:>8} {:>8} {:>9} {:>10} {:>11} {:>12} {:>14} {:>10} {:>9} {:>7}",
         short,
@@ -424,33 +480,33 @@ fn run_sweep(
         "balance",
         "milled"
     );
-    for p in &points {
-        match &p.run {
-            Ok((_, s)) => println!(
+    for r in rows {
+        match &r.figures {
+            Ok(f) => println!(
                 "{:>10.4e} {:>8} {:>8.4} {:>9.1} {:>10.4} {:>11.3} {:>12.2} {:>14.2} {:>10.3e} {:>9.2e} {:>7}",
-                p.value,
-                if s.headline().steady { "steady" } else { "run" },
-                s.headline().product_b,
-                s.headline().d50_m * 1e6,
-                s.headline().specific_energy_kwh_per_t,
-                s.headline().new_surface_m2_per_kg,
-                1e4 * s.headline().new_surface_per_work_m2_per_j,
-                1e4 * s.fig(|p| p.new_surface_per_total_work_m2_per_j),
-                s.speed_over_wave_speed,
-                s.balance_error,
-                if s.milled { "yes" } else { "no" }
+                r.value,
+                if f.headline.steady { "steady" } else { "run" },
+                f.headline.product_b,
+                f.headline.d50_m * 1e6,
+                f.headline.specific_energy_kwh_per_t,
+                f.headline.new_surface_m2_per_kg,
+                1e4 * f.headline.new_surface_per_work_m2_per_j,
+                1e4 * f.new_surface_per_total_work_m2_per_j,
+                f.speed_over_wave_speed,
+                f.balance_error,
+                if f.milled { "yes" } else { "no" }
             ),
-            Err(e) => println!("{:>10.4e} failed: {e}", p.value),
+            Err(e) => println!("{:>10.4e} failed: {e}", r.value),
         }
     }
     if let Some(b) = best {
         println!(
             "most new surface per unit moment work (among runs the rollers mill) at {short} = {} ({:.4} cm2/J)",
-            points[b].value,
-            1e4 * points[b]
-                .run
+            rows[b].value,
+            1e4 * rows[b]
+                .figures
                 .as_ref()
-                .map(|(_, s)| s.headline().new_surface_per_work_m2_per_j)
+                .map(|f| f.headline.new_surface_per_work_m2_per_j)
                 .unwrap_or(f64::NAN)
         );
     }
@@ -459,9 +515,6 @@ fn run_sweep(
             "note: the breakage model is rate independent; any speed effect here is inertial \
              (U/c is the measure; below about 0.01 a trend is numerical)"
         );
-        if !keep_mass_scaling {
-            println!("note: mass scaling was turned off for this sweep");
-        }
     }
     println!("wrote {}", dir.join("sweep.csv").display());
     for f in files {

@@ -265,9 +265,13 @@ fn default_scene_is_the_documented_one() {
 #[test]
 fn gap_sweep_runs_in_parallel_and_marks_the_optimum() {
     let dir = out_dir("sweep_cmd");
+    let column =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/mill_column.toml");
+    let column = column.to_str().unwrap();
     let stdout = breakage_ok(
         &[
             "sweep",
+            column,
             "--param",
             "gap",
             "--values",
@@ -292,6 +296,76 @@ fn gap_sweep_runs_in_parallel_and_marks_the_optimum() {
         assert!(dir.join(f).exists(), "{f}");
     }
     assert!(dir.join("gap_8e-4").join("summary.json").exists());
+
+    // The same sweep exported, run by its Slurm script (array tasks emulated) and by its
+    // local xargs runner, and collected: the same table (but for the runs' wall times).
+    let args = [
+        "sweep",
+        column,
+        "--param",
+        "gap",
+        "--values",
+        "0.8e-3,1.2e-3",
+        "--set",
+        "mesh.across=3",
+        "--set",
+        "mesh.along=24",
+        "--no-plots",
+    ];
+    let without_wall = |t: &str| -> Vec<String> {
+        t.lines()
+            .map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string())
+            .collect()
+    };
+    let expected = without_wall(&table);
+    for runner in ["slurm.sh", "run_local.sh"] {
+        let exp = out_dir(&format!("sweep_export_{runner}"));
+        let stdout = breakage_ok(&[&args[..], &["--export"]].concat(), &exp);
+        assert!(stdout.contains("--collect"), "{stdout}");
+        for f in [
+            "000.toml",
+            "001.toml",
+            "sweep.json",
+            "slurm.sh",
+            "run_local.sh",
+        ] {
+            assert!(exp.join(f).exists(), "{f}");
+        }
+        // Each exported scene is complete: it parses on its own.
+        MillScene::from_toml(&std::fs::read_to_string(exp.join("001.toml")).unwrap()).unwrap();
+        // Before any run: every row says its run has not finished.
+        let stdout = breakage_ok(&["sweep", "--collect"], &exp);
+        assert!(stdout.contains("0 of 2 runs"), "{stdout}");
+        let pending = std::fs::read_to_string(exp.join("sweep.csv")).unwrap();
+        assert!(pending.contains("did not finish"), "{pending}");
+        let tasks: &[Option<&str>] = if runner == "slurm.sh" {
+            &[Some("0"), Some("1")]
+        } else {
+            &[None]
+        };
+        for task in tasks {
+            let mut cmd = Command::new(if runner == "slurm.sh" { "bash" } else { "sh" });
+            cmd.arg(exp.join(runner))
+                .env("BREAKAGE", env!("CARGO_BIN_EXE_breakage"))
+                .env("JOBS", "2");
+            if let Some(t) = task {
+                cmd.env("SLURM_ARRAY_TASK_ID", t)
+                    .env("SLURM_CPUS_PER_TASK", "1");
+            }
+            let out = cmd.output().unwrap();
+            assert!(
+                out.status.success(),
+                "{runner}: {}{}",
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        let stdout = breakage_ok(&["sweep", "--collect"], &exp);
+        assert!(stdout.contains("2 of 2 runs"), "{stdout}");
+        let collected = std::fs::read_to_string(exp.join("sweep.csv")).unwrap();
+        assert_eq!(without_wall(&collected), expected, "{runner}");
+        assert!(exp.join("sweep_specific_energy.svg").exists());
+    }
 }
 
 /// The three ways to reach the material give the same run, bit for bit: the status entry

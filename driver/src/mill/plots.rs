@@ -2,6 +2,7 @@
 
 use super::report::Summary;
 use super::run::{MillRun, Snapshot};
+use super::sweep::Figures;
 use crate::plots::{line_chart, log_x_chart, Series};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -325,23 +326,23 @@ fn line_pictures(
 }
 
 /// Sweep pictures: specific energy, new surface and new surface per unit work against the
-/// swept value, the best value marked.
+/// swept value, the best value marked, and the energy-size relations.
 pub fn write_sweep(
     dir: &Path,
     label: &str,
     xs: &[f64],
-    sums: &[Summary],
+    sums: &[Figures],
     best: Option<usize>,
 ) -> Result<Vec<PathBuf>, String> {
     let mut files = Vec::new();
-    let pairs = |f: &dyn Fn(&Summary) -> f64, only_milled: bool| -> Vec<(f64, f64)> {
+    let pairs = |f: &dyn Fn(&Figures) -> f64, only_milled: bool| -> Vec<(f64, f64)> {
         xs.iter()
             .zip(sums)
             .filter(|(_, s)| s.milled || !only_milled)
             .map(|(&x, s)| (x, f(s)))
             .collect()
     };
-    let mark = |f: &dyn Fn(&Summary) -> f64| -> Series {
+    let mark = |f: &dyn Fn(&Figures) -> f64| -> Series {
         match best {
             Some(i) => (
                 format!("optimum {:.4}", xs[i]),
@@ -355,28 +356,28 @@ pub fn write_sweep(
             "sweep_specific_energy.svg",
             "specific energy (moment work per passed mass)",
             "specific energy [kWh/t]",
-            &(|s: &Summary| s.headline().specific_energy_kwh_per_t) as &dyn Fn(&Summary) -> f64,
+            &(|s: &Figures| s.headline.specific_energy_kwh_per_t) as &dyn Fn(&Figures) -> f64,
             false,
         ),
         (
             "sweep_new_surface.svg",
             "new surface per unit mass",
             "new surface [m2/kg]",
-            &|s: &Summary| s.headline().new_surface_m2_per_kg,
+            &|s: &Figures| s.headline.new_surface_m2_per_kg,
             false,
         ),
         (
             "sweep_surface_per_work.svg",
             "new surface per unit moment work (runs the rollers mill)",
             "new surface per work [cm2/J]",
-            &|s: &Summary| 1e4 * s.headline().new_surface_per_work_m2_per_j,
+            &|s: &Figures| 1e4 * s.headline.new_surface_per_work_m2_per_j,
             true,
         ),
         (
             "sweep_product_b.svg",
             "product breakage",
             "B [-]",
-            &|s: &Summary| s.headline().product_b,
+            &|s: &Figures| s.headline.product_b,
             false,
         ),
     ] {
@@ -391,19 +392,19 @@ pub fn write_sweep(
             "sweep_energy_size_p50.svg",
             "energy-size: specific energy against 1 / P50 (product D50)",
             "1 / P50 [1/mm]",
-            &(|s: &Summary| 1e-3 / s.headline().d50_m) as &dyn Fn(&Summary) -> f64,
+            &(|s: &Figures| 1e-3 / s.headline.d50_m) as &dyn Fn(&Figures) -> f64,
         ),
         (
             "sweep_energy_size_surface.svg",
             "energy-size: specific energy against new surface",
             "new surface [m2/kg]",
-            &|s: &Summary| s.headline().new_surface_m2_per_kg,
+            &|s: &Figures| s.headline.new_surface_m2_per_kg,
         ),
     ] {
         let mut pts: Vec<(f64, f64)> = sums
             .iter()
             .filter(|s| s.milled)
-            .map(|s| (x(s), s.headline().specific_energy_kwh_per_t))
+            .map(|s| (x(s), s.headline.specific_energy_kwh_per_t))
             .collect();
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
         let path = dir.join(name);

@@ -115,6 +115,9 @@ pub struct Summary {
     pub element_updates_per_s: f64,
     /// Warnings.
     pub warnings: Vec<String>,
+    /// The energy-size figures a study compares: the steady stretch's where the run
+    /// reached steady state, otherwise the whole run's (see [`Headline`]).
+    pub headline: Headline,
 }
 
 /// The figures that need the breakage material: the product's GSD from its B, new surface,
@@ -160,27 +163,41 @@ pub struct Product {
 
 /// The energy-size figures a study compares: over the steady stretch when the run reached
 /// steady state, otherwise over the whole run (NaN where the material has no B).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Headline {
     /// Whether they are the steady stretch's.
     pub steady: bool,
     /// Moment work per passed mass (kWh/t).
     pub specific_energy_kwh_per_t: f64,
     /// Product B.
+    #[serde(skip_serializing_if = "is_nan")]
     pub product_b: f64,
     /// Product D50 and D80 (m).
+    #[serde(skip_serializing_if = "is_nan")]
     pub d50_m: f64,
     /// See `d50_m`.
+    #[serde(skip_serializing_if = "is_nan")]
     pub d80_m: f64,
     /// New surface per unit mass (m²/kg).
+    #[serde(skip_serializing_if = "is_nan")]
     pub new_surface_m2_per_kg: f64,
     /// New surface per unit moment work (m²/J).
+    #[serde(skip_serializing_if = "is_nan")]
     pub new_surface_per_work_m2_per_j: f64,
 }
 
+/// For serde: a figure a run has not (NaN) is left out of summary.json.
+fn is_nan(v: &f64) -> bool {
+    v.is_nan()
+}
+
 impl Summary {
-    /// The figures a study compares (see [`Headline`]).
+    /// The figures a study compares (see [`Headline`]); also in summary.json as `headline`.
     pub fn headline(&self) -> Headline {
+        self.headline
+    }
+
+    fn compute_headline(&self) -> Headline {
         match (&self.steady_product, &self.steady_state.steady) {
             (Some(p), _) => Headline {
                 steady: true,
@@ -460,7 +477,7 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
             100.0 * max_pen
         ));
     }
-    Ok(Summary {
+    let mut summary = Summary {
         title: sc.title.clone(),
         gap_m: sc.mill.gap,
         speed_m_per_s: sc.mill.speed,
@@ -502,7 +519,18 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
         wall_s: r.wall,
         element_updates_per_s: r.element_updates as f64 / r.wall,
         warnings,
-    })
+        headline: Headline {
+            steady: false,
+            specific_energy_kwh_per_t: f64::NAN,
+            product_b: f64::NAN,
+            d50_m: f64::NAN,
+            d80_m: f64::NAN,
+            new_surface_m2_per_kg: f64::NAN,
+            new_surface_per_work_m2_per_j: f64::NAN,
+        },
+    };
+    summary.headline = summary.compute_headline();
+    Ok(summary)
 }
 
 /// What the energy account's shares are shares of, and its name: the roller moment work

@@ -1,10 +1,12 @@
 //! Parameter studies: one scene run for several values of one key, in parallel.
 
-use super::report::{summarize, Summary};
+use super::report::{summarize, Headline, Summary};
 use super::run::{run, MillRun, Progress};
 use super::scene::MillScene;
 use super::vumat::Vumat;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
 
 /// Default gap values (m).
 pub const GAPS: [f64; 7] = [0.5e-3, 0.75e-3, 1.0e-3, 1.25e-3, 1.5e-3, 2.0e-3, 2.5e-3];
@@ -19,6 +21,19 @@ pub struct Point {
     pub run: Result<(MillRun, Summary), String>,
 }
 
+/// The scenes of a sweep: `base` with `key` set to each of `values`, titled by the value.
+pub fn scenes(base: &MillScene, key: &str, values: &[f64]) -> Result<Vec<MillScene>, String> {
+    values
+        .iter()
+        .map(|&v| {
+            let mut s = base.clone();
+            s.set(key, &format!("{v:e}"))?;
+            s.title = format!("{} ({key} = {v})", base.title);
+            Ok(s)
+        })
+        .collect()
+}
+
 /// Runs `base` with `key` set to each of `values`, in parallel on rayon's pool.
 /// `progress(k, p)` reports on run `k`.
 pub fn sweep(
@@ -28,20 +43,14 @@ pub fn sweep(
     vumat: &Vumat,
     progress: &(dyn Fn(usize, Progress) + Sync),
 ) -> Result<Vec<Point>, String> {
-    let scenes: Vec<MillScene> = values
-        .iter()
-        .map(|&v| {
-            let mut s = base.clone();
-            s.set(key, &format!("{v:e}"))?;
-            s.title = format!("{} ({key} = {v})", base.title);
-            // The runs share the threads: each takes one unless the scene says otherwise
-            // (a run's own team would spin against the others).
-            if s.solver.threads == 0 && values.len() > 1 {
-                s.solver.threads = 1;
-            }
-            Ok(s)
-        })
-        .collect::<Result<_, String>>()?;
+    let mut scenes = scenes(base, key, values)?;
+    for s in &mut scenes {
+        // The runs share the threads: each takes one unless the scene says otherwise
+        // (a run's own team would spin against the others).
+        if s.solver.threads == 0 && values.len() > 1 {
+            s.solver.threads = 1;
+        }
+    }
     Ok(scenes
         .par_iter()
         .enumerate()
@@ -55,15 +64,124 @@ pub fn sweep(
         .collect())
 }
 
-/// The index of the point with the most new surface per unit moment work, among the runs
+/// The figures of one run that a sweep tabulates and draws, read from its summary as
+/// summary.json holds it: a sweep run here and one collected from files give the same.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figures {
+    /// The energy-size figures (see [`super::report::Headline`]).
+    pub headline: Headline,
+    /// Feed D80 (m).
+    pub feed_d80_m: f64,
+    /// New surface per unit of all the work put in (m²/J).
+    pub new_surface_per_total_work_m2_per_j: f64,
+    /// Whether the rollers did more work than the feed pressure and gravity.
+    pub milled: bool,
+    /// Breakage dissipation over the roller work (-).
+    pub breakage_share_of_work: f64,
+    /// Throughput, and its classical estimate (kg/s per m, half model).
+    pub throughput_kg_per_s_per_m: f64,
+    /// See `throughput_kg_per_s_per_m`.
+    pub throughput_classical_kg_per_s_per_m: f64,
+    /// Mean drive moment (N m per m).
+    pub mean_moment_n_m_per_m: f64,
+    /// U / c.
+    pub speed_over_wave_speed: f64,
+    /// Kinetic energy (kept and carried out) over the internal energy at the end (-).
+    pub kinetic_over_internal: f64,
+    /// Energy balance error (-).
+    pub balance_error: f64,
+    /// Wall time of the run (s).
+    pub wall_s: f64,
+}
+
+impl Figures {
+    /// The figures of a summary.
+    pub fn of(s: &Summary) -> Figures {
+        Self::from_json(&serde_json::to_value(s).expect("a summary serialises"))
+            .expect("a summary has its figures")
+    }
+
+    /// The figures of a summary read from summary.json (null, as NaN is written, and
+    /// absent figures of a foreign material read as NaN).
+    pub fn from_json(v: &serde_json::Value) -> Result<Figures, String> {
+        let num = |path: &[&str]| -> f64 {
+            let mut x = v;
+            for p in path {
+                x = match p.parse::<usize>() {
+                    Ok(i) => &x[i],
+                    Err(_) => &x[*p],
+                };
+            }
+            x.as_f64().unwrap_or(f64::NAN)
+        };
+        let flag = |path: &[&str]| -> Result<bool, String> {
+            let mut x = v;
+            for p in path {
+                x = &x[*p];
+            }
+            x.as_bool()
+                .ok_or_else(|| format!("summary: {} is missing", path.join(".")))
+        };
+        let h = |k: &str| num(&["headline", k]);
+        let e = |k: &str| num(&["energy", k]);
+        Ok(Figures {
+            headline: Headline {
+                steady: flag(&["headline", "steady"])?,
+                specific_energy_kwh_per_t: h("specific_energy_kwh_per_t"),
+                product_b: h("product_b"),
+                d50_m: h("d50_m"),
+                d80_m: h("d80_m"),
+                new_surface_m2_per_kg: h("new_surface_m2_per_kg"),
+                new_surface_per_work_m2_per_j: h("new_surface_per_work_m2_per_j"),
+            },
+            feed_d80_m: num(&["feed_d10_d50_d80_m", "2"]),
+            new_surface_per_total_work_m2_per_j: num(&["new_surface_per_total_work_m2_per_j"]),
+            milled: flag(&["milled"])?,
+            breakage_share_of_work: num(&["breakage_share_of_work"]),
+            throughput_kg_per_s_per_m: num(&["throughput_kg_per_s_per_m"]),
+            throughput_classical_kg_per_s_per_m: num(&["throughput_classical_kg_per_s_per_m"]),
+            mean_moment_n_m_per_m: num(&["mean_moment_n_m_per_m"]),
+            speed_over_wave_speed: num(&["speed_over_wave_speed"]),
+            kinetic_over_internal: (e("kinetic") + e("kinetic_out")) / e("internal"),
+            balance_error: num(&["balance_error"]),
+            wall_s: num(&["wall_s"]),
+        })
+    }
+}
+
+/// One row of a sweep's table: the value and its run's figures, or why there are none.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// The value of the swept key.
+    pub value: f64,
+    /// The figures, or why the run gave none.
+    pub figures: Result<Figures, String>,
+}
+
+/// The rows of the points of a sweep run here.
+pub fn rows(points: &[Point]) -> Vec<Row> {
+    points
+        .iter()
+        .map(|p| Row {
+            value: p.value,
+            figures: p
+                .run
+                .as_ref()
+                .map(|(_, s)| Figures::of(s))
+                .map_err(Clone::clone),
+        })
+        .collect()
+}
+
+/// The index of the row with the most new surface per unit moment work, among the runs
 /// where the rollers mill (do more work than the feed pressure and gravity): where they do
 /// not, the ratio's small denominator is the feed's doing, not the mill's.
-pub fn best_surface_per_work(points: &[Point]) -> Option<usize> {
-    best_index(points.iter().map(|p| {
-        p.run
+pub fn best_surface_per_work(rows: &[Row]) -> Option<usize> {
+    best_index(rows.iter().map(|r| {
+        r.figures
             .as_ref()
             .ok()
-            .map(|(_, s)| (s.milled, s.headline().new_surface_per_work_m2_per_j))
+            .map(|f| (f.milled, f.headline.new_surface_per_work_m2_per_j))
     }))
 }
 
@@ -80,47 +198,198 @@ fn best_index(items: impl Iterator<Item = Option<(bool, f64)>>) -> Option<usize>
 }
 
 /// The sweep's summary table (CSV).
-pub fn table(key: &str, points: &[Point]) -> String {
+pub fn table(key: &str, rows: &[Row]) -> String {
     use std::fmt::Write;
     let mut o = format!(
         "{key},status,basis,product_B,D50_um,D80_um,reduction_ratio,specific_energy_J_per_kg,specific_energy_kWh_per_t,new_surface_m2_per_kg,new_surface_per_work_cm2_per_J,new_surface_per_total_work_cm2_per_J,milled,breakage_share_of_work,throughput_kg_per_s_per_m,throughput_classical_kg_per_s_per_m,mean_moment_N_m_per_m,speed_over_wave_speed,kinetic_over_internal,balance_error,wall_s\n"
     );
-    for p in points {
-        match &p.run {
-            Ok((r, s)) => {
-                let ke = r.energy.kinetic + r.energy.kinetic_out;
-                let h = s.headline();
+    for r in rows {
+        match &r.figures {
+            Ok(f) => {
+                let h = &f.headline;
                 let _ = writeln!(
                     o,
                     "{:e},ok,{},{:.5},{:.2},{:.2},{:.4},{:.2},{:.5},{:.5},{:.4},{:.4},{},{:.5},{:.5},{:.5},{:.5},{:.4e},{:.4e},{:.3e},{:.2}",
-                    p.value,
+                    r.value,
                     if h.steady { "steady" } else { "whole_run" },
                     h.product_b,
                     h.d50_m * 1e6,
                     h.d80_m * 1e6,
-                    s.fig(|p| p.feed_d10_d50_d80_m[2]) / h.d80_m,
+                    f.feed_d80_m / h.d80_m,
                     h.specific_energy_kwh_per_t * super::report::J_PER_KG_PER_KWH_PER_T,
                     h.specific_energy_kwh_per_t,
                     h.new_surface_m2_per_kg,
                     1e4 * h.new_surface_per_work_m2_per_j,
-                    1e4 * s.fig(|p| p.new_surface_per_total_work_m2_per_j),
-                    s.milled,
-                    s.fig(|p| p.breakage_share_of_work),
-                    s.throughput_kg_per_s_per_m,
-                    s.throughput_classical_kg_per_s_per_m,
-                    s.mean_moment_n_m_per_m,
-                    s.speed_over_wave_speed,
-                    ke / r.energy.internal,
-                    s.balance_error,
-                    s.wall_s
+                    1e4 * f.new_surface_per_total_work_m2_per_j,
+                    f.milled,
+                    f.breakage_share_of_work,
+                    f.throughput_kg_per_s_per_m,
+                    f.throughput_classical_kg_per_s_per_m,
+                    f.mean_moment_n_m_per_m,
+                    f.speed_over_wave_speed,
+                    f.kinetic_over_internal,
+                    f.balance_error,
+                    f.wall_s
                 );
             }
             Err(e) => {
-                let _ = writeln!(o, "{:e},\"failed: {}\"", p.value, e.replace('"', "'"));
+                let _ = writeln!(o, "{:e},\"failed: {}\"", r.value, e.replace('"', "'"));
             }
         }
     }
     o
+}
+
+/// What `sweep --export` writes beside the scenes, for `--collect` (`sweep.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Exported {
+    /// The swept key (dotted).
+    pub key: String,
+    /// The values, in run order.
+    pub values: Vec<f64>,
+    /// Each run's name: its scene is NAME.toml, its output directory NAME.
+    pub runs: Vec<String>,
+    /// Whether the runs draw their own pictures.
+    pub plots: bool,
+}
+
+/// Writes one complete scene per value (`000.toml`, …), `sweep.json`, a Slurm array job
+/// (`slurm.sh`: `breakage mill DIR/NNN.toml --out DIR/NNN`, one task a value) and a local
+/// runner (`run_local.sh`, `xargs -P`) into `dir`. Returns the files written.
+pub fn export(
+    dir: &Path,
+    base: &MillScene,
+    key: &str,
+    values: &[f64],
+    plots: bool,
+) -> Result<Vec<PathBuf>, String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let abs = std::fs::canonicalize(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let scenes = scenes(base, key, values)?;
+    let runs: Vec<String> = (0..scenes.len()).map(|k| format!("{k:03}")).collect();
+    let mut files = Vec::new();
+    let mut put = |name: &str, text: &str| -> Result<(), String> {
+        let p = dir.join(name);
+        super::write(&p, text)?;
+        files.push(p);
+        Ok(())
+    };
+    for (s, name) in scenes.iter().zip(&runs) {
+        let text = toml::to_string(s).map_err(|e| e.to_string())?;
+        put(
+            &format!("{name}.toml"),
+            &format!(
+                "# {}\n# breakage mill {name}.toml --out {name}\n{text}",
+                s.title
+            ),
+        )?;
+    }
+    let meta = Exported {
+        key: key.to_string(),
+        values: values.to_vec(),
+        runs: runs.clone(),
+        plots,
+    };
+    put(
+        "sweep.json",
+        &serde_json::to_string_pretty(&meta).map_err(|e| e.to_string())?,
+    )?;
+    let no_plots = if plots { "" } else { " --no-plots" };
+    put(
+        "slurm.sh",
+        &format!(
+            "#!/bin/bash\n\
+             # The {key} sweep on a Slurm cluster: one array task a value.\n\
+             #   sbatch slurm.sh        then, when all tasks are done,\n\
+             #   breakage sweep --collect {dir}\n\
+             # BREAKAGE names the program (default: breakage on PATH); BREAKAGE_SWEEP_DIR\n\
+             # the directory if it has moved.\n\
+             #SBATCH --job-name=breakage-sweep\n\
+             #SBATCH --array=0-{last}\n\
+             #SBATCH --cpus-per-task=2\n\
+             #SBATCH --time=02:00:00\n\
+             #SBATCH --output=slurm-%A_%a.log\n\
+             set -euo pipefail\n\
+             DIR=\"${{BREAKAGE_SWEEP_DIR:-{abs}}}\"\n\
+             N=$(printf %03d \"$SLURM_ARRAY_TASK_ID\")\n\
+             exec \"${{BREAKAGE:-breakage}}\" mill \"$DIR/$N.toml\" --out \"$DIR/$N\"{no_plots} \\\n    \
+             --set solver.threads=\"${{SLURM_CPUS_PER_TASK:-0}}\" > \"$DIR/$N.log\" 2>&1\n",
+            last = runs.len() - 1,
+            dir = dir.display(),
+            abs = abs.display(),
+        ),
+    )?;
+    put(
+        "run_local.sh",
+        &format!(
+            "#!/bin/sh\n\
+             # The {key} sweep on this machine, JOBS runs at a time (default: one a core), each\n\
+             # on one thread; then: breakage sweep --collect {dir}\n\
+             # With GNU parallel instead:\n\
+             #   parallel breakage mill {{}}.toml --out {{}}{no_plots} ::: {list}\n\
+             set -eu\n\
+             cd \"$(dirname \"$0\")\"\n\
+             JOBS=\"${{JOBS:-$(nproc)}}\"\n\
+             printf '%s\\n' {list} |\n  \
+             xargs -P \"$JOBS\" -I{{}} sh -c '\"$0\" mill {{}}.toml --out {{}}{no_plots} --set solver.threads=1 > {{}}.log 2>&1 || {{ echo \"run {{}} failed: see {{}}.log\"; exit 255; }}' \"${{BREAKAGE:-breakage}}\"\n",
+            dir = dir.display(),
+            list = runs.join(" "),
+        ),
+    )?;
+    #[cfg(unix)]
+    for f in ["slurm.sh", "run_local.sh"] {
+        use std::os::unix::fs::PermissionsExt;
+        let p = dir.join(f);
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755))
+            .map_err(|e| format!("{}: {e}", p.display()))?;
+    }
+    Ok(files)
+}
+
+/// Reads an exported sweep's runs back: `sweep.json` and each run's `summary.json`. A run
+/// without a summary (not run, or failed) is a failed row that says so.
+pub fn collect(dir: &Path) -> Result<(Exported, Vec<Row>), String> {
+    let meta_path = dir.join("sweep.json");
+    let text = std::fs::read_to_string(&meta_path).map_err(|e| {
+        format!(
+            "cannot read {}: {e} (is {} a directory written by sweep --export?)",
+            meta_path.display(),
+            dir.display()
+        )
+    })?;
+    let meta: Exported =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", meta_path.display()))?;
+    if meta.values.len() != meta.runs.len() {
+        return Err(format!(
+            "{}: {} values for {} runs",
+            meta_path.display(),
+            meta.values.len(),
+            meta.runs.len()
+        ));
+    }
+    let rows = meta
+        .values
+        .iter()
+        .zip(&meta.runs)
+        .map(|(&value, name)| {
+            let p = dir.join(name).join("summary.json");
+            let figures = std::fs::read_to_string(&p)
+                .map_err(|e| {
+                    format!(
+                        "no summary {} ({e}): the run did not finish, see {}.log",
+                        p.display(),
+                        dir.join(name).display()
+                    )
+                })
+                .and_then(|t| {
+                    serde_json::from_str::<serde_json::Value>(&t)
+                        .map_err(|e| format!("{}: {e}", p.display()))
+                })
+                .and_then(|v| Figures::from_json(&v).map_err(|e| format!("{}: {e}", p.display())));
+            Row { value, figures }
+        })
+        .collect();
+    Ok((meta, rows))
 }
 
 #[cfg(test)]
