@@ -2,9 +2,11 @@
 //! and a single-material-point driver for any ABAQUS UMAT (the built-in breakage material
 //! by default), both driven by TOML scenes.
 
+pub mod energy_size;
 pub mod library;
 pub mod mill;
 pub mod output;
+pub mod piston;
 pub mod plots;
 pub mod run;
 pub mod scene;

@@ -121,6 +121,15 @@ enum Command {
         /// Skip the plots.
         #[arg(long)]
         no_plots: bool,
+        /// Run the piston-die series instead of the scene's stages: oedometric compression
+        /// of fresh samples of its material and feed to each peak axial stress (Pa,
+        /// comma-separated) [default: 1.2e7,1.4e7,1.5e7,1.6e7,1.7e7,1.8e7], with the energy-size
+        /// charts.
+        #[arg(long, value_name = "PEAKS", value_delimiter = ',', num_args = 0..)]
+        piston_die: Option<Vec<f64>>,
+        /// Bulk density of the piston-die samples (kg/m3), for the work per unit mass.
+        #[arg(long, default_value_t = 1590.0)]
+        density: f64,
         /// Print the built-in default scene and exit.
         #[arg(long)]
         print_default: bool,
@@ -186,6 +195,8 @@ fn main() {
             tangent_tolerance,
             soil,
             no_plots,
+            piston_die,
+            density,
             print_default,
         } => {
             if print_default {
@@ -196,7 +207,10 @@ fn main() {
                 check_tangent,
                 tangent_tolerance,
             };
-            point(scene, out, umat, &symbol, opts, soil, !no_plots)
+            match piston_die {
+                Some(peaks) => piston_die_series(scene, out, umat, &symbol, peaks, density),
+                None => point(scene, out, umat, &symbol, opts, soil, !no_plots),
+            }
         }
     };
     if let Err(e) = result {
@@ -246,6 +260,41 @@ fn point(
     println!("wrote {}", result.csv.display());
     for p in &result.plots {
         println!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+fn piston_die_series(
+    scene_path: Option<PathBuf>,
+    out: Option<PathBuf>,
+    umat: Option<PathBuf>,
+    symbol: &str,
+    peaks: Vec<f64>,
+    density: f64,
+) -> Result<(), String> {
+    let scene = match &scene_path {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| format!("cannot read {}: {e}", p.display()))?;
+            Scene::from_toml(&text).map_err(|e| format!("{}: {e}", p.display()))?
+        }
+        None => Scene::builtin_default(),
+    };
+    let umat = match &umat {
+        Some(path) => Umat::load(path, symbol)?,
+        None => Umat::builtin(),
+    };
+    let peaks = if peaks.is_empty() {
+        breakage_driver::piston::PEAKS.to_vec()
+    } else {
+        peaks
+    };
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join("piston_die"));
+    let tests = breakage_driver::piston::series(&scene, &umat, &peaks, density, 400)?;
+    let (files, text) = breakage_driver::piston::write(&dir, &scene, &tests)?;
+    print!("{text}");
+    for f in files {
+        println!("wrote {}", f.display());
     }
     Ok(())
 }

@@ -361,6 +361,39 @@ const PRESETS: [&str; 6] = [
     "cyclic",
 ];
 
+impl Scene {
+    /// This scene's material and GSDs with one stage instead of its own: oedometric
+    /// (uniaxial-strain) compression to the axial stress `peak` (Pa, compression positive)
+    /// in `increments` increments, from a stress-free, unbroken start.
+    pub fn piston_die(&self, peak: f64, increments: usize) -> Result<Scene, String> {
+        let spec = StageSpec {
+            name: Some(format!("piston die to {:.4} MPa", peak / 1e6)),
+            increments: Some(increments),
+            duration: None,
+            preset: Some("oedometric".into()),
+            strain: None,
+            stress: None,
+            axial_strain: None,
+            axial_stress: Some(positive(peak, "the peak axial stress")?),
+            volumetric_strain: None,
+            pressure: None,
+            cell_pressure: None,
+            shear_strain: None,
+            vertical_stress: None,
+            amplitude: None,
+            cycles: None,
+        };
+        Ok(Scene {
+            title: format!("{}: piston die to {:.4} MPa", self.title, peak / 1e6),
+            initial_stress: [0.0; 6],
+            initial_b: 0.0,
+            // Preset magnitudes are compression positive in either convention.
+            stages: expand(&spec, 1, 1.0)?,
+            ..self.clone()
+        })
+    }
+}
+
 /// Expands one `[[stage]]` (raw or preset) into stages.
 fn expand(s: &StageSpec, k: usize, sign: f64) -> Result<Vec<Stage>, String> {
     let at = format!("stage {k}");

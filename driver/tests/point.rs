@@ -317,3 +317,85 @@ fn default_scene_writes_the_csv_and_the_plots() {
         "p is compression positive in both"
     );
 }
+
+/// The piston-die series: the same test as a scene of its own gives the same peak; the
+/// product coarsens and the energy falls with the peak stress; the table, its Bond work
+/// index and the charts are written; a foreign UMAT (no B) is refused.
+#[test]
+fn the_piston_die_series_is_the_oedometric_test_to_each_peak() {
+    use breakage_driver::energy_size::Law;
+    use breakage_driver::piston::{series, write};
+    let scene = Scene::builtin_default();
+    let umat = Umat::builtin();
+    let peaks = [14e6, 16e6, 18e6];
+    let density = 1590.0;
+    let tests = series(&scene, &umat, &peaks, density, 400).unwrap();
+    // The 16 MPa test as an ordinary scene, written by hand.
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/point_oedometric.toml"),
+    )
+    .unwrap();
+    let text = text[..text.find("[[stage]]").unwrap()].to_string()
+        + "[[stage]]\npreset = \"oedometric\"\naxial_stress = 16.0e6\nincrements = 400\n";
+    let own = Scene::from_toml(&text).unwrap();
+    let (rows, _) = rows_of(&own, &umat, false);
+    let end = rows.last().unwrap();
+    let t = &tests[1];
+    assert_eq!(t.b, end.statev[0]);
+    assert_eq!(t.work_j_per_m3, end.work);
+    assert!(
+        (-end.stress[0] - 16e6).abs() < 1e-6 * 16e6,
+        "{}",
+        end.stress[0]
+    );
+    // Work per unit mass in kWh/t: J/m3 / (kg/m3) / 3600.
+    assert!((t.point.specific_energy_kwh_per_t - end.work / density / 3600.0).abs() < 1e-15);
+    for w in tests.windows(2) {
+        assert!(w[1].b > w[0].b && w[1].point.p80_m < w[0].point.p80_m);
+        assert!(w[1].point.specific_energy_kwh_per_t > w[0].point.specific_energy_kwh_per_t);
+        assert!(w[1].point.new_surface_m2_per_kg > w[0].point.new_surface_m2_per_kg);
+    }
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("piston_die");
+    let _ = std::fs::remove_dir_all(&dir);
+    let (files, table) = write(&dir, &scene, &tests).unwrap();
+    assert_eq!(files.len(), 4, "{files:?}");
+    assert!(table.contains("16.0"), "{table}");
+    let csv = std::fs::read_to_string(dir.join("piston_die.csv")).unwrap();
+    let row: Vec<f64> = csv
+        .lines()
+        .nth(2)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let f80 = scene
+        .gsd
+        .as_ref()
+        .unwrap()
+        .grading
+        .characteristic_size(80.0, 0.0)
+        .unwrap();
+    let wi = Law::Bond.constant_through(f80 * 1e6, row[5], row[4]);
+    assert!((row[8] - wi).abs() < 1e-3 * wi, "{} vs {wi}", row[8]);
+    let svg = std::fs::read_to_string(dir.join("piston_die_energy_size_p80.svg")).unwrap();
+    assert!(svg.contains("Bond, Wi"));
+    // Through the command, and a foreign UMAT is refused with the reason.
+    let out = cli(&[
+        "point",
+        "--piston-die",
+        "1.4e7,1.6e7",
+        "--out",
+        dir.join("cli").to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(dir.join("cli/piston_die_new_surface_energy.svg").exists());
+    let foreign = Umat::load(&linear_umat(), "umat_").unwrap();
+    let mut lin = scene.clone();
+    lin.props = vec![1e8, 0.3];
+    let e = series(&lin, &foreign, &peaks, density, 50).unwrap_err();
+    assert!(e.contains("breakage material"), "{e}");
+}

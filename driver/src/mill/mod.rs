@@ -23,7 +23,8 @@ pub struct Written {
     pub files: Vec<PathBuf>,
 }
 
-fn write(path: &Path, text: &str) -> Result<(), String> {
+/// Writes a text file whole (a reader never sees half of it).
+pub(crate) fn write(path: &Path, text: &str) -> Result<(), String> {
     // Written under a temporary name and renamed: a reader never sees half a file.
     let tmp = path.with_extension("partial");
     std::fs::write(&tmp, text).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;

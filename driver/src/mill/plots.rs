@@ -385,38 +385,21 @@ pub fn write_sweep(
         marked_chart(&path, title, label, yl, &pairs(f, only_milled), &mark(f))?;
         files.push(path);
     }
-    // The energy-size relation across the sweep: specific energy against 1/P50 (Rittinger
-    // and Kick read off straight lines here) and against the new surface.
-    for (name, title, xl, x) in [
-        (
-            "sweep_energy_size_p50.svg",
-            "energy-size: specific energy against 1 / P50 (product D50)",
-            "1 / P50 [1/mm]",
-            &(|s: &Figures| 1e-3 / s.headline.d50_m) as &dyn Fn(&Figures) -> f64,
-        ),
-        (
-            "sweep_energy_size_surface.svg",
-            "energy-size: specific energy against new surface",
-            "new surface [m2/kg]",
-            &|s: &Figures| s.headline.new_surface_m2_per_kg,
-        ),
-    ] {
-        let mut pts: Vec<(f64, f64)> = sums
+    // The energy-size relations across the runs the rollers mill.
+    if let Some(f) = sums.iter().find(|s| s.milled) {
+        let pts: Vec<_> = sums
             .iter()
             .filter(|s| s.milled)
-            .map(|s| (x(s), s.headline.specific_energy_kwh_per_t))
+            .map(|s| s.energy_size())
             .collect();
-        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let path = dir.join(name);
-        marked_chart(
-            &path,
-            title,
-            xl,
-            "specific energy [kWh/t]",
+        files.extend(crate::energy_size::write_charts(
+            dir,
+            "sweep_",
+            "the sweep's runs",
             &pts,
-            &("".into(), Vec::new()),
-        )?;
-        files.push(path);
+            f.feed_d80_m,
+            f.feed_d50_m,
+        )?);
     }
     Ok(files)
 }

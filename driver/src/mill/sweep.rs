@@ -72,6 +72,8 @@ pub struct Figures {
     pub headline: Headline,
     /// Feed D80 (m).
     pub feed_d80_m: f64,
+    /// Feed D50 (m).
+    pub feed_d50_m: f64,
     /// New surface per unit of all the work put in (m²/J).
     pub new_surface_per_total_work_m2_per_j: f64,
     /// Whether the rollers did more work than the feed pressure and gravity.
@@ -95,6 +97,16 @@ pub struct Figures {
 }
 
 impl Figures {
+    /// The energy-size point of the run.
+    pub fn energy_size(&self) -> crate::energy_size::EnergySize {
+        crate::energy_size::EnergySize {
+            specific_energy_kwh_per_t: self.headline.specific_energy_kwh_per_t,
+            p80_m: self.headline.d80_m,
+            p50_m: self.headline.d50_m,
+            new_surface_m2_per_kg: self.headline.new_surface_m2_per_kg,
+        }
+    }
+
     /// The figures of a summary.
     pub fn of(s: &Summary) -> Figures {
         Self::from_json(&serde_json::to_value(s).expect("a summary serialises"))
@@ -135,6 +147,7 @@ impl Figures {
                 new_surface_per_work_m2_per_j: h("new_surface_per_work_m2_per_j"),
             },
             feed_d80_m: num(&["feed_d10_d50_d80_m", "2"]),
+            feed_d50_m: num(&["feed_d10_d50_d80_m", "1"]),
             new_surface_per_total_work_m2_per_j: num(&["new_surface_per_total_work_m2_per_j"]),
             milled: flag(&["milled"])?,
             breakage_share_of_work: num(&["breakage_share_of_work"]),
