@@ -283,8 +283,11 @@ pub fn explicit_update<R: Real>(
         let outputs = result.and_then(|(new, open, iters)| {
             let mut sig = [0.0; 6];
             b.layout.from_model(&new.stress, &mut sig[..nc]);
+            // The thickness strain increment, written back in plane stress only.
             let mut eps = [0.0; 6];
-            b.layout.from_model(&d, &mut eps[..nc]);
+            if b.plane_stress {
+                b.layout.from_model(&d, &mut eps[..nc]);
+            }
             let mut sv = [0.0; 9];
             layout::write_statev(&new, open, iters, &mut sv);
             let work = if b.packaging {
@@ -294,7 +297,7 @@ pub fn explicit_update<R: Real>(
             };
             let ei = b.ener_intern_old[i].get() + work / rho;
             let ed = b.ener_inelas_old[i].get() + (new.dissipation() - state.dissipation()) / rho;
-            let fits = |v: &f64| R::put(*v).get().is_finite();
+            let fits = |v: &f64| v.abs() <= R::LARGEST;
             let svn = if b.packaging { 0 } else { ns.min(9) };
             let ok = sig[..nc].iter().all(fits)
                 && (!b.plane_stress || fits(&eps[2]))
