@@ -3,6 +3,7 @@
 //! by default), both driven by TOML scenes.
 
 pub mod energy_size;
+pub mod fit;
 pub mod library;
 pub mod mill;
 pub mod output;

@@ -90,6 +90,22 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         collect: Option<PathBuf>,
     },
+    /// Identify material parameters from laboratory test curves (CSV) by weighted least
+    /// squares, each test replayed through the material-point driver (any UMAT): values,
+    /// standard errors, correlations, warnings, the fitted scene and PROPS, plots.
+    Fit {
+        /// The calibration file (TOML; see the README).
+        config: PathBuf,
+        /// Output directory [default: out/fit_<config name>].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Fit this UMAT library's PROPS instead of the built-in material's.
+        #[arg(long)]
+        umat: Option<PathBuf>,
+        /// The UMAT's symbol in that library.
+        #[arg(long, default_value = "umat_")]
+        symbol: String,
+    },
     /// Drive one material point through a scene (TOML; see the README for the schema). With
     /// no scene, the built-in default: oedometric compression of quartz sand to 20 %.
     /// Writes point.csv, report.txt and SVG plots into the output directory.
@@ -186,6 +202,12 @@ fn main() {
                 export,
             ),
         },
+        Command::Fit {
+            config,
+            out,
+            umat,
+            symbol,
+        } => run_fit(&config, out, umat, &symbol),
         Command::Point {
             scene,
             out,
@@ -259,6 +281,37 @@ fn point(
     print!("{}", result.report);
     println!("wrote {}", result.csv.display());
     for p in &result.plots {
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+fn run_fit(
+    config: &std::path::Path,
+    out: Option<PathBuf>,
+    umat: Option<PathBuf>,
+    symbol: &str,
+) -> Result<(), String> {
+    let f = breakage_driver::fit::Fit::from_file(config)?;
+    let umat = match &umat {
+        Some(path) => Umat::load(path, symbol)?,
+        None => Umat::builtin(),
+    };
+    let stem = config
+        .file_stem()
+        .map_or("fit".into(), |s| s.to_string_lossy().into_owned());
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(format!("fit_{stem}")));
+    let pb = indicatif::ProgressBar::new_spinner();
+    pb.set_prefix("fit");
+    let r = breakage_driver::fit::fit(&f, &umat, &|n, norm| {
+        pb.set_message(format!("{n} model evaluations, residual {norm:.4e}"));
+        pb.tick();
+    });
+    pb.finish_and_clear();
+    let r = r?;
+    let (text, files) = breakage_driver::fit::write(&dir, &f, &r)?;
+    print!("{text}");
+    for p in files {
         println!("wrote {}", p.display());
     }
     Ok(())

@@ -361,7 +361,34 @@ const PRESETS: [&str; 6] = [
     "cyclic",
 ];
 
+/// `[[stage]]` tables alone, for [`Scene::with_stages`].
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StagesOnly {
+    #[serde(rename = "stage", default)]
+    stages: Vec<StageSpec>,
+}
+
 impl Scene {
+    /// This scene's material and GSDs with the stages of `toml` (`[[stage]]` tables, in the
+    /// scene's convention) instead of its own, from a stress-free, unbroken start.
+    pub fn with_stages(&self, toml: &str) -> Result<Scene, String> {
+        let file: StagesOnly = toml::from_str(toml).map_err(|e| e.to_string())?;
+        let mut stages = Vec::new();
+        for (k, s) in file.stages.iter().enumerate() {
+            stages.extend(expand(s, k + 1, self.convention.sign())?);
+        }
+        if stages.is_empty() {
+            return err("no stage");
+        }
+        Ok(Scene {
+            initial_stress: [0.0; 6],
+            initial_b: 0.0,
+            stages,
+            ..self.clone()
+        })
+    }
+
     /// This scene's material and GSDs with one stage instead of its own: oedometric
     /// (uniaxial-strain) compression to the axial stress `peak` (Pa, compression positive)
     /// in `increments` increments, from a stress-free, unbroken start.

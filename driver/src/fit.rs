@@ -1,0 +1,785 @@
+//! Calibration (`breakage fit`): the free PROPS of any UMAT identified from laboratory test
+//! curves by weighted least squares (Levenberg–Marquardt, the `levenberg-marquardt` crate),
+//! each test replayed through the material-point driver, with standard errors and the
+//! correlation matrix from the Jacobian at the optimum and warnings where the data cannot
+//! identify a parameter.
+//!
+//! The tests' CSV files hold SI values, strains as fractions and stresses in Pa, both
+//! compression positive, with a header naming the columns: an isotropic test
+//! `volumetric_strain, p_Pa`; an oedometric one `axial_strain, axial_stress_Pa`; a drained
+//! triaxial one, sheared from isotropic consolidation at its `cell_pressure`,
+//! `axial_strain, q_Pa, volumetric_strain` (strains from the start of shearing).
+
+use crate::run::{run, RunOptions};
+use crate::scene::Scene;
+use crate::umat::Umat;
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use nalgebra34::{DMatrix as LmMatrix, DVector as LmVector, Dyn, Owned};
+use serde::Deserialize;
+use std::cell::Cell;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A kind of laboratory test.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Kind {
+    /// Isotropic compression: p against volumetric strain.
+    Isotropic,
+    /// Oedometric compression: axial stress against axial strain.
+    Oedometric,
+    /// Drained triaxial compression at a cell pressure (Pa): q and volumetric strain
+    /// against axial strain.
+    DrainedTriaxial(f64),
+}
+
+impl Kind {
+    /// The CSV columns: the abscissa, then the fitted ones.
+    pub fn columns(self) -> &'static [&'static str] {
+        match self {
+            Kind::Isotropic => &["volumetric_strain", "p_Pa"],
+            Kind::Oedometric => &["axial_strain", "axial_stress_Pa"],
+            Kind::DrainedTriaxial(_) => &["axial_strain", "q_Pa", "volumetric_strain"],
+        }
+    }
+}
+
+/// One test's data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TestData {
+    /// A name for reports (the file's stem).
+    pub name: String,
+    /// The kind.
+    pub kind: Kind,
+    /// The abscissa, strictly increasing (from 0 at the start of the test or shearing).
+    pub x: Vec<f64>,
+    /// The fitted columns, by name.
+    pub y: Vec<(String, Vec<f64>)>,
+    /// The test's weight in the sum of squares.
+    pub weight: f64,
+    /// Increments of the replay between two data points.
+    pub increments: usize,
+}
+
+/// A free parameter: PROPS(index + 1), its start and bounds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Free {
+    /// Its name for reports (the breakage parameter's, or PROPS(n)).
+    pub name: String,
+    /// 0-based index into PROPS.
+    pub index: usize,
+    /// Start.
+    pub start: f64,
+    /// Bounds.
+    pub lower: f64,
+    /// See `lower`.
+    pub upper: f64,
+}
+
+/// A calibration: the material (the scene's PROPS are the starting point and hold the fixed
+/// values), the free parameters and the tests.
+#[derive(Debug, Clone)]
+pub struct Fit {
+    /// Title.
+    pub title: String,
+    /// The material as a point scene (its stages are not used).
+    pub scene: Scene,
+    /// Free parameters.
+    pub free: Vec<Free>,
+    /// Tests.
+    pub tests: Vec<TestData>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ConfigFile {
+    title: Option<String>,
+    material: toml::Table,
+    gsd: Option<toml::Table>,
+    #[serde(rename = "parameter", default)]
+    parameters: Vec<ParamSpec>,
+    #[serde(rename = "test", default)]
+    tests: Vec<TestSpec>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ParamSpec {
+    name: Option<String>,
+    index: Option<usize>,
+    start: Option<f64>,
+    lower: f64,
+    upper: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TestSpec {
+    file: String,
+    kind: String,
+    cell_pressure: Option<f64>,
+    weight: Option<f64>,
+    increments: Option<usize>,
+}
+
+const NAMES: [&str; 6] = ["K", "G", "Ec", "M", "omega", "theta"];
+
+impl Fit {
+    /// Reads a calibration file; test files are relative to it. Errors name the file, and
+    /// for data the line and column.
+    pub fn from_file(path: &Path) -> Result<Fit, String> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let dir = path.parent().unwrap_or(Path::new("."));
+        Fit::from_toml(&text, dir).map_err(|e| format!("{}: {e}", path.display()))
+    }
+
+    /// Parses a calibration; test files are relative to `dir`.
+    pub fn from_toml(text: &str, dir: &Path) -> Result<Fit, String> {
+        let c: ConfigFile = toml::from_str(text).map_err(|e| e.to_string())?;
+        let mut scene_text = toml::Table::new();
+        scene_text.insert("material".into(), toml::Value::Table(c.material.clone()));
+        if let Some(g) = &c.gsd {
+            scene_text.insert("gsd".into(), toml::Value::Table(g.clone()));
+        }
+        let stage =
+            "\n[[stage]]\npreset = \"isotropic\"\nvolumetric_strain = 0.001\nincrements = 1\n";
+        let scene =
+            Scene::from_toml(&(toml::to_string(&scene_text).map_err(|e| e.to_string())? + stage))
+                .map_err(|e| format!("material: {e}"))?;
+        if c.parameters.is_empty() {
+            return Err("no [[parameter]]: name the PROPS to fit".into());
+        }
+        let mut free = Vec::new();
+        for (k, p) in c.parameters.iter().enumerate() {
+            let at = format!("parameter {}", k + 1);
+            let index = match (&p.name, p.index) {
+                (Some(n), None) => NAMES.iter().position(|m| m == n).ok_or_else(|| {
+                    format!("{at}: name = \"{n}\" is not a breakage parameter ({NAMES:?}); use index = PROPS number")
+                })?,
+                (None, Some(i)) if i >= 1 && i <= scene.props.len() => i - 1,
+                (None, Some(i)) => {
+                    return Err(format!("{at}: index = {i} is not a PROPS number (1 to {})", scene.props.len()))
+                }
+                _ => return Err(format!("{at}: give either name or index")),
+            };
+            let name = p
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("PROPS({})", index + 1));
+            let start = p.start.unwrap_or(scene.props[index]);
+            if !(p.lower.is_finite() && p.upper.is_finite() && p.lower < p.upper) {
+                return Err(format!(
+                    "{at} ({name}): lower = {} must be below upper = {}",
+                    p.lower, p.upper
+                ));
+            }
+            if !(start > p.lower && start < p.upper) {
+                return Err(format!(
+                    "{at} ({name}): start = {start} must lie strictly between lower = {} and upper = {}",
+                    p.lower, p.upper
+                ));
+            }
+            if free.iter().any(|f: &Free| f.index == index) {
+                return Err(format!("{at}: {name} is given twice"));
+            }
+            free.push(Free {
+                name,
+                index,
+                start,
+                lower: p.lower,
+                upper: p.upper,
+            });
+        }
+        if c.tests.is_empty() {
+            return Err("no [[test]]".into());
+        }
+        let tests = c
+            .tests
+            .iter()
+            .enumerate()
+            .map(|(k, t)| {
+                let at = format!("test {}", k + 1);
+                let kind = match t.kind.as_str() {
+                    "isotropic" => Kind::Isotropic,
+                    "oedometric" => Kind::Oedometric,
+                    "drained_triaxial" => Kind::DrainedTriaxial(match t.cell_pressure {
+                        Some(p) if p.is_finite() && p > 0.0 => p,
+                        _ => return Err(format!("{at}: drained_triaxial needs cell_pressure > 0 (Pa)")),
+                    }),
+                    other => {
+                        return Err(format!(
+                            "{at}: kind = \"{other}\"; the kinds are isotropic, oedometric, drained_triaxial"
+                        ))
+                    }
+                };
+                let path = dir.join(&t.file);
+                let text = std::fs::read_to_string(&path)
+                    .map_err(|e| format!("{at}: cannot read {}: {e}", path.display()))?;
+                let mut d = parse_csv(&text, kind).map_err(|e| format!("{}:{e}", path.display()))?;
+                d.name = path
+                    .file_stem()
+                    .map_or(format!("test{}", k + 1), |s| s.to_string_lossy().into_owned());
+                d.weight = t.weight.unwrap_or(1.0);
+                d.increments = t.increments.unwrap_or(4).clamp(1, 1000);
+                if !(d.weight.is_finite() && d.weight > 0.0) {
+                    return Err(format!("{at}: weight = {} must be positive", d.weight));
+                }
+                Ok(d)
+            })
+            .collect::<Result<Vec<_>, String>>()?;
+        Ok(Fit {
+            title: c.title.unwrap_or_else(|| "calibration".into()),
+            scene,
+            free,
+            tests,
+        })
+    }
+
+    /// The model's values at each test's data points, for PROPS `props`: per test, per
+    /// fitted column.
+    pub fn simulate(&self, umat: &Umat, props: &[f64]) -> Result<Vec<Vec<Vec<f64>>>, String> {
+        self.tests
+            .iter()
+            .map(|t| simulate_test(&self.scene, umat, props, t))
+            .collect()
+    }
+
+    /// The PROPS with the free ones set to `values`.
+    pub fn props(&self, values: &[f64]) -> Vec<f64> {
+        let mut p = self.scene.props.clone();
+        for (f, v) in self.free.iter().zip(values) {
+            p[f.index] = *v;
+        }
+        p
+    }
+}
+
+/// Parses a test's CSV: the header must have the kind's columns (any order, others
+/// ignored); every value must be a finite number, strains fractions (|e| <= 1) and stresses in
+/// Pa, the abscissa strictly increasing. Errors start with `line:`.
+pub fn parse_csv(text: &str, kind: Kind) -> Result<TestData, String> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    let (hl, header) = lines.next().ok_or("1: the file is empty")?;
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let want = kind.columns();
+    let cols: Vec<usize> = want
+        .iter()
+        .map(|w| {
+            names.iter().position(|n| n == w).ok_or_else(|| {
+                format!("{}: no column \"{w}\" (the header has {names:?}; a {kind:?} test needs {want:?})", hl + 1)
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let mut values: Vec<Vec<f64>> = vec![Vec::new(); want.len()];
+    let mut rows = 0;
+    for (ln, line) in lines {
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        for (k, &c) in cols.iter().enumerate() {
+            let raw = fields
+                .get(c)
+                .ok_or_else(|| format!("{}: column {} ({}) is missing", ln + 1, c + 1, want[k]))?;
+            let v: f64 = raw.parse().map_err(|_| {
+                format!(
+                    "{}: column {} ({}): \"{raw}\" is not a number",
+                    ln + 1,
+                    c + 1,
+                    want[k]
+                )
+            })?;
+            if !v.is_finite() {
+                return Err(format!(
+                    "{}: column {} ({}): {raw} is not finite",
+                    ln + 1,
+                    c + 1,
+                    want[k]
+                ));
+            }
+            if want[k].ends_with("strain") && v.abs() > 1.0 {
+                return Err(format!(
+                    "{}: column {} ({}): {v} is not a strain as a fraction (percent? give 0.05 for 5 %)",
+                    ln + 1,
+                    c + 1,
+                    want[k]
+                ));
+            }
+            if k == 0 {
+                if let Some(&prev) = values[0].last() {
+                    if v <= prev {
+                        return Err(format!(
+                            "{}: column {} ({}): {v} after {prev}: the abscissa must increase (a monotone loading)",
+                            ln + 1,
+                            c + 1,
+                            want[k]
+                        ));
+                    }
+                } else if v < 0.0 {
+                    return Err(format!(
+                        "{}: column {} ({}): {v} is negative: strains are compression positive",
+                        ln + 1,
+                        c + 1,
+                        want[k]
+                    ));
+                }
+            }
+            values[k].push(v);
+        }
+        rows += 1;
+    }
+    if rows < 2 {
+        return Err(format!("{}: fewer than two data rows", hl + 1));
+    }
+    for (k, w) in want.iter().enumerate().skip(1) {
+        if w.ends_with("_Pa") {
+            let m = values[k].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if m < 1e3 {
+                return Err(format!(
+                    "{}: column {} ({w}): the largest value is {m}: stresses are in Pa (kPa or MPa given?)",
+                    hl + 1,
+                    cols[k] + 1
+                ));
+            }
+        }
+    }
+    let x = values.remove(0);
+    Ok(TestData {
+        name: String::new(),
+        kind,
+        x,
+        y: want[1..]
+            .iter()
+            .map(|s| s.to_string())
+            .zip(values)
+            .collect(),
+        weight: 1.0,
+        increments: 4,
+    })
+}
+
+fn simulate_test(
+    base: &Scene,
+    umat: &Umat,
+    props: &[f64],
+    t: &TestData,
+) -> Result<Vec<Vec<f64>>, String> {
+    let mut stages = String::new();
+    let mut last = 0.0;
+    if let Kind::DrainedTriaxial(pc) = t.kind {
+        let _ = write!(
+            stages,
+            "[[stage]]\npreset = \"isotropic\"\npressure = {pc:e}\nincrements = 20\n"
+        );
+    }
+    for &x in &t.x {
+        let dx = x - last;
+        last = x;
+        if dx <= 0.0 {
+            continue; // a first point at 0
+        }
+        let _ = match t.kind {
+            Kind::Isotropic => write!(stages, "[[stage]]\npreset = \"isotropic\"\nvolumetric_strain = {dx:e}\nincrements = {}\n", t.increments),
+            Kind::Oedometric => write!(stages, "[[stage]]\npreset = \"oedometric\"\naxial_strain = {dx:e}\nincrements = {}\n", t.increments),
+            Kind::DrainedTriaxial(pc) => write!(stages, "[[stage]]\npreset = \"drained_triaxial\"\naxial_strain = {dx:e}\ncell_pressure = {pc:e}\nincrements = {}\n", t.increments),
+        };
+    }
+    let mut scene = base.with_stages(&stages)?;
+    scene.props = props.to_vec();
+    if scene.params.is_some() {
+        scene.params = Some(breakage::model::Params::from_slice(props).map_err(|e| e.to_string())?);
+    }
+    let (rows, _) = run(&scene, umat, &RunOptions::default(), |_, _| {})?;
+    // The row at the end of each data point's stage (and at 0 for a first point at 0).
+    let mut at = Vec::with_capacity(t.x.len());
+    let mut stage_end = std::collections::BTreeMap::new();
+    for (k, r) in rows.iter().enumerate() {
+        stage_end.insert(r.stage, k);
+    }
+    let offset = usize::from(matches!(t.kind, Kind::DrainedTriaxial(_)));
+    let start = if offset == 1 { stage_end[&0] } else { 0 };
+    let mut stage = offset;
+    for &x in &t.x {
+        if x <= 0.0 {
+            at.push(start);
+        } else {
+            at.push(*stage_end.get(&stage).ok_or("the replay ended early")?);
+            stage += 1;
+        }
+    }
+    let d = |k: usize| crate::output::derived(&rows[k]);
+    let ev0 = d(start).eps_v;
+    Ok(t.y
+        .iter()
+        .map(|(name, _)| {
+            at.iter()
+                .map(|&k| match name.as_str() {
+                    "p_Pa" => d(k).p,
+                    "axial_stress_Pa" => -rows[k].stress[0],
+                    "q_Pa" => d(k).q,
+                    "volumetric_strain" => d(k).eps_v - ev0,
+                    _ => f64::NAN,
+                })
+                .collect()
+        })
+        .collect())
+}
+
+/// The transform between the optimiser's unbounded variable and a bounded parameter: a
+/// logistic, in the logarithm where the bounds are positive and span more than a decade.
+fn to_param(f: &Free, u: f64) -> f64 {
+    let s = 1.0 / (1.0 + (-u).exp());
+    if f.lower > 0.0 && f.upper / f.lower > 10.0 {
+        (f.lower.ln() + (f.upper.ln() - f.lower.ln()) * s).exp()
+    } else {
+        f.lower + (f.upper - f.lower) * s
+    }
+}
+
+fn to_free(f: &Free, p: f64) -> f64 {
+    let s = if f.lower > 0.0 && f.upper / f.lower > 10.0 {
+        (p.ln() - f.lower.ln()) / (f.upper.ln() - f.lower.ln())
+    } else {
+        (p - f.lower) / (f.upper - f.lower)
+    };
+    let s = s.clamp(1e-12, 1.0 - 1e-12);
+    (s / (1.0 - s)).ln()
+}
+
+/// The weighted residuals of PROPS `props`: per test, column and point,
+/// sqrt(weight) (model - data) / max |data| of the column.
+fn residuals(fit: &Fit, umat: &Umat, props: &[f64]) -> Result<Vec<f64>, String> {
+    let sim = fit.simulate(umat, props)?;
+    let mut r = Vec::new();
+    for (t, s) in fit.tests.iter().zip(&sim) {
+        for ((_, data), model) in t.y.iter().zip(s) {
+            let scale = data.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+            for (d, m) in data.iter().zip(model) {
+                r.push(t.weight.sqrt() * (m - d) / scale);
+            }
+        }
+    }
+    if r.iter().all(|v| v.is_finite()) {
+        Ok(r)
+    } else {
+        Err("the model gave a non-finite value".into())
+    }
+}
+
+struct Problem<'a> {
+    fit: &'a Fit,
+    umat: &'a Umat,
+    u: LmVector<f64>,
+    evaluations: &'a Cell<usize>,
+    progress: &'a dyn Fn(usize, f64),
+}
+
+impl Problem<'_> {
+    fn eval(&self, u: &LmVector<f64>) -> Option<LmVector<f64>> {
+        let values: Vec<f64> = self
+            .fit
+            .free
+            .iter()
+            .zip(u.iter())
+            .map(|(f, &u)| to_param(f, u))
+            .collect();
+        let r = residuals(self.fit, self.umat, &self.fit.props(&values)).ok()?;
+        let n = self.evaluations.get() + 1;
+        self.evaluations.set(n);
+        (self.progress)(n, r.iter().map(|v| v * v).sum::<f64>().sqrt());
+        Some(LmVector::from_vec(r))
+    }
+}
+
+impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, Dyn>;
+    type ParameterStorage = Owned<f64, Dyn>;
+
+    fn set_params(&mut self, u: &LmVector<f64>) {
+        self.u.copy_from(u);
+    }
+
+    fn params(&self) -> LmVector<f64> {
+        self.u.clone()
+    }
+
+    fn residuals(&self) -> Option<LmVector<f64>> {
+        self.eval(&self.u)
+    }
+
+    fn jacobian(&self) -> Option<LmMatrix<f64>> {
+        let r0 = self.eval(&self.u)?;
+        let mut j = LmMatrix::zeros(r0.len(), self.u.len());
+        for c in 0..self.u.len() {
+            let h = 1e-6 * self.u[c].abs().max(1.0);
+            let mut u = self.u.clone();
+            u[c] += h;
+            let r = self.eval(&u)?;
+            j.set_column(c, &((r - &r0) / h));
+        }
+        Some(j)
+    }
+}
+
+/// The result of a calibration.
+#[derive(Debug, Clone)]
+pub struct Fitted {
+    /// The free parameters' values.
+    pub values: Vec<f64>,
+    /// Their standard errors (NaN where the data cannot identify them).
+    pub std_errors: Vec<f64>,
+    /// Their correlation matrix (row-major).
+    pub correlation: Vec<Vec<f64>>,
+    /// The root-mean-square of the weighted, scaled residuals at the optimum.
+    pub rms: f64,
+    /// Residuals, and so data points.
+    pub points: usize,
+    /// Model evaluations.
+    pub evaluations: usize,
+    /// Why the optimiser stopped.
+    pub termination: String,
+    /// What the data cannot tell.
+    pub warnings: Vec<String>,
+    /// The model at the optimum, per test and column.
+    pub model: Vec<Vec<Vec<f64>>>,
+}
+
+/// Fits. `progress(evaluations, residual norm)` is called on every model evaluation.
+pub fn fit(f: &Fit, umat: &Umat, progress: &dyn Fn(usize, f64)) -> Result<Fitted, String> {
+    let start: Vec<f64> = f.free.iter().map(|p| p.start).collect();
+    // The start must run.
+    residuals(f, umat, &f.props(&start)).map_err(|e| format!("at the start values: {e}"))?;
+    let evaluations = Cell::new(0);
+    let u0 = LmVector::from_iterator(f.free.len(), f.free.iter().map(|p| to_free(p, p.start)));
+    let problem = Problem {
+        fit: f,
+        umat,
+        u: u0,
+        evaluations: &evaluations,
+        progress,
+    };
+    let (problem, report) = LevenbergMarquardt::new()
+        .with_patience(200)
+        .minimize(problem);
+    let values: Vec<f64> = f
+        .free
+        .iter()
+        .zip(problem.u.iter())
+        .map(|(p, &u)| to_param(p, u))
+        .collect();
+    let props = f.props(&values);
+    let r0 = residuals(f, umat, &props)?;
+    let (n, p) = (r0.len(), values.len());
+    // The Jacobian in the parameters themselves, by central differences.
+    let mut j = nalgebra::DMatrix::zeros(n, p);
+    for c in 0..p {
+        let h = 1e-4 * values[c].abs().max(1e-12);
+        let (mut vp, mut vm) = (values.clone(), values.clone());
+        vp[c] += h;
+        vm[c] -= h;
+        let rp = residuals(f, umat, &f.props(&vp))?;
+        let rm = residuals(f, umat, &f.props(&vm))?;
+        for i in 0..n {
+            j[(i, c)] = (rp[i] - rm[i]) / (2.0 * h);
+        }
+    }
+    let rss: f64 = r0.iter().map(|v| v * v).sum();
+    let dof = n.saturating_sub(p).max(1) as f64;
+    let s2 = rss / dof;
+    let mut warnings = Vec::new();
+    // Scaled to relative parameter changes, the normal matrix's conditioning says what the
+    // data can tell apart.
+    let scaled = nalgebra::DMatrix::from_fn(n, p, |i, c| j[(i, c)] * values[c]);
+    let norms: Vec<f64> = (0..p).map(|c| scaled.column(c).norm()).collect();
+    let top = norms.iter().cloned().fold(0.0, f64::max);
+    for (c, nrm) in norms.iter().enumerate() {
+        if *nrm <= 1e-8 * top.max(1e-300) {
+            warnings.push(format!(
+                "{}: the tests do not depend on it; these data cannot identify it",
+                f.free[c].name
+            ));
+        }
+    }
+    let jtj = scaled.transpose() * &scaled;
+    let svd = jtj.clone().svd(false, false);
+    let (smax, smin) = (svd.singular_values.max(), svd.singular_values.min());
+    let (std_errors, correlation) = match jtj.clone().try_inverse() {
+        Some(inv) if smin > 1e-14 * smax => {
+            let se: Vec<f64> = (0..p)
+                .map(|c| (s2 * inv[(c, c)]).sqrt() * values[c].abs())
+                .collect();
+            let corr = (0..p)
+                .map(|a| {
+                    (0..p)
+                        .map(|b| inv[(a, b)] / (inv[(a, a)] * inv[(b, b)]).sqrt())
+                        .collect()
+                })
+                .collect();
+            (se, corr)
+        }
+        _ => {
+            warnings.push(
+                "the normal matrix is singular: some combination of the parameters is not identified by these data"
+                    .into(),
+            );
+            (vec![f64::NAN; p], vec![vec![f64::NAN; p]; p])
+        }
+    };
+    for a in 0..p {
+        for (b, &c) in correlation[a].iter().enumerate().skip(a + 1) {
+            if c.abs() > 0.95 {
+                warnings.push(format!(
+                    "{} and {} are correlated ({c:+.3}): these data cannot separate them",
+                    f.free[a].name, f.free[b].name
+                ));
+            }
+        }
+        let rel = std_errors[a] / values[a].abs();
+        if rel > 0.5 && norms[a] > 1e-8 * top {
+            warnings.push(format!(
+                "{}: standard error {:.0} % of the value: poorly identified by these data",
+                f.free[a].name,
+                100.0 * rel
+            ));
+        }
+        let fr = &f.free[a];
+        let span = fr.upper - fr.lower;
+        if (values[a] - fr.lower).abs() < 1e-6 * span || (fr.upper - values[a]).abs() < 1e-6 * span
+        {
+            warnings.push(format!("{}: ended at a bound ({})", fr.name, values[a]));
+        }
+    }
+    Ok(Fitted {
+        model: f.simulate(umat, &props)?,
+        values,
+        std_errors,
+        correlation,
+        rms: (rss / n as f64).sqrt(),
+        points: n,
+        evaluations: evaluations.get(),
+        termination: format!("{:?}", report.termination),
+        warnings,
+    })
+}
+
+/// Writes the report (`fit.txt`, also returned), the fitted scene (`fitted.toml`, a point
+/// scene), the PROPS line (`props.inp`) and per test and column a picture of data and fit.
+pub fn write(dir: &Path, f: &Fit, r: &Fitted) -> Result<(String, Vec<PathBuf>), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let mut text = format!(
+        "{}: {} parameters from {} tests ({} points), {} model evaluations, {}\n",
+        f.title,
+        f.free.len(),
+        f.tests.len(),
+        r.points,
+        r.evaluations,
+        r.termination
+    );
+    let _ = writeln!(text, "rms of the scaled residuals {:.4e}\n", r.rms);
+    let _ = writeln!(
+        text,
+        "{:>10} {:>14} {:>14} {:>9} {:>14}",
+        "parameter", "value", "std error", "rel [%]", "start"
+    );
+    for (k, p) in f.free.iter().enumerate() {
+        let _ = writeln!(
+            text,
+            "{:>10} {:>14.6e} {:>14.4e} {:>9.3} {:>14.6e}",
+            p.name,
+            r.values[k],
+            r.std_errors[k],
+            100.0 * r.std_errors[k] / r.values[k].abs(),
+            p.start
+        );
+    }
+    let _ = writeln!(text, "\ncorrelation matrix:");
+    let _ = writeln!(
+        text,
+        "{:>10} {}",
+        "",
+        f.free
+            .iter()
+            .map(|p| format!("{:>9}", p.name))
+            .collect::<String>()
+    );
+    for (k, p) in f.free.iter().enumerate() {
+        let _ = writeln!(
+            text,
+            "{:>10} {}",
+            p.name,
+            r.correlation[k]
+                .iter()
+                .map(|c| format!("{c:>9.3}"))
+                .collect::<String>()
+        );
+    }
+    for w in &r.warnings {
+        let _ = writeln!(text, "WARNING: {w}");
+    }
+    let props = f.props(&r.values);
+    let mut inp = format!("*USER MATERIAL, CONSTANTS={}\n", props.len());
+    for chunk in props.chunks(8) {
+        let _ = writeln!(
+            inp,
+            "{}",
+            chunk
+                .iter()
+                .map(|v| format!("{v:e}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let _ = write!(text, "\nPROPS:\n{inp}");
+    let mut files = Vec::new();
+    let mut put = |name: &str, body: &str| -> Result<(), String> {
+        let p = dir.join(name);
+        crate::mill::write(&p, body)?;
+        files.push(p);
+        Ok(())
+    };
+    put("fit.txt", &text)?;
+    put("props.inp", &inp)?;
+    let scene = format!(
+        "# {}: the fitted material (breakage fit), with an oedometric stage to run it\n\
+         title = \"{} (fitted)\"\n[material]\nprops = [{}]\nnstatv = {}\n\n\
+         [[stage]]\npreset = \"oedometric\"\naxial_strain = 0.2\nincrements = 200\n",
+        f.title,
+        f.title.replace('"', "'"),
+        props
+            .iter()
+            .map(|v| format!("{v:e}"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        f.scene.nstatv
+    );
+    put("fitted.toml", &scene)?;
+    for (t, model) in f.tests.iter().zip(&r.model) {
+        for ((name, data), m) in t.y.iter().zip(model) {
+            let x_label = t.kind.columns()[0];
+            let unit = |n: &str| if n.ends_with("_Pa") { 1e-6 } else { 100.0 };
+            let (sx, sy) = (100.0, unit(name));
+            let pts = |v: &[f64]| {
+                t.x.iter()
+                    .zip(v)
+                    .map(|(x, y)| (sx * x, sy * y))
+                    .collect::<Vec<_>>()
+            };
+            let path = dir.join(format!("fit_{}_{}.svg", t.name, name));
+            crate::plots::line_chart(
+                &path,
+                &format!("{}: {name}, data and fit", t.name),
+                &format!("{x_label} [%]"),
+                &if name.ends_with("_Pa") {
+                    format!("{} [MPa]", name.trim_end_matches("_Pa"))
+                } else {
+                    format!("{name} [%]")
+                },
+                &[("data".into(), pts(data)), ("fit".into(), pts(m))],
+                false,
+            )?;
+            files.push(path);
+        }
+    }
+    Ok((text, files))
+}

@@ -1,0 +1,387 @@
+//! Calibration (`breakage fit`) on synthetic data made by the material itself with noise:
+//! the parameters come back within their reported standard errors, unidentifiable cases are
+//! flagged, a foreign UMAT's PROPS are fitted, and bad data is refused with its place.
+
+use breakage_driver::fit::{fit, parse_csv, Fit, Free, Kind, TestData};
+use breakage_driver::scene::Scene;
+use breakage_driver::umat::Umat;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+fn dir(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Gaussian noise from a seeded xorshift (Box-Muller).
+struct Noise(u64);
+impl Noise {
+    fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    fn gauss(&mut self) -> f64 {
+        let (a, b) = (self.uniform(), self.uniform());
+        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+    }
+}
+
+fn grid(n: usize, end: f64) -> Vec<f64> {
+    (1..=n).map(|k| end * k as f64 / n as f64).collect()
+}
+
+/// Writes each test's CSV as the material with PROPS `props` gives it, with Gaussian noise
+/// of `noise` times each column's largest value; returns the `[[test]]` tables.
+fn synthesize(
+    scene: &Scene,
+    umat: &Umat,
+    props: &[f64],
+    tests: &[(Kind, Vec<f64>)],
+    noise: f64,
+    seed: u64,
+    d: &Path,
+) -> String {
+    let mut rng = Noise(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
+    let template = Fit {
+        title: "synthetic".into(),
+        scene: scene.clone(),
+        free: vec![],
+        tests: tests
+            .iter()
+            .map(|(kind, x)| TestData {
+                name: String::new(),
+                kind: *kind,
+                x: x.clone(),
+                y: kind.columns()[1..]
+                    .iter()
+                    .map(|c| (c.to_string(), vec![0.0; x.len()]))
+                    .collect(),
+                weight: 1.0,
+                increments: 4,
+            })
+            .collect(),
+    };
+    let sim = template.simulate(umat, props).unwrap();
+    let mut config = String::new();
+    for (k, ((kind, x), cols)) in tests.iter().zip(&sim).enumerate() {
+        let names = kind.columns();
+        let mut csv = format!(
+            "# synthetic: the model with PROPS {props:?}, noise {noise}, seed {seed}\n{}\n",
+            names.join(",")
+        );
+        let scales: Vec<f64> = cols
+            .iter()
+            .map(|c| c.iter().fold(0.0f64, |m, v| m.max(v.abs())))
+            .collect();
+        for i in 0..x.len() {
+            let _ = write!(csv, "{:e}", x[i]);
+            for (c, col) in cols.iter().enumerate() {
+                let _ = write!(csv, ",{:e}", col[i] + noise * scales[c] * rng.gauss());
+            }
+            csv.push('\n');
+        }
+        let file = format!("test{k}.csv");
+        std::fs::write(d.join(&file), csv).unwrap();
+        let (kname, extra) = match kind {
+            Kind::Isotropic => ("isotropic", String::new()),
+            Kind::Oedometric => ("oedometric", String::new()),
+            Kind::DrainedTriaxial(pc) => ("drained_triaxial", format!("cell_pressure = {pc:e}\n")),
+        };
+        let _ = write!(
+            config,
+            "[[test]]\nfile = \"{file}\"\nkind = \"{kname}\"\n{extra}\n"
+        );
+    }
+    config
+}
+
+const MATERIAL: &str =
+    "[material]\nK = 3.0e8\nG = 2.0e8\nEc = 3.0e5\nM = 1.3\nomega = 70.0\ntheta = 0.871\n";
+
+#[test]
+fn synthetic_data_gives_the_parameters_back_within_their_standard_errors() {
+    let umat = Umat::builtin();
+    let scene = Scene::from_toml(&format!(
+        "{MATERIAL}[[stage]]\npreset = \"isotropic\"\nvolumetric_strain = 0.01\nincrements = 1\n"
+    ))
+    .unwrap();
+    let truth = scene.props.clone();
+    let tests = vec![
+        (Kind::Oedometric, grid(30, 0.2)),
+        (Kind::DrainedTriaxial(2.0e6), grid(30, 0.15)),
+    ];
+    let params = "[[parameter]]\nname = \"K\"\nstart = 2.0e8\nlower = 1e7\nupper = 1e10\n\
+                  [[parameter]]\nname = \"G\"\nstart = 3.0e8\nlower = 1e7\nupper = 1e10\n\
+                  [[parameter]]\nname = \"Ec\"\nstart = 2.0e5\nlower = 1e3\nupper = 1e8\n\
+                  [[parameter]]\nname = \"M\"\nstart = 1.1\nlower = 0.5\nupper = 2.5\n";
+    let mut worst: f64 = 0.0;
+    for seed in 1..=4 {
+        let d = dir(&format!("fit_synthetic_{seed}"));
+        let tests_toml = synthesize(&scene, &umat, &truth, &tests, 0.005, seed, &d);
+        let config = format!("title = \"synthetic {seed}\"\n{MATERIAL}{params}{tests_toml}");
+        let f = Fit::from_toml(&config, &d).unwrap();
+        let r = fit(&f, &umat, &|_, _| {}).unwrap();
+        assert!(r.warnings.is_empty(), "seed {seed}: {:?}", r.warnings);
+        for (k, p) in f.free.iter().enumerate() {
+            let t = truth[p.index];
+            let z = (r.values[k] - t) / r.std_errors[k];
+            worst = worst.max(z.abs());
+            // Within three standard errors, and the errors small: the data identify them.
+            assert!(
+                z.abs() < 3.0,
+                "seed {seed}: {} = {} vs {t}, std error {}",
+                p.name,
+                r.values[k],
+                r.std_errors[k]
+            );
+            assert!(
+                r.std_errors[k] < 0.05 * t,
+                "seed {seed}: {} std error {}",
+                p.name,
+                r.std_errors[k]
+            );
+        }
+        // The scaled residuals are the noise's size.
+        assert!(r.rms > 0.002 && r.rms < 0.01, "rms {}", r.rms);
+        if seed == 1 {
+            let (text, files) = breakage_driver::fit::write(&d.join("out"), &f, &r).unwrap();
+            assert!(
+                text.contains("correlation matrix") && text.contains("*USER MATERIAL, CONSTANTS=6"),
+                "{text}"
+            );
+            assert!(
+                files.iter().any(|p| p.ends_with("fit_test1_q_Pa.svg")),
+                "{files:?}"
+            );
+            // The fitted scene runs as a point scene.
+            Scene::from_toml(&std::fs::read_to_string(d.join("out/fitted.toml")).unwrap()).unwrap();
+        }
+    }
+    eprintln!("worst |fit - truth| / std error over 4 seeds and 4 parameters: {worst:.2}");
+}
+
+#[test]
+fn what_the_data_cannot_identify_is_flagged() {
+    let umat = Umat::builtin();
+    let scene = Scene::from_toml(&format!(
+        "{MATERIAL}[[stage]]\npreset = \"isotropic\"\nvolumetric_strain = 0.01\nincrements = 1\n"
+    ))
+    .unwrap();
+    let d = dir("fit_isotropic_only");
+    // Isotropic compression says nothing of M (no shear) nor of G.
+    let tests_toml = synthesize(
+        &scene,
+        &umat,
+        &scene.props,
+        &[(Kind::Isotropic, grid(25, 0.15))],
+        0.003,
+        7,
+        &d,
+    );
+    let config = format!(
+        "{MATERIAL}[[parameter]]\nname = \"K\"\nlower = 1e7\nupper = 1e10\nstart = 2.5e8\n\
+         [[parameter]]\nname = \"M\"\nlower = 0.5\nupper = 2.5\nstart = 1.1\n{tests_toml}"
+    );
+    let f = Fit::from_toml(&config, &d).unwrap();
+    let r = fit(&f, &umat, &|_, _| {}).unwrap();
+    assert!(
+        r.warnings.iter().any(|w| w.starts_with("M:")),
+        "{:?}",
+        r.warnings
+    );
+    assert!(
+        !r.warnings.iter().any(|w| w.starts_with("K:")),
+        "{:?}",
+        r.warnings
+    );
+    // K alone is well identified even so.
+    assert!(
+        (r.values[0] - 3.0e8).abs() < 0.05 * 3.0e8,
+        "{}",
+        r.values[0]
+    );
+    // With Ec and theta both free, an isotropic test shows them only through the crushing
+    // pressure p_cr = sqrt(2 K Ec / theta) and the plateau's shape.
+    let d = dir("fit_isotropic_ec_theta");
+    let tests_toml = synthesize(
+        &scene,
+        &umat,
+        &scene.props,
+        &[(Kind::Isotropic, grid(25, 0.15))],
+        0.003,
+        9,
+        &d,
+    );
+    let config = format!(
+        "{MATERIAL}[[parameter]]\nname = \"Ec\"\nlower = 1e3\nupper = 1e8\nstart = 2.0e5\n\
+         [[parameter]]\nname = \"theta\"\nlower = 0.5\nupper = 0.99\nstart = 0.8\n{tests_toml}"
+    );
+    let f = Fit::from_toml(&config, &d).unwrap();
+    let r = fit(&f, &umat, &|_, _| {}).unwrap();
+    // Measured: +0.978.
+    assert!(r.correlation[0][1] > 0.95, "{:?}", r.correlation);
+    assert!(
+        r.warnings
+            .iter()
+            .any(|w| w.starts_with("Ec and theta are correlated")),
+        "{:?}",
+        r.warnings
+    );
+}
+
+#[test]
+fn a_foreign_umats_props_are_fitted() {
+    // The driver tests' linear-elastic C UMAT (PROPS: E, nu).
+    let lib = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("libfit_linear_umat.so");
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c/linear_umat.c");
+    let ok = std::process::Command::new(std::env::var("CC").unwrap_or_else(|_| "cc".into()))
+        .args(["-shared", "-fPIC", "-O2", "-o"])
+        .arg(&lib)
+        .arg(&src)
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok);
+    let umat = Umat::load(&lib, "umat_").unwrap();
+    let material = "[material]\nprops = [5.0e7, 0.3]\nnstatv = 1\nname = \"LINEAR\"\n";
+    let scene = Scene::from_toml(&format!(
+        "{material}[[stage]]\npreset = \"isotropic\"\nvolumetric_strain = 0.01\nincrements = 1\n"
+    ))
+    .unwrap();
+    let d = dir("fit_foreign");
+    let tests = vec![
+        (Kind::Oedometric, grid(20, 0.02)),
+        (Kind::DrainedTriaxial(1e5), grid(20, 0.02)),
+    ];
+    let tests_toml = synthesize(&scene, &umat, &[5.0e7, 0.3], &tests, 0.002, 3, &d);
+    let config = format!(
+        "{material}[[parameter]]\nindex = 1\nstart = 2.0e7\nlower = 1e5\nupper = 1e10\n\
+         [[parameter]]\nindex = 2\nstart = 0.2\nlower = 0.0\nupper = 0.49\n{tests_toml}"
+    );
+    let f = Fit::from_toml(&config, &d).unwrap();
+    assert_eq!(f.free[0].name, "PROPS(1)");
+    let r = fit(&f, &umat, &|_, _| {}).unwrap();
+    for (k, t) in [5.0e7, 0.3].iter().enumerate() {
+        assert!(
+            ((r.values[k] - t) / r.std_errors[k]).abs() < 3.0,
+            "{:?} {:?}",
+            r.values,
+            r.std_errors
+        );
+    }
+}
+
+#[test]
+fn bad_data_is_refused_with_file_line_and_column() {
+    let cases: [(&str, &str); 7] = [
+        (
+            "axial_strain,axial_stress_Pa\n0.01,1e6\n0.02,NaN\n",
+            "3: column 2 (axial_stress_Pa): NaN is not finite",
+        ),
+        (
+            "axial_strain,axial_stress_Pa\n0.01,1e6\n0.02,abc\n",
+            "3: column 2 (axial_stress_Pa): \"abc\" is not a number",
+        ),
+        (
+            "axial_strain,axial_stress_Pa\n0.02,1e6\n0.01,2e6\n",
+            "3: column 1 (axial_strain): 0.01 after 0.02",
+        ),
+        (
+            "axial_strain,stress\n0.01,1e6\n0.02,2e6\n",
+            "1: no column \"axial_stress_Pa\"",
+        ),
+        (
+            "axial_strain,axial_stress_Pa\n1,1e6\n2,2e6\n",
+            "3: column 1 (axial_strain): 2 is not a strain as a fraction",
+        ),
+        (
+            "axial_strain,axial_stress_Pa\n0.01,1.5\n0.02,2.5\n",
+            "1: column 2 (axial_stress_Pa): the largest value is 2.5: stresses are in Pa",
+        ),
+        (
+            "axial_strain,axial_stress_Pa\n0.01\n0.02,2e6\n",
+            "2: column 2 (axial_stress_Pa) is missing",
+        ),
+    ];
+    for (csv, want) in cases {
+        let e = parse_csv(csv, Kind::Oedometric).unwrap_err();
+        assert!(e.starts_with(want), "{e}\nwanted: {want}");
+    }
+    // Through a calibration file, the file is named.
+    let d = dir("fit_bad");
+    std::fs::write(d.join("t.csv"), cases[0].0).unwrap();
+    let config = format!("{MATERIAL}[[parameter]]\nname = \"K\"\nlower = 1e7\nupper = 1e10\n[[test]]\nfile = \"t.csv\"\nkind = \"oedometric\"\n");
+    let e = Fit::from_toml(&config, &d).unwrap_err();
+    assert!(e.contains("t.csv:3: column 2"), "{e}");
+    // An unknown kind, a start outside the bounds, a name that is no parameter.
+    for (bad, want) in [
+        ("kind = \"shear\"", "kind = \"shear\""),
+        ("kind = \"drained_triaxial\"", "needs cell_pressure"),
+    ] {
+        let c = config.replace("kind = \"oedometric\"", bad);
+        let e = Fit::from_toml(&c, &d).unwrap_err();
+        assert!(e.contains(want), "{e}");
+    }
+    let c = config.replace("lower = 1e7", "lower = 1e9");
+    assert!(Fit::from_toml(&c, &d)
+        .unwrap_err()
+        .contains("must lie strictly between"));
+    let c = config.replace("name = \"K\"", "name = \"E\"");
+    assert!(Fit::from_toml(&c, &d)
+        .unwrap_err()
+        .contains("not a breakage parameter"));
+    let _ = Free {
+        name: String::new(),
+        index: 0,
+        start: 1.0,
+        lower: 0.0,
+        upper: 2.0,
+    };
+}
+
+#[test]
+fn the_example_calibration_runs_through_the_command() {
+    let out = dir("fit_example");
+    let cfg =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/fit/quartz_sand_synthetic.toml");
+    let r = std::process::Command::new(env!("CARGO_BIN_EXE_breakage"))
+        .arg("fit")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        r.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    assert!(!text.contains("WARNING"), "{text}");
+    // Its data were made with K = 3e8, G = 2e8, Ec = 3e5, M = 1.3: each within three
+    // standard errors of the fitted value.
+    for (name, truth) in [("K", 3.0e8), ("G", 2.0e8), ("Ec", 3.0e5), ("M", 1.3)] {
+        let line = text
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(name))
+            .unwrap_or_else(|| panic!("{text}"));
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .skip(1)
+            .map(|s| s.parse().unwrap())
+            .collect();
+        assert!(((v[0] - truth) / v[1]).abs() < 3.0, "{line}");
+    }
+    for f in [
+        "fit.txt",
+        "props.inp",
+        "fitted.toml",
+        "fit_oedometric_axial_stress_Pa.svg",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+}
