@@ -8,7 +8,9 @@
 //! compression positive, with a header naming the columns: an isotropic test
 //! `volumetric_strain, p_Pa`; an oedometric one `axial_strain, axial_stress_Pa`; a drained
 //! triaxial one, sheared from isotropic consolidation at its `cell_pressure`,
-//! `axial_strain, q_Pa, volumetric_strain` (strains from the start of shearing).
+//! `axial_strain, q_Pa, volumetric_strain` (strains from the start of shearing). A test may
+//! carry a GSD measured after it (`gsd_file`, CSV `size_m, passing`), fitted through the
+//! breakage material's B at the test's end.
 
 use crate::run::{run, RunOptions};
 use crate::scene::Scene;
@@ -58,6 +60,9 @@ pub struct TestData {
     pub weight: f64,
     /// Increments of the replay between two data points.
     pub increments: usize,
+    /// Sieve sizes (m) of a GSD measured after the test, whose passing fractions are the
+    /// last `y` column, `gsd_passing`; empty without one.
+    pub gsd_sizes: Vec<f64>,
 }
 
 /// A free parameter: PROPS(index + 1), its start and bounds.
@@ -119,6 +124,7 @@ struct TestSpec {
     cell_pressure: Option<f64>,
     weight: Option<f64>,
     increments: Option<usize>,
+    gsd_file: Option<String>,
 }
 
 const NAMES: [&str; 6] = ["K", "G", "Ec", "M", "omega", "theta"];
@@ -219,6 +225,17 @@ impl Fit {
                 d.name = path
                     .file_stem()
                     .map_or(format!("test{}", k + 1), |s| s.to_string_lossy().into_owned());
+                if let Some(g) = &t.gsd_file {
+                    if scene.gsd.is_none() {
+                        return Err(format!("{at}: gsd_file needs the [gsd] section (the feed's and the ultimate GSD)"));
+                    }
+                    let gp = dir.join(g);
+                    let text = std::fs::read_to_string(&gp)
+                        .map_err(|e| format!("{at}: cannot read {}: {e}", gp.display()))?;
+                    let (sizes, passing) = parse_gsd_csv(&text).map_err(|e| format!("{}:{e}", gp.display()))?;
+                    d.gsd_sizes = sizes;
+                    d.y.push(("gsd_passing".into(), passing));
+                }
                 d.weight = t.weight.unwrap_or(1.0);
                 d.increments = t.increments.unwrap_or(4).clamp(1, 1000);
                 if !(d.weight.is_finite() && d.weight > 0.0) {
@@ -355,7 +372,90 @@ pub fn parse_csv(text: &str, kind: Kind) -> Result<TestData, String> {
             .collect(),
         weight: 1.0,
         increments: 4,
+        gsd_sizes: Vec::new(),
     })
+}
+
+/// Parses a GSD measured after a test (CSV `size_m, passing`): sizes positive and
+/// increasing, passing fractions in [0, 1] and non-decreasing. Errors start with `line:`.
+pub fn parse_gsd_csv(text: &str) -> Result<(Vec<f64>, Vec<f64>), String> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    let (hl, header) = lines.next().ok_or("1: the file is empty")?;
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let want = ["size_m", "passing"];
+    let cols: Vec<usize> = want
+        .iter()
+        .map(|w| {
+            names.iter().position(|n| n == w).ok_or_else(|| {
+                format!(
+                    "{}: no column \"{w}\" (the header has {names:?}; a GSD needs {want:?})",
+                    hl + 1
+                )
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    let (mut sizes, mut passing) = (Vec::new(), Vec::new());
+    for (ln, line) in lines {
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let mut v = [0.0; 2];
+        for (k, &c) in cols.iter().enumerate() {
+            let raw = fields
+                .get(c)
+                .ok_or_else(|| format!("{}: column {} ({}) is missing", ln + 1, c + 1, want[k]))?;
+            v[k] = raw
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| {
+                    format!(
+                        "{}: column {} ({}): \"{raw}\" is not a finite number",
+                        ln + 1,
+                        c + 1,
+                        want[k]
+                    )
+                })?;
+        }
+        let at = |k: usize| format!("{}: column {} ({})", ln + 1, cols[k] + 1, want[k]);
+        if !(v[0] > 0.0 && v[0] < 1.0) {
+            return Err(format!(
+                "{}: {} is not a size in m (mm or um given?)",
+                at(0),
+                v[0]
+            ));
+        }
+        if sizes.last().is_some_and(|&s| v[0] <= s) {
+            return Err(format!(
+                "{}: {} after {}: sizes must increase",
+                at(0),
+                v[0],
+                sizes[sizes.len() - 1]
+            ));
+        }
+        if !(0.0..=1.0).contains(&v[1]) {
+            return Err(format!(
+                "{}: {} is not a fraction (percent given?)",
+                at(1),
+                v[1]
+            ));
+        }
+        if passing.last().is_some_and(|&p| v[1] < p) {
+            return Err(format!(
+                "{}: {} after {}: passing must not decrease",
+                at(1),
+                v[1],
+                passing[passing.len() - 1]
+            ));
+        }
+        sizes.push(v[0]);
+        passing.push(v[1]);
+    }
+    if sizes.is_empty() {
+        return Err(format!("{}: no sieve", hl + 1));
+    }
+    Ok((sizes, passing))
 }
 
 fn simulate_test(
@@ -409,10 +509,26 @@ fn simulate_test(
     }
     let d = |k: usize| crate::output::derived(&rows[k]);
     let ev0 = d(start).eps_v;
-    Ok(t.y
-        .iter()
+    let gsd_model = |_: ()| -> Result<Vec<f64>, String> {
+        let l = crate::output::breakage_layout(&scene, umat)
+            .ok_or("a measured GSD needs the breakage material (its B)")?;
+        let g = scene
+            .gsd
+            .as_ref()
+            .ok_or("a measured GSD needs the [gsd] section")?;
+        let b = rows.last().ok_or("no increment")?.statev[l.b];
+        Ok(t.gsd_sizes
+            .iter()
+            .map(|&s| g.grading.passing(s, b))
+            .collect())
+    };
+    t.y.iter()
         .map(|(name, _)| {
-            at.iter()
+            if name == "gsd_passing" {
+                return gsd_model(());
+            }
+            Ok(at
+                .iter()
                 .map(|&k| match name.as_str() {
                     "p_Pa" => d(k).p,
                     "axial_stress_Pa" => -rows[k].stress[0],
@@ -420,9 +536,9 @@ fn simulate_test(
                     "volumetric_strain" => d(k).eps_v - ev0,
                     _ => f64::NAN,
                 })
-                .collect()
+                .collect())
         })
-        .collect())
+        .collect()
 }
 
 /// The transform between the optimiser's unbounded variable and a bounded parameter: a
@@ -756,6 +872,25 @@ pub fn write(dir: &Path, f: &Fit, r: &Fitted) -> Result<(String, Vec<PathBuf>), 
     put("fitted.toml", &scene)?;
     for (t, model) in f.tests.iter().zip(&r.model) {
         for ((name, data), m) in t.y.iter().zip(model) {
+            if name == "gsd_passing" {
+                let pts = |v: &[f64]| {
+                    t.gsd_sizes
+                        .iter()
+                        .zip(v)
+                        .map(|(s, p)| (s * 1e6, *p))
+                        .collect::<Vec<_>>()
+                };
+                let path = dir.join(format!("fit_{}_gsd.svg", t.name));
+                crate::plots::log_x_chart(
+                    &path,
+                    &format!("{}: GSD after the test, data and fit", t.name),
+                    "grain size D [um]",
+                    "passing fraction [-]",
+                    &[("data".into(), pts(data)), ("fit".into(), pts(m))],
+                )?;
+                files.push(path);
+                continue;
+            }
             let x_label = t.kind.columns()[0];
             let unit = |n: &str| if n.ends_with("_Pa") { 1e-6 } else { 100.0 };
             let (sx, sy) = (100.0, unit(name));

@@ -62,6 +62,7 @@ fn synthesize(
                     .collect(),
                 weight: 1.0,
                 increments: 4,
+                gsd_sizes: Vec::new(),
             })
             .collect(),
     };
@@ -384,4 +385,90 @@ fn the_example_calibration_runs_through_the_command() {
     ] {
         assert!(out.join(f).exists(), "{f}");
     }
+}
+
+#[test]
+fn a_gsd_measured_after_a_test_is_fitted_through_b() {
+    let umat = Umat::builtin();
+    let gsd = "[gsd]\nsieve_sizes = [0.6e-3, 1.18e-3]\npassing = [0.0, 1.0]\nd_min = 1.0e-6\nd_max = 1.18e-3\nfractal_dimension = 3.0\n";
+    let material =
+        format!("[material]\nK = 3.0e8\nG = 2.0e8\nEc = 3.0e5\nM = 1.3\nomega = 70.0\n{gsd}");
+    let scene = Scene::from_toml(&format!(
+        "{material}[[stage]]\npreset = \"oedometric\"\naxial_strain = 0.15\nincrements = 150\n"
+    ))
+    .unwrap();
+    // The GSD after the oedometric test to 15 %, from the model's own B there.
+    let (rows, _) =
+        breakage_driver::run::run(&scene, &umat, &Default::default(), |_, _| {}).unwrap();
+    let b = rows.last().unwrap().statev[0];
+    let g = &scene.gsd.as_ref().unwrap().grading;
+    let d = dir("fit_gsd");
+    let tests_toml = synthesize(
+        &scene,
+        &umat,
+        &scene.props,
+        &[(Kind::Oedometric, grid(30, 0.15))],
+        0.005,
+        5,
+        &d,
+    );
+    let mut csv = String::from("size_m,passing\n");
+    for k in 0..12 {
+        let s = 2e-6 * (1.15e-3f64 / 2e-6).powf(k as f64 / 11.0);
+        csv += &format!("{s:e},{:e}\n", g.passing(s, b));
+    }
+    std::fs::write(d.join("gsd_after.csv"), csv).unwrap();
+    let tests_toml = tests_toml.replace(
+        "kind = \"oedometric\"",
+        "kind = \"oedometric\"\ngsd_file = \"gsd_after.csv\"",
+    );
+    let config = format!(
+        "{material}[[parameter]]\nname = \"K\"\nlower = 1e7\nupper = 1e10\nstart = 2.0e8\n\
+         [[parameter]]\nname = \"Ec\"\nlower = 1e3\nupper = 1e8\nstart = 5.0e5\n{tests_toml}"
+    );
+    let f = Fit::from_toml(&config, &d).unwrap();
+    assert_eq!(f.tests[0].y.last().unwrap().0, "gsd_passing");
+    let r = fit(&f, &umat, &|_, _| {}).unwrap();
+    assert_eq!(r.points, 30 + 12);
+    for (k, t) in [3.0e8, 3.0e5].iter().enumerate() {
+        assert!(
+            ((r.values[k] - t) / r.std_errors[k]).abs() < 3.0,
+            "{:?} {:?}",
+            r.values,
+            r.std_errors
+        );
+    }
+    // The model's GSD at the optimum is the measured one.
+    let (model, data) = (r.model[0].last().unwrap(), &f.tests[0].y.last().unwrap().1);
+    assert!(
+        model.iter().zip(data).all(|(m, d)| (m - d).abs() < 0.01),
+        "{model:?} {data:?}"
+    );
+    let (_, files) = breakage_driver::fit::write(&d.join("out"), &f, &r).unwrap();
+    assert!(
+        files.iter().any(|p| p.ends_with("fit_test0_gsd.svg")),
+        "{files:?}"
+    );
+    // Bad GSDs.
+    for (csv, want) in [
+        (
+            "size_m,passing\n1e-4,0.5\n2e-4,0.4\n",
+            "3: column 2 (passing): 0.4 after 0.5",
+        ),
+        (
+            "size_m,passing\n100,0.5\n",
+            "2: column 1 (size_m): 100 is not a size in m",
+        ),
+        (
+            "size_m,passing\n1e-4,50\n",
+            "2: column 2 (passing): 50 is not a fraction",
+        ),
+        ("size,passing\n1e-4,0.5\n", "1: no column \"size_m\""),
+    ] {
+        let e = breakage_driver::fit::parse_gsd_csv(csv).unwrap_err();
+        assert!(e.starts_with(want), "{e}");
+    }
+    // A GSD without the [gsd] section is refused.
+    let e = Fit::from_toml(&config.replace(gsd, "theta = 0.871\n"), &d).unwrap_err();
+    assert!(e.contains("gsd_file needs the [gsd] section"), "{e}");
 }
