@@ -152,13 +152,14 @@ pub fn write_charts(
             lines.push((law.label(c), pts));
         }
         let path = dir.join(format!("{prefix}{name}"));
-        log_log_chart(
+        chart(
             &path,
             &format!("energy-size, {what}: specific energy against product {measure}"),
             &format!("product {measure} [um] (feed {measure} {f_um:.0} um)"),
             "specific energy [kWh/t]",
             &(format!("{what} (laws through the middle one)"), data),
             &lines,
+            true,
         )?;
         files.push(path);
     }
@@ -176,42 +177,21 @@ pub fn write_charts(
         vec![(0.0, 0.0), (e_max, slope * e_max)],
     );
     let path = dir.join(format!("{prefix}new_surface_energy.svg"));
-    scatter_chart(
+    chart(
         &path,
         &format!("{what}: new surface against specific energy"),
         "specific energy [kWh/t]",
         "new surface [m2/kg]",
         &(what.to_string(), data),
         &[line],
+        false,
     )?;
     files.push(path);
     Ok(files)
 }
 
-/// Data points (marked and joined) and lines on log-log axes.
-fn log_log_chart(
-    path: &Path,
-    title: &str,
-    xl: &str,
-    yl: &str,
-    data: &Series,
-    lines: &[Series],
-) -> Result<(), String> {
-    chart(path, title, xl, yl, data, lines, true)
-}
-
-/// Data points (marked and joined) and lines on linear axes from the origin.
-fn scatter_chart(
-    path: &Path,
-    title: &str,
-    xl: &str,
-    yl: &str,
-    data: &Series,
-    lines: &[Series],
-) -> Result<(), String> {
-    chart(path, title, xl, yl, data, lines, false)
-}
-
+/// Data points (marked and joined) and lines, on log-log axes or on linear axes from the
+/// origin.
 fn chart(
     path: &Path,
     title: &str,

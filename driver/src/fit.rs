@@ -271,25 +271,37 @@ impl Fit {
     }
 }
 
+/// A CSV read by [`csv_columns`]: each wanted column's index, the header's line number and
+/// the data lines with their numbers (from 1).
+type Columns<'t> = (Vec<usize>, usize, Vec<(usize, &'t str)>);
+
+/// The data lines of a CSV (blank and `#` lines skipped, numbered from 1) and, for each
+/// wanted column, its index in the header. Errors start with `line:`.
+fn csv_columns<'t>(text: &'t str, want: &[&str], what: &str) -> Result<Columns<'t>, String> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
+        .map(|(n, l)| (n + 1, l));
+    let (hl, header) = lines.next().ok_or("1: the file is empty")?;
+    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let cols = want
+        .iter()
+        .map(|w| {
+            names.iter().position(|n| n == w).ok_or_else(|| {
+                format!("{hl}: no column \"{w}\" (the header has {names:?}; {what} needs {want:?})")
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    Ok((cols, hl, lines.collect()))
+}
+
 /// Parses a test's CSV: the header must have the kind's columns (any order, others
 /// ignored); every value must be a finite number, strains fractions (|e| <= 1) and stresses in
 /// Pa, the abscissa strictly increasing. Errors start with `line:`.
 pub fn parse_csv(text: &str, kind: Kind) -> Result<TestData, String> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-    let (hl, header) = lines.next().ok_or("1: the file is empty")?;
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
     let want = kind.columns();
-    let cols: Vec<usize> = want
-        .iter()
-        .map(|w| {
-            names.iter().position(|n| n == w).ok_or_else(|| {
-                format!("{}: no column \"{w}\" (the header has {names:?}; a {kind:?} test needs {want:?})", hl + 1)
-            })
-        })
-        .collect::<Result<_, _>>()?;
+    let (cols, hl, lines) = csv_columns(text, want, &format!("a {kind:?} test"))?;
     let mut values: Vec<Vec<f64>> = vec![Vec::new(); want.len()];
     let mut rows = 0;
     for (ln, line) in lines {
@@ -297,11 +309,11 @@ pub fn parse_csv(text: &str, kind: Kind) -> Result<TestData, String> {
         for (k, &c) in cols.iter().enumerate() {
             let raw = fields
                 .get(c)
-                .ok_or_else(|| format!("{}: column {} ({}) is missing", ln + 1, c + 1, want[k]))?;
+                .ok_or_else(|| format!("{}: column {} ({}) is missing", ln, c + 1, want[k]))?;
             let v: f64 = raw.parse().map_err(|_| {
                 format!(
                     "{}: column {} ({}): \"{raw}\" is not a number",
-                    ln + 1,
+                    ln,
                     c + 1,
                     want[k]
                 )
@@ -309,7 +321,7 @@ pub fn parse_csv(text: &str, kind: Kind) -> Result<TestData, String> {
             if !v.is_finite() {
                 return Err(format!(
                     "{}: column {} ({}): {raw} is not finite",
-                    ln + 1,
+                    ln,
                     c + 1,
                     want[k]
                 ));
@@ -317,7 +329,7 @@ pub fn parse_csv(text: &str, kind: Kind) -> Result<TestData, String> {
             if want[k].ends_with("strain") && v.abs() > 1.0 {
                 return Err(format!(
                     "{}: column {} ({}): {v} is not a strain as a fraction (percent? give 0.05 for 5 %)",
-                    ln + 1,
+                    ln,
                     c + 1,
                     want[k]
                 ));
@@ -327,7 +339,7 @@ pub fn parse_csv(text: &str, kind: Kind) -> Result<TestData, String> {
                     if v <= prev {
                         return Err(format!(
                             "{}: column {} ({}): {v} after {prev}: the abscissa must increase (a monotone loading)",
-                            ln + 1,
+                            ln,
                             c + 1,
                             want[k]
                         ));
@@ -335,7 +347,7 @@ pub fn parse_csv(text: &str, kind: Kind) -> Result<TestData, String> {
                 } else if v < 0.0 {
                     return Err(format!(
                         "{}: column {} ({}): {v} is negative: strains are compression positive",
-                        ln + 1,
+                        ln,
                         c + 1,
                         want[k]
                     ));
@@ -346,15 +358,14 @@ pub fn parse_csv(text: &str, kind: Kind) -> Result<TestData, String> {
         rows += 1;
     }
     if rows < 2 {
-        return Err(format!("{}: fewer than two data rows", hl + 1));
+        return Err(format!("{hl}: fewer than two data rows"));
     }
     for (k, w) in want.iter().enumerate().skip(1) {
         if w.ends_with("_Pa") {
             let m = values[k].iter().fold(0.0f64, |m, v| m.max(v.abs()));
             if m < 1e3 {
                 return Err(format!(
-                    "{}: column {} ({w}): the largest value is {m}: stresses are in Pa (kPa or MPa given?)",
-                    hl + 1,
+                    "{hl}: column {} ({w}): the largest value is {m}: stresses are in Pa (kPa or MPa given?)",
                     cols[k] + 1
                 ));
             }
@@ -379,24 +390,8 @@ pub fn parse_csv(text: &str, kind: Kind) -> Result<TestData, String> {
 /// Parses a GSD measured after a test (CSV `size_m, passing`): sizes positive and
 /// increasing, passing fractions in [0, 1] and non-decreasing. Errors start with `line:`.
 pub fn parse_gsd_csv(text: &str) -> Result<(Vec<f64>, Vec<f64>), String> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
-    let (hl, header) = lines.next().ok_or("1: the file is empty")?;
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
     let want = ["size_m", "passing"];
-    let cols: Vec<usize> = want
-        .iter()
-        .map(|w| {
-            names.iter().position(|n| n == w).ok_or_else(|| {
-                format!(
-                    "{}: no column \"{w}\" (the header has {names:?}; a GSD needs {want:?})",
-                    hl + 1
-                )
-            })
-        })
-        .collect::<Result<_, _>>()?;
+    let (cols, hl, lines) = csv_columns(text, &want, "a GSD")?;
     let (mut sizes, mut passing) = (Vec::new(), Vec::new());
     for (ln, line) in lines {
         let fields: Vec<&str> = line.split(',').map(str::trim).collect();
@@ -404,7 +399,7 @@ pub fn parse_gsd_csv(text: &str) -> Result<(Vec<f64>, Vec<f64>), String> {
         for (k, &c) in cols.iter().enumerate() {
             let raw = fields
                 .get(c)
-                .ok_or_else(|| format!("{}: column {} ({}) is missing", ln + 1, c + 1, want[k]))?;
+                .ok_or_else(|| format!("{}: column {} ({}) is missing", ln, c + 1, want[k]))?;
             v[k] = raw
                 .parse::<f64>()
                 .ok()
@@ -412,13 +407,13 @@ pub fn parse_gsd_csv(text: &str) -> Result<(Vec<f64>, Vec<f64>), String> {
                 .ok_or_else(|| {
                     format!(
                         "{}: column {} ({}): \"{raw}\" is not a finite number",
-                        ln + 1,
+                        ln,
                         c + 1,
                         want[k]
                     )
                 })?;
         }
-        let at = |k: usize| format!("{}: column {} ({})", ln + 1, cols[k] + 1, want[k]);
+        let at = |k: usize| format!("{}: column {} ({})", ln, cols[k] + 1, want[k]);
         if !(v[0] > 0.0 && v[0] < 1.0) {
             return Err(format!(
                 "{}: {} is not a size in m (mm or um given?)",
@@ -453,7 +448,7 @@ pub fn parse_gsd_csv(text: &str) -> Result<(Vec<f64>, Vec<f64>), String> {
         passing.push(v[1]);
     }
     if sizes.is_empty() {
-        return Err(format!("{}: no sieve", hl + 1));
+        return Err(format!("{hl}: no sieve"));
     }
     Ok((sizes, passing))
 }

@@ -241,6 +241,38 @@ fn main() {
     }
 }
 
+/// A point scene from its file, or the built-in default; and the stem of its name.
+fn load_point_scene(path: &Option<PathBuf>) -> Result<(Scene, String), String> {
+    match path {
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .map_err(|e| format!("cannot read {}: {e}", p.display()))?;
+            let scene = Scene::from_toml(&text).map_err(|e| format!("{}: {e}", p.display()))?;
+            let stem = p
+                .file_stem()
+                .map_or("point".into(), |s| s.to_string_lossy().into_owned());
+            Ok((scene, stem))
+        }
+        None => Ok((Scene::builtin_default(), "point".to_string())),
+    }
+}
+
+/// The UMAT of `--umat` (its `--symbol`), or the built-in material.
+fn load_umat(path: &Option<PathBuf>, symbol: &str) -> Result<Umat, String> {
+    match path {
+        Some(p) => Umat::load(p, symbol),
+        None => Ok(Umat::builtin()),
+    }
+}
+
+/// Prints a text and the files written.
+fn print_written(text: &str, files: &[PathBuf]) {
+    print!("{text}");
+    for f in files {
+        println!("wrote {}", f.display());
+    }
+}
+
 fn point(
     scene_path: Option<PathBuf>,
     out: Option<PathBuf>,
@@ -250,26 +282,11 @@ fn point(
     soil: bool,
     plots: bool,
 ) -> Result<(), String> {
-    let (mut scene, stem) = match &scene_path {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| format!("cannot read {}: {e}", p.display()))?;
-            let scene = Scene::from_toml(&text).map_err(|e| format!("{}: {e}", p.display()))?;
-            (
-                scene,
-                p.file_stem()
-                    .map_or("point".into(), |s| s.to_string_lossy().into_owned()),
-            )
-        }
-        None => (Scene::builtin_default(), "point".to_string()),
-    };
+    let (mut scene, stem) = load_point_scene(&scene_path)?;
     if soil {
         scene.convention = Convention::Soil;
     }
-    let umat = match &umat {
-        Some(path) => Umat::load(path, symbol)?,
-        None => Umat::builtin(),
-    };
+    let umat = load_umat(&umat, symbol)?;
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(stem));
     if !(opts.tangent_tolerance.is_finite() && opts.tangent_tolerance > 0.0) {
         return Err(format!(
@@ -293,10 +310,7 @@ fn run_fit(
     symbol: &str,
 ) -> Result<(), String> {
     let f = breakage_driver::fit::Fit::from_file(config)?;
-    let umat = match &umat {
-        Some(path) => Umat::load(path, symbol)?,
-        None => Umat::builtin(),
-    };
+    let umat = load_umat(&umat, symbol)?;
     let stem = config
         .file_stem()
         .map_or("fit".into(), |s| s.to_string_lossy().into_owned());
@@ -310,10 +324,7 @@ fn run_fit(
     pb.finish_and_clear();
     let r = r?;
     let (text, files) = breakage_driver::fit::write(&dir, &f, &r)?;
-    print!("{text}");
-    for p in files {
-        println!("wrote {}", p.display());
-    }
+    print_written(&text, &files);
     Ok(())
 }
 
@@ -325,18 +336,8 @@ fn piston_die_series(
     peaks: Vec<f64>,
     density: f64,
 ) -> Result<(), String> {
-    let scene = match &scene_path {
-        Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .map_err(|e| format!("cannot read {}: {e}", p.display()))?;
-            Scene::from_toml(&text).map_err(|e| format!("{}: {e}", p.display()))?
-        }
-        None => Scene::builtin_default(),
-    };
-    let umat = match &umat {
-        Some(path) => Umat::load(path, symbol)?,
-        None => Umat::builtin(),
-    };
+    let (scene, _) = load_point_scene(&scene_path)?;
+    let umat = load_umat(&umat, symbol)?;
     let peaks = if peaks.is_empty() {
         breakage_driver::piston::PEAKS.to_vec()
     } else {
@@ -345,10 +346,7 @@ fn piston_die_series(
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join("piston_die"));
     let tests = breakage_driver::piston::series(&scene, &umat, &peaks, density, 400)?;
     let (files, text) = breakage_driver::piston::write(&dir, &scene, &tests)?;
-    print!("{text}");
-    for f in files {
-        println!("wrote {}", f.display());
-    }
+    print_written(&text, &files);
     Ok(())
 }
 

@@ -268,23 +268,20 @@ fn gap_sweep_runs_in_parallel_and_marks_the_optimum() {
     let column =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/mill_column.toml");
     let column = column.to_str().unwrap();
-    let stdout = breakage_ok(
-        &[
-            "sweep",
-            column,
-            "--param",
-            "gap",
-            "--values",
-            "0.8e-3,1.2e-3",
-            "--set",
-            "mesh.across=3",
-            "--set",
-            "mesh.along=24",
-            "--no-plots",
-            "--out",
-        ],
-        &dir,
-    );
+    let args = [
+        "sweep",
+        column,
+        "--param",
+        "gap",
+        "--values",
+        "0.8e-3,1.2e-3",
+        "--set",
+        "mesh.across=3",
+        "--set",
+        "mesh.along=24",
+        "--no-plots",
+    ];
+    let stdout = breakage_ok(&[&args[..], &["--out"]].concat(), &dir);
     assert!(
         stdout.contains("(among runs the rollers mill) at gap = "),
         "{stdout}"
@@ -299,19 +296,6 @@ fn gap_sweep_runs_in_parallel_and_marks_the_optimum() {
 
     // The same sweep exported, run by its Slurm script (array tasks emulated) and by its
     // local xargs runner, and collected: the same table (but for the runs' wall times).
-    let args = [
-        "sweep",
-        column,
-        "--param",
-        "gap",
-        "--values",
-        "0.8e-3,1.2e-3",
-        "--set",
-        "mesh.across=3",
-        "--set",
-        "mesh.along=24",
-        "--no-plots",
-    ];
     let without_wall = |t: &str| -> Vec<String> {
         t.lines()
             .map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string())
