@@ -200,3 +200,40 @@ fn no_frames_are_kept_or_written_unless_asked() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("run.vtk_interval"));
 }
+
+/// A continuous feed moves rows from the bottom of the column to its top: every frame still
+/// has every cell, and reads back (by VTK's readers too, where installed).
+#[test]
+fn a_continuous_feeds_frames_follow_the_reborn_rows() {
+    let dir = out_dir("vtk_feed");
+    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
+        .args(["mill", "--no-plots", "--vtk"])
+        .args(["--set", "mesh.across=3", "--set", "mesh.along=24"])
+        .args(["--set", "run.end_time=0.02", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert!(
+        summary["rows_born"].as_u64().unwrap() > 0,
+        "no row was born"
+    );
+    let entries = collection(&dir.join("vtk/mill.pvd"));
+    let sand: Vec<_> = entries.iter().filter(|e| e.1 == "0").collect();
+    assert_eq!(
+        sand.len(),
+        101 + 1 - usize::from(sand.len() == 101),
+        "{}",
+        sand.len()
+    );
+    let cells = |f: &str| cell_fields(&dir.join("vtk").join(f)).1[0].1.len();
+    let n0 = cells(&sand[0].2);
+    assert!(sand.iter().all(|e| cells(&e.2) == n0));
+    python_check(&dir);
+}
