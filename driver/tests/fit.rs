@@ -165,40 +165,32 @@ fn synthetic_data_gives_the_parameters_back_within_their_standard_errors() {
     eprintln!("worst |fit - truth| / std error over 4 seeds and 4 parameters: {worst:.2}");
 }
 
-#[test]
-fn what_the_data_cannot_identify_is_flagged() {
+/// Fits the `[[parameter]]` tables `params` of the built-in sand to a synthetic isotropic
+/// test (noise 0.3 %, `seed`) in directory `name`.
+fn fit_isotropic(name: &str, params: &str, seed: u64) -> breakage_driver::fit::Fitted {
     let umat = Umat::builtin();
     let scene = Scene::from_toml(&format!(
         "{MATERIAL}[[stage]]\npreset = \"isotropic\"\nvolumetric_strain = 0.01\nincrements = 1\n"
     ))
     .unwrap();
-    let d = dir("fit_isotropic_only");
-    // Isotropic compression says nothing of M (no shear) nor of G.
-    let tests_toml = synthesize(
-        &scene,
-        &umat,
-        &scene.props,
-        &[(Kind::Isotropic, grid(25, 0.15))],
-        0.003,
+    let d = dir(name);
+    let test = [(Kind::Isotropic, grid(25, 0.15))];
+    let tests_toml = synthesize(&scene, &umat, &scene.props, &test, 0.003, seed, &d);
+    let f = Fit::from_toml(&format!("{MATERIAL}{params}{tests_toml}"), &d).unwrap();
+    fit(&f, &umat, &|_, _| {}).unwrap()
+}
+
+#[test]
+fn what_the_data_cannot_identify_is_flagged() {
+    // Isotropic compression says nothing of M (no shear).
+    let r = fit_isotropic(
+        "fit_isotropic_only",
+        "[[parameter]]\nname = \"K\"\nlower = 1e7\nupper = 1e10\nstart = 2.5e8\n\
+         [[parameter]]\nname = \"M\"\nlower = 0.5\nupper = 2.5\nstart = 1.1\n",
         7,
-        &d,
     );
-    let config = format!(
-        "{MATERIAL}[[parameter]]\nname = \"K\"\nlower = 1e7\nupper = 1e10\nstart = 2.5e8\n\
-         [[parameter]]\nname = \"M\"\nlower = 0.5\nupper = 2.5\nstart = 1.1\n{tests_toml}"
-    );
-    let f = Fit::from_toml(&config, &d).unwrap();
-    let r = fit(&f, &umat, &|_, _| {}).unwrap();
-    assert!(
-        r.warnings.iter().any(|w| w.starts_with("M:")),
-        "{:?}",
-        r.warnings
-    );
-    assert!(
-        !r.warnings.iter().any(|w| w.starts_with("K:")),
-        "{:?}",
-        r.warnings
-    );
+    let flagged = |p: &str| r.warnings.iter().any(|w| w.starts_with(p));
+    assert!(flagged("M:") && !flagged("K:"), "{:?}", r.warnings);
     // K alone is well identified even so.
     assert!(
         (r.values[0] - 3.0e8).abs() < 0.05 * 3.0e8,
@@ -207,22 +199,12 @@ fn what_the_data_cannot_identify_is_flagged() {
     );
     // With Ec and theta both free, an isotropic test shows them only through the crushing
     // pressure p_cr = sqrt(2 K Ec / theta) and the plateau's shape.
-    let d = dir("fit_isotropic_ec_theta");
-    let tests_toml = synthesize(
-        &scene,
-        &umat,
-        &scene.props,
-        &[(Kind::Isotropic, grid(25, 0.15))],
-        0.003,
+    let r = fit_isotropic(
+        "fit_isotropic_ec_theta",
+        "[[parameter]]\nname = \"Ec\"\nlower = 1e3\nupper = 1e8\nstart = 2.0e5\n\
+         [[parameter]]\nname = \"theta\"\nlower = 0.5\nupper = 0.99\nstart = 0.8\n",
         9,
-        &d,
     );
-    let config = format!(
-        "{MATERIAL}[[parameter]]\nname = \"Ec\"\nlower = 1e3\nupper = 1e8\nstart = 2.0e5\n\
-         [[parameter]]\nname = \"theta\"\nlower = 0.5\nupper = 0.99\nstart = 0.8\n{tests_toml}"
-    );
-    let f = Fit::from_toml(&config, &d).unwrap();
-    let r = fit(&f, &umat, &|_, _| {}).unwrap();
     // Measured: +0.978.
     assert!(r.correlation[0][1] > 0.95, "{:?}", r.correlation);
     assert!(

@@ -94,14 +94,13 @@ fn python_check(dir: &Path) {
     eprintln!("{text}");
 }
 
-#[test]
-fn the_field_history_reads_back_and_matches_the_summary() {
-    let dir = out_dir("vtk_column");
+/// Runs `breakage mill` with `args` into `dir` and returns its summary.json.
+fn mill(args: &[&str], dir: &Path) -> serde_json::Value {
     let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
-        .args(["mill", &example("mill_column.toml"), "--no-plots"])
-        .args(["--set", "mesh.across=3", "--set", "mesh.along=24"])
-        .args(["--vtk-interval", "0.01", "--out"])
-        .arg(&dir)
+        .arg("mill")
+        .args(args)
+        .arg("--out")
+        .arg(dir)
         .output()
         .unwrap();
     assert!(
@@ -109,8 +108,26 @@ fn the_field_history_reads_back_and_matches_the_summary() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn the_field_history_reads_back_and_matches_the_summary() {
+    let dir = out_dir("vtk_column");
+    let column = example("mill_column.toml");
+    let summary = mill(
+        &[
+            &column,
+            "--no-plots",
+            "--set",
+            "mesh.across=3",
+            "--set",
+            "mesh.along=24",
+            "--vtk-interval",
+            "0.01",
+        ],
+        &dir,
+    );
     let t_end = summary["time_s"].as_f64().unwrap();
     let entries = collection(&dir.join("vtk/mill.pvd"));
     let sand: Vec<_> = entries.iter().filter(|e| e.1 == "0").collect();
@@ -182,14 +199,20 @@ fn a_foreign_materials_state_variables_are_named_by_position() {
 #[test]
 fn no_frames_are_kept_or_written_unless_asked() {
     let dir = out_dir("vtk_off");
-    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
-        .args(["mill", &example("mill_column.toml"), "--no-plots"])
-        .args(["--set", "mesh.across=2", "--set", "mesh.along=16"])
-        .args(["--set", "run.end_time=0.002", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+    let column = example("mill_column.toml");
+    mill(
+        &[
+            &column,
+            "--no-plots",
+            "--set",
+            "mesh.across=2",
+            "--set",
+            "mesh.along=16",
+            "--set",
+            "run.end_time=0.002",
+        ],
+        &dir,
+    );
     assert!(dir.join("summary.json").exists() && !dir.join("vtk").exists());
     // A bad interval is refused with the key named.
     let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
@@ -206,20 +229,19 @@ fn no_frames_are_kept_or_written_unless_asked() {
 #[test]
 fn a_continuous_feeds_frames_follow_the_reborn_rows() {
     let dir = out_dir("vtk_feed");
-    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
-        .args(["mill", "--no-plots", "--vtk"])
-        .args(["--set", "mesh.across=3", "--set", "mesh.along=24"])
-        .args(["--set", "run.end_time=0.02", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let summary = mill(
+        &[
+            "--no-plots",
+            "--vtk",
+            "--set",
+            "mesh.across=3",
+            "--set",
+            "mesh.along=24",
+            "--set",
+            "run.end_time=0.02",
+        ],
+        &dir,
     );
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert!(
         summary["rows_born"].as_u64().unwrap() > 0,
         "no row was born"
