@@ -582,7 +582,8 @@ struct Problem<'a> {
     umat: &'a Umat,
     u: LmVector<f64>,
     evaluations: &'a Cell<usize>,
-    progress: &'a dyn Fn(usize, f64),
+    iterations: &'a Cell<usize>,
+    progress: &'a dyn Fn(Progress),
 }
 
 impl Problem<'_> {
@@ -597,7 +598,11 @@ impl Problem<'_> {
         let r = residuals(self.fit, self.umat, &self.fit.props(&values)).ok()?;
         let n = self.evaluations.get() + 1;
         self.evaluations.set(n);
-        (self.progress)(n, r.iter().map(|v| v * v).sum::<f64>().sqrt());
+        (self.progress)(Progress {
+            iterations: self.iterations.get(),
+            evaluations: n,
+            residual: r.iter().map(|v| v * v).sum::<f64>().sqrt(),
+        });
         Some(LmVector::from_vec(r))
     }
 }
@@ -620,6 +625,8 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
     }
 
     fn jacobian(&self) -> Option<LmMatrix<f64>> {
+        // Levenberg–Marquardt asks for the Jacobian once per iteration.
+        self.iterations.set(self.iterations.get() + 1);
         let r0 = self.eval(&self.u)?;
         let mut j = LmMatrix::zeros(r0.len(), self.u.len());
         for c in 0..self.u.len() {
@@ -648,6 +655,8 @@ pub struct Fitted {
     pub points: usize,
     /// Model evaluations.
     pub evaluations: usize,
+    /// Levenberg–Marquardt iterations.
+    pub iterations: usize,
     /// Why the optimiser stopped.
     pub termination: String,
     /// What the data cannot tell.
@@ -656,18 +665,30 @@ pub struct Fitted {
     pub model: Vec<Vec<Vec<f64>>>,
 }
 
-/// Fits. `progress(evaluations, residual norm)` is called on every model evaluation.
-pub fn fit(f: &Fit, umat: &Umat, progress: &dyn Fn(usize, f64)) -> Result<Fitted, String> {
+/// Where a fit is, for a progress line.
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    /// Levenberg–Marquardt iterations so far.
+    pub iterations: usize,
+    /// Model evaluations so far (each replays every test).
+    pub evaluations: usize,
+    /// The norm of the weighted, scaled residuals of the last evaluation.
+    pub residual: f64,
+}
+
+/// Fits. `progress` is called on every model evaluation.
+pub fn fit(f: &Fit, umat: &Umat, progress: &dyn Fn(Progress)) -> Result<Fitted, String> {
     let start: Vec<f64> = f.free.iter().map(|p| p.start).collect();
     // The start must run.
     residuals(f, umat, &f.props(&start)).map_err(|e| format!("at the start values: {e}"))?;
-    let evaluations = Cell::new(0);
+    let (evaluations, iterations) = (Cell::new(0), Cell::new(0));
     let u0 = LmVector::from_iterator(f.free.len(), f.free.iter().map(|p| to_free(p, p.start)));
     let problem = Problem {
         fit: f,
         umat,
         u: u0,
         evaluations: &evaluations,
+        iterations: &iterations,
         progress,
     };
     let (problem, report) = LevenbergMarquardt::new()
@@ -769,6 +790,7 @@ pub fn fit(f: &Fit, umat: &Umat, progress: &dyn Fn(usize, f64)) -> Result<Fitted
         rms: (rss / n as f64).sqrt(),
         points: n,
         evaluations: evaluations.get(),
+        iterations: iterations.get(),
         termination: format!("{:?}", report.termination),
         warnings,
     })
@@ -779,11 +801,12 @@ pub fn fit(f: &Fit, umat: &Umat, progress: &dyn Fn(usize, f64)) -> Result<Fitted
 pub fn write(dir: &Path, f: &Fit, r: &Fitted) -> Result<(String, Vec<PathBuf>), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let mut text = format!(
-        "{}: {} parameters from {} tests ({} points), {} model evaluations, {}\n",
+        "{}: {} parameters from {} tests ({} points), {} iterations, {} model evaluations, {}\n",
         f.title,
         f.free.len(),
         f.tests.len(),
         r.points,
+        r.iterations,
         r.evaluations,
         r.termination
     );

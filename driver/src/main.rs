@@ -153,6 +153,13 @@ enum Command {
 }
 
 fn main() {
+    // Output piped into `head` and the like ends the program quietly, as other Unix tools
+    // do, instead of a panic on the broken pipe.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread is started.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Mill {
@@ -317,8 +324,11 @@ fn run_fit(
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(format!("fit_{stem}")));
     let pb = indicatif::ProgressBar::new_spinner();
     pb.set_prefix("fit");
-    let r = breakage_driver::fit::fit(&f, &umat, &|n, norm| {
-        pb.set_message(format!("{n} model evaluations, residual {norm:.4e}"));
+    let r = breakage_driver::fit::fit(&f, &umat, &|p| {
+        pb.set_message(format!(
+            "iteration {}, {} model evaluations, residual {:.4e}",
+            p.iterations, p.evaluations, p.residual
+        ));
         pb.tick();
     });
     pb.finish_and_clear();

@@ -125,7 +125,7 @@ fn synthetic_data_gives_the_parameters_back_within_their_standard_errors() {
         let tests_toml = synthesize(&scene, &umat, &truth, &tests, 0.005, seed, &d);
         let config = format!("title = \"synthetic {seed}\"\n{MATERIAL}{params}{tests_toml}");
         let f = Fit::from_toml(&config, &d).unwrap();
-        let r = fit(&f, &umat, &|_, _| {}).unwrap();
+        let r = fit(&f, &umat, &|_| {}).unwrap();
         assert!(r.warnings.is_empty(), "seed {seed}: {:?}", r.warnings);
         for (k, p) in f.free.iter().enumerate() {
             let t = truth[p.index];
@@ -177,7 +177,7 @@ fn fit_isotropic(name: &str, params: &str, seed: u64) -> breakage_driver::fit::F
     let test = [(Kind::Isotropic, grid(25, 0.15))];
     let tests_toml = synthesize(&scene, &umat, &scene.props, &test, 0.003, seed, &d);
     let f = Fit::from_toml(&format!("{MATERIAL}{params}{tests_toml}"), &d).unwrap();
-    fit(&f, &umat, &|_, _| {}).unwrap()
+    fit(&f, &umat, &|_| {}).unwrap()
 }
 
 #[test]
@@ -247,7 +247,7 @@ fn a_foreign_umats_props_are_fitted() {
     );
     let f = Fit::from_toml(&config, &d).unwrap();
     assert_eq!(f.free[0].name, "PROPS(1)");
-    let r = fit(&f, &umat, &|_, _| {}).unwrap();
+    let r = fit(&f, &umat, &|_| {}).unwrap();
     for (k, t) in [5.0e7, 0.3].iter().enumerate() {
         assert!(
             ((r.values[k] - t) / r.std_errors[k]).abs() < 3.0,
@@ -410,7 +410,7 @@ fn a_gsd_measured_after_a_test_is_fitted_through_b() {
     );
     let f = Fit::from_toml(&config, &d).unwrap();
     assert_eq!(f.tests[0].y.last().unwrap().0, "gsd_passing");
-    let r = fit(&f, &umat, &|_, _| {}).unwrap();
+    let r = fit(&f, &umat, &|_| {}).unwrap();
     assert_eq!(r.points, 30 + 12);
     for (k, t) in [3.0e8, 3.0e5].iter().enumerate() {
         assert!(
