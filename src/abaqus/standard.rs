@@ -271,7 +271,8 @@ pub fn check_inputs(
     Ok(settings)
 }
 
-/// The elastic step of a call whose inputs passed [`check_inputs`], worked in the host's
+/// The elastic step of a call whose inputs passed [`check_inputs`] (its PROPS are not checked
+/// again: pass only those), worked in the host's
 /// layout (tension positive, engineering shear in `dstran`) with no conversion and no
 /// trigonometry: `σ_n + (1-ϑB)(λ tr Δε I + 2G Δε)`. `None` where the step is not elastic
 /// (crushing, opening, the apex, plane stress, a non-finite result): the full step decides.
@@ -287,7 +288,8 @@ pub fn elastic_step(
     if h == Hypothesis::PlaneStress {
         return None;
     }
-    let es = ElasticStep::from_slice(props, settings).ok()?;
+    // PROPS passed check_inputs: not checked twice.
+    let es = ElasticStep::from_checked_slice(props, settings);
     let (b, n) = (statev[0], h.ntens());
     let (k, g) = es.moduli(b);
     let lam_tr = (k - 2.0 / 3.0 * g) * (dstran[0] + dstran[1] + dstran[2]);

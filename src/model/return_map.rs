@@ -300,6 +300,7 @@ impl Trial {
 /// needs neither a division nor a square root: `y ≤ tol` with `p > 0` is, times
 /// `6 E_c G K M² p²`,
 /// `(1-B)² ϑ M² (3G p² + K q²) p² + (1-ϑB)² 6 E_c G K (q² - M² (1 + tol) p²) ≤ 0`.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ElasticStep {
     k: f64,
     g: f64,
@@ -321,7 +322,15 @@ impl ElasticStep {
     #[inline(always)]
     pub fn from_slice(v: &[f64], settings: &Settings) -> Result<ElasticStep, ParamError> {
         Params::check_slice(v)?;
-        Ok(Self::of([v[0], v[1], v[2], v[3], v[5]], settings))
+        Ok(Self::from_checked_slice(v, settings))
+    }
+
+    /// The constants of parameters in canonical order that have passed
+    /// [`Params::check_slice`] (not checked again; at least six entries).
+    #[inline(always)]
+    pub fn from_checked_slice(v: &[f64], settings: &Settings) -> ElasticStep {
+        debug_assert!(Params::check_slice(v).is_ok());
+        Self::of([v[0], v[1], v[2], v[3], v[5]], settings)
     }
 
     #[inline]
