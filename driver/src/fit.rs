@@ -92,6 +92,8 @@ pub struct Fit {
     pub free: Vec<Free>,
     /// Tests.
     pub tests: Vec<TestData>,
+    /// Each test's replay: the material with the test's stages (PROPS set per evaluation).
+    replays: Vec<Scene>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -244,11 +246,32 @@ impl Fit {
                 Ok(d)
             })
             .collect::<Result<Vec<_>, String>>()?;
-        Ok(Fit {
-            title: c.title.unwrap_or_else(|| "calibration".into()),
+        Fit::new(
+            c.title.unwrap_or_else(|| "calibration".into()),
             scene,
             free,
             tests,
+        )
+    }
+
+    /// A calibration of `scene`'s material (its stages are not used) on `tests`, each
+    /// replayed by stages built here once.
+    pub fn new(
+        title: String,
+        scene: Scene,
+        free: Vec<Free>,
+        tests: Vec<TestData>,
+    ) -> Result<Fit, String> {
+        let replays = tests
+            .iter()
+            .map(|t| replay(&scene, t))
+            .collect::<Result<_, _>>()?;
+        Ok(Fit {
+            title,
+            scene,
+            free,
+            tests,
+            replays,
         })
     }
 
@@ -257,7 +280,8 @@ impl Fit {
     pub fn simulate(&self, umat: &Umat, props: &[f64]) -> Result<Vec<Vec<Vec<f64>>>, String> {
         self.tests
             .iter()
-            .map(|t| simulate_test(&self.scene, umat, props, t))
+            .zip(&self.replays)
+            .map(|(t, r)| simulate_test(r, umat, props, t))
             .collect()
     }
 
@@ -357,6 +381,14 @@ pub fn parse_csv(text: &str, kind: Kind) -> Result<TestData, String> {
         }
         rows += 1;
     }
+    for (k, w) in want.iter().enumerate().skip(1) {
+        if values[k].iter().all(|&v| v == 0.0) {
+            return Err(format!(
+                "{hl}: column {} ({w}) is zero throughout: nothing to fit",
+                cols[k] + 1
+            ));
+        }
+    }
     if rows < 2 {
         return Err(format!("{hl}: fewer than two data rows"));
     }
@@ -453,12 +485,9 @@ pub fn parse_gsd_csv(text: &str) -> Result<(Vec<f64>, Vec<f64>), String> {
     Ok((sizes, passing))
 }
 
-fn simulate_test(
-    base: &Scene,
-    umat: &Umat,
-    props: &[f64],
-    t: &TestData,
-) -> Result<Vec<Vec<f64>>, String> {
+/// The scene that replays test `t` on `base`'s material: a stage from each data point to
+/// the next (after isotropic consolidation for a triaxial test).
+fn replay(base: &Scene, t: &TestData) -> Result<Scene, String> {
     let mut stages = String::new();
     let mut last = 0.0;
     if let Kind::DrainedTriaxial(pc) = t.kind {
@@ -479,7 +508,16 @@ fn simulate_test(
             Kind::DrainedTriaxial(pc) => write!(stages, "[[stage]]\npreset = \"drained_triaxial\"\naxial_strain = {dx:e}\ncell_pressure = {pc:e}\nincrements = {}\n", t.increments),
         };
     }
-    let mut scene = base.with_stages(&stages)?;
+    base.with_stages(&stages)
+}
+
+fn simulate_test(
+    replay: &Scene,
+    umat: &Umat,
+    props: &[f64],
+    t: &TestData,
+) -> Result<Vec<Vec<f64>>, String> {
+    let mut scene = replay.clone();
     scene.props = props.to_vec();
     if scene.params.is_some() {
         scene.params = Some(breakage::model::Params::from_slice(props).map_err(|e| e.to_string())?);
@@ -492,7 +530,11 @@ fn simulate_test(
         stage_end.insert(r.stage, k);
     }
     let offset = usize::from(matches!(t.kind, Kind::DrainedTriaxial(_)));
-    let start = if offset == 1 { stage_end[&0] } else { 0 };
+    let start = if offset == 1 {
+        *stage_end.get(&0).ok_or("the replay ended early")?
+    } else {
+        0
+    };
     let mut stage = offset;
     for &x in &t.x {
         if x <= 0.0 {
@@ -584,10 +626,24 @@ struct Problem<'a> {
     evaluations: &'a Cell<usize>,
     iterations: &'a Cell<usize>,
     progress: &'a dyn Fn(Progress),
+    /// The last evaluation: the optimiser asks for the residuals and then the Jacobian at
+    /// the same point, whose residuals are the Jacobian's base.
+    last: std::cell::RefCell<Option<(LmVector<f64>, LmVector<f64>)>>,
 }
 
 impl Problem<'_> {
     fn eval(&self, u: &LmVector<f64>) -> Option<LmVector<f64>> {
+        if let Some((lu, lr)) = self.last.borrow().as_ref() {
+            if lu == u {
+                return Some(lr.clone());
+            }
+        }
+        let r = self.evaluate(u)?;
+        *self.last.borrow_mut() = Some((u.clone(), r.clone()));
+        Some(r)
+    }
+
+    fn evaluate(&self, u: &LmVector<f64>) -> Option<LmVector<f64>> {
         let values: Vec<f64> = self
             .fit
             .free
@@ -633,7 +689,7 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
             let h = 1e-6 * self.u[c].abs().max(1.0);
             let mut u = self.u.clone();
             u[c] += h;
-            let r = self.eval(&u)?;
+            let r = self.evaluate(&u)?;
             j.set_column(c, &((r - &r0) / h));
         }
         Some(j)
@@ -690,6 +746,7 @@ pub fn fit(f: &Fit, umat: &Umat, progress: &dyn Fn(Progress)) -> Result<Fitted, 
         evaluations: &evaluations,
         iterations: &iterations,
         progress,
+        last: std::cell::RefCell::new(None),
     };
     let (problem, report) = LevenbergMarquardt::new()
         .with_patience(200)

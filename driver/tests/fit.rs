@@ -2,7 +2,7 @@
 //! the parameters come back within their reported standard errors, unidentifiable cases are
 //! flagged, a foreign UMAT's PROPS are fitted, and bad data is refused with its place.
 
-use breakage_driver::fit::{fit, parse_csv, Fit, Free, Kind, TestData};
+use breakage_driver::fit::{fit, parse_csv, Fit, Kind, TestData};
 use breakage_driver::scene::Scene;
 use breakage_driver::umat::Umat;
 use std::fmt::Write as _;
@@ -46,11 +46,11 @@ fn synthesize(
     d: &Path,
 ) -> String {
     let mut rng = Noise(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
-    let template = Fit {
-        title: "synthetic".into(),
-        scene: scene.clone(),
-        free: vec![],
-        tests: tests
+    let template = Fit::new(
+        "synthetic".into(),
+        scene.clone(),
+        vec![],
+        tests
             .iter()
             .map(|(kind, x)| TestData {
                 name: String::new(),
@@ -65,7 +65,8 @@ fn synthesize(
                 gsd_sizes: Vec::new(),
             })
             .collect(),
-    };
+    )
+    .unwrap();
     let sim = template.simulate(umat, props).unwrap();
     let mut config = String::new();
     for (k, ((kind, x), cols)) in tests.iter().zip(&sim).enumerate() {
@@ -260,7 +261,7 @@ fn a_foreign_umats_props_are_fitted() {
 
 #[test]
 fn bad_data_is_refused_with_file_line_and_column() {
-    let cases: [(&str, &str); 7] = [
+    let cases: [(&str, &str); 8] = [
         (
             "axial_strain,axial_stress_Pa\n0.01,1e6\n0.02,NaN\n",
             "3: column 2 (axial_stress_Pa): NaN is not finite",
@@ -284,6 +285,10 @@ fn bad_data_is_refused_with_file_line_and_column() {
         (
             "axial_strain,axial_stress_Pa\n0.01,1.5\n0.02,2.5\n",
             "1: column 2 (axial_stress_Pa): the largest value is 2.5: stresses are in Pa",
+        ),
+        (
+            "axial_strain,axial_stress_Pa\n0.01,0\n0.02,0\n",
+            "1: column 2 (axial_stress_Pa) is zero throughout",
         ),
         (
             "axial_strain,axial_stress_Pa\n0.01\n0.02,2e6\n",
@@ -317,13 +322,6 @@ fn bad_data_is_refused_with_file_line_and_column() {
     assert!(Fit::from_toml(&c, &d)
         .unwrap_err()
         .contains("not a breakage parameter"));
-    let _ = Free {
-        name: String::new(),
-        index: 0,
-        start: 1.0,
-        lower: 0.0,
-        upper: 2.0,
-    };
 }
 
 #[test]
