@@ -18,6 +18,19 @@ struct Cli {
     command: Command,
 }
 
+/// Which UMAT a material-point command drives: a library given with `--umat`, or the
+/// built-in material.
+#[derive(clap::Args)]
+struct UmatChoice {
+    /// Drive this ABAQUS UMAT shared library instead of the built-in material (PROPS and
+    /// NSTATV come from the scene or the calibration file).
+    #[arg(long)]
+    umat: Option<PathBuf>,
+    /// The UMAT's symbol in that library.
+    #[arg(long, default_value = "umat_")]
+    symbol: String,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run a roller-mill scene (TOML; see the README) with the explicit solver, the material
@@ -99,12 +112,8 @@ enum Command {
         /// Output directory [default: out/fit_<config name>].
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Fit this UMAT library's PROPS instead of the built-in material's.
-        #[arg(long)]
-        umat: Option<PathBuf>,
-        /// The UMAT's symbol in that library.
-        #[arg(long, default_value = "umat_")]
-        symbol: String,
+        #[command(flatten)]
+        lib: UmatChoice,
     },
     /// Drive one material point through a scene (TOML; see the README for the schema). With
     /// no scene, the built-in default: oedometric compression of quartz sand to 20 %.
@@ -115,13 +124,8 @@ enum Command {
         /// Output directory [default: out/<scene name>].
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Drive this ABAQUS UMAT shared library instead of the built-in material (PROPS and
-        /// NSTATV come from the scene).
-        #[arg(long)]
-        umat: Option<PathBuf>,
-        /// The UMAT's symbol in that library.
-        #[arg(long, default_value = "umat_")]
-        symbol: String,
+        #[command(flatten)]
+        lib: UmatChoice,
         /// Check DDSDDE against finite differences at every increment (the step relative to
         /// the strain and stress scales); the report names the worst entry, its increment and
         /// how many increments exceed the tolerance.
@@ -209,17 +213,11 @@ fn main() {
                 export,
             ),
         },
-        Command::Fit {
-            config,
-            out,
-            umat,
-            symbol,
-        } => run_fit(&config, out, umat, &symbol),
+        Command::Fit { config, out, lib } => run_fit(&config, out, lib.umat, &lib.symbol),
         Command::Point {
             scene,
             out,
-            umat,
-            symbol,
+            lib,
             check_tangent,
             tangent_tolerance,
             soil,
@@ -237,8 +235,8 @@ fn main() {
                 tangent_tolerance,
             };
             match piston_die {
-                Some(peaks) => piston_die_series(scene, out, umat, &symbol, peaks, density),
-                None => point(scene, out, umat, &symbol, opts, soil, !no_plots),
+                Some(peaks) => piston_die_series(scene, out, lib.umat, &lib.symbol, peaks, density),
+                None => point(scene, out, lib.umat, &lib.symbol, opts, soil, !no_plots),
             }
         }
     };
