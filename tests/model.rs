@@ -990,7 +990,8 @@ fn the_reduced_newton_needs_no_fallback_on_random_paths() {
 /// along random unloading and reloading increments.
 #[test]
 fn the_host_layout_elastic_step_is_the_models_elastic_step() {
-    use breakage::abaqus::standard::{check_inputs, elastic_step, stepped_update};
+    use breakage::abaqus::standard::{check_inputs, elastic_step};
+    use breakage::abaqus::{convert, layout};
     let mut seed = 0x2545_f491_4f6c_dd1du64;
     let mut rand = move || {
         seed ^= seed << 13;
@@ -1022,41 +1023,38 @@ fn the_host_layout_elastic_step_is_the_models_elastic_step() {
                 Where::default(),
             )
             .unwrap();
-            let full = stepped_update(
-                h,
-                &host.props,
-                &host.stress,
-                &host.statev,
-                &d,
-                &set,
-                true,
-                Where::default(),
-            )
-            .unwrap();
+            // The model's own integration of the same increment, its conversions written out.
+            let par = sand();
+            let state =
+                layout::state_from_statev(&host.statev, convert::stress_from_host(h, &host.stress));
+            let u = integrate(&par, &state, &convert::strain_from_host(h, &d), &set, true).unwrap();
+            let mut full_stress = [0.0; 6];
+            convert::stress_to_host(h, &u.state.stress, &mut full_stress);
+            let mut full_ddsdde = [0.0; 36];
+            convert::tangent_to_host(h, &u.tangent.unwrap(), &mut full_ddsdde);
+            let full_sse = free_energy(&par, &u.state.stress, u.state.b);
+            let elastic_outcome = u.outcome == Outcome::Elastic;
             let fast = elastic_step(h, &host.props, &set, &host.stress, &host.statev, &d);
             let Some(e) = fast else {
-                assert!(
-                    full.iterations > 0 || full.open,
-                    "{h:?} {d:?}: elastic missed"
-                );
+                assert!(!elastic_outcome, "{h:?} {d:?}: elastic missed");
                 other += 1;
                 host.step(&d);
                 continue;
             };
             elastic += 1;
-            assert_eq!((full.iterations, full.open), (0, false), "{h:?} {d:?}");
-            let scale = full.stress[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            assert!(elastic_outcome && u.iterations == 0, "{h:?} {d:?}");
+            let scale = full_stress[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
             for i in 0..n {
                 assert!(
-                    (e.stress[i] - full.stress[i]).abs() <= 1e-13 * scale,
+                    (e.stress[i] - full_stress[i]).abs() <= 1e-13 * scale,
                     "{h:?} {i}"
                 );
             }
-            assert!((e.sse - full.sse).abs() <= 1e-12 * full.sse);
-            assert_eq!(e.spd, full.spd);
+            assert!((e.sse - full_sse).abs() <= 1e-12 * full_sse);
+            assert_eq!(e.spd, u.state.dissipation());
             let mut dd = [0.0; 36];
             breakage::abaqus::convert::isotropic_to_host(h, e.k, e.g, &mut dd);
-            for (a, b) in dd[..n * n].iter().zip(&full.ddsdde[..n * n]) {
+            for (a, b) in dd[..n * n].iter().zip(&full_ddsdde[..n * n]) {
                 assert!((a - b).abs() <= 1e-12 * sand().k, "{h:?}: {a} vs {b}");
             }
             host.step(&d);
