@@ -1044,11 +1044,8 @@ fn the_host_layout_elastic_step_is_the_models_elastic_step() {
             elastic += 1;
             assert!(elastic_outcome && u.iterations == 0, "{h:?} {d:?}");
             let scale = full_stress[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            for i in 0..n {
-                assert!(
-                    (e.stress[i] - full_stress[i]).abs() <= 1e-13 * scale,
-                    "{h:?} {i}"
-                );
+            for (i, (a, b)) in e.stress[..n].iter().zip(&full_stress[..n]).enumerate() {
+                assert!((a - b).abs() <= 1e-13 * scale, "{h:?} {i}");
             }
             assert!((e.sse - full_sse).abs() <= 1e-12 * full_sse);
             assert_eq!(e.spd, u.state.dissipation());
