@@ -15,6 +15,7 @@
 use crate::run::{run, RunOptions};
 use crate::scene::Scene;
 use crate::umat::Umat;
+use breakage::model::ParamId;
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra34::{DMatrix as LmMatrix, DVector as LmVector, Dyn, Owned};
 use serde::Deserialize;
@@ -129,8 +130,6 @@ struct TestSpec {
     gsd_file: Option<String>,
 }
 
-const NAMES: [&str; 6] = ["K", "G", "Ec", "M", "omega", "theta"];
-
 impl Fit {
     /// Reads a calibration file; test files are relative to it. Errors name the file, and
     /// for data the line and column.
@@ -161,12 +160,24 @@ impl Fit {
         for (k, p) in c.parameters.iter().enumerate() {
             let at = format!("parameter {}", k + 1);
             let index = match (&p.name, p.index) {
-                (Some(n), None) => NAMES.iter().position(|m| m == n).ok_or_else(|| {
-                    format!("{at}: name = \"{n}\" is not a breakage parameter ({NAMES:?}); use index = PROPS number")
-                })?,
+                (Some(n), None) => {
+                    let names = ParamId::ALL.map(ParamId::name);
+                    let id = ParamId::ALL.into_iter().find(|id| id.name() == n).ok_or_else(|| {
+                        format!("{at}: name = \"{n}\" is not a breakage parameter ({names:?}); use index = PROPS number")
+                    })?;
+                    if scene.params.is_none() {
+                        return Err(format!(
+                            "{at}: name = \"{n}\" names a breakage parameter, but the material's PROPS are not the breakage model's; use index = PROPS number"
+                        ));
+                    }
+                    breakage::abaqus::layout::props_index(id)
+                }
                 (None, Some(i)) if i >= 1 && i <= scene.props.len() => i - 1,
                 (None, Some(i)) => {
-                    return Err(format!("{at}: index = {i} is not a PROPS number (1 to {})", scene.props.len()))
+                    return Err(format!(
+                        "{at}: index = {i} is not a PROPS number (1 to {})",
+                        scene.props.len()
+                    ))
                 }
                 _ => return Err(format!("{at}: give either name or index")),
             };

@@ -248,6 +248,10 @@ fn a_foreign_umats_props_are_fitted() {
     );
     let f = Fit::from_toml(&config, &d).unwrap();
     assert_eq!(f.free[0].name, "PROPS(1)");
+    // A breakage parameter's name means nothing for this material's PROPS.
+    let by_name = config.replacen("index = 1", "name = \"K\"", 1);
+    let e = Fit::from_toml(&by_name, &d).unwrap_err();
+    assert!(e.contains("not the breakage model's"), "{e}");
     let r = fit(&f, &umat, &|_| {}).unwrap();
     for (k, t) in [5.0e7, 0.3].iter().enumerate() {
         assert!(
