@@ -70,18 +70,20 @@ pub fn small_angle(s: f64, c: f64) -> f64 {
 
 /// Characteristic length for the stable step: area over the largest edge or diagonal (m).
 pub fn char_length(x: &[[f64; 2]; 4], area: f64) -> f64 {
-    let d = |a: [f64; 2], b: [f64; 2]| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt();
-    let m = [
-        d(x[0], x[1]),
-        d(x[1], x[2]),
-        d(x[2], x[3]),
-        d(x[3], x[0]),
-        d(x[0], x[2]),
-        d(x[1], x[3]),
+    // The largest squared length, then one square root: the square root is monotone and
+    // correctly rounded, so this is the largest of the six lengths bit for bit.
+    let d2 = |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2);
+    let m2 = [
+        d2(x[0], x[1]),
+        d2(x[1], x[2]),
+        d2(x[2], x[3]),
+        d2(x[3], x[0]),
+        d2(x[0], x[2]),
+        d2(x[1], x[3]),
     ]
     .into_iter()
     .fold(0.0, f64::max);
-    area / m
+    area / m2.sqrt()
 }
 
 /// Flanagan–Belytschko hourglass shape vector γ_I = ¼ (h_I - (h·x) ∂N_I/∂x) at
