@@ -10,9 +10,10 @@
 use super::convert::ExplicitLayout;
 use super::layout::{self, NPROPS_REQUIRED, NSTATV_REQUIRED};
 use super::standard::{self, Failure};
+use crate::model::return_map::{StepBatch, BATCH};
 use crate::model::{
-    self, elastic_tangent, integrate_split, ElasticStep, IntegrationError, Params, Settings, State,
-    Sym,
+    self, elastic_tangent, integrate_split, ElasticStep, IntegrationError, Params, Scheme,
+    Settings, State, Sym,
 };
 
 /// A floating-point type of the host (ABAQUS/Explicit runs in single precision unless the
@@ -215,8 +216,6 @@ pub fn explicit_update<R: Real>(
     settings: &Settings,
 ) -> Result<BlockReport, Failure> {
     let n = b.nblock;
-    let nc = b.layout.ncomp();
-    let ns = b.nstatev;
     let mut props = [0.0; NPROPS_REQUIRED];
     for (p, v) in props.iter_mut().zip(b.props) {
         *p = v.get();
@@ -244,6 +243,11 @@ pub fn explicit_update<R: Real>(
     let elastic = ElasticStep::new(&par, settings);
     let mut report = BlockReport::default();
     let mut swept = [false; SWEEP];
+    // Crushing points are solved BATCH at a time (the same results, point by point, as
+    // alone); the others right away.
+    let batching = !b.packaging && !b.plane_stress && settings.scheme == Scheme::BackwardEuler;
+    let mut batch = StepBatch::new(&par, settings);
+    let mut kept = [(0, PointInput::default()); BATCH];
     for i in 0..n {
         // Every SWEEP points, the elastic ones are done column by column first.
         if i % SWEEP == 0 && !b.packaging && !b.plane_stress {
@@ -254,6 +258,50 @@ pub fn explicit_update<R: Real>(
         if swept[i % SWEEP] {
             continue;
         }
+        let input = PointInput::read(b, i);
+        if batching {
+            let slot = batch.len();
+            if batch.push(slot, &input.state, &input.d) {
+                kept[slot] = (i, input);
+                if batch.is_full() {
+                    solve_kept(b, &mut batch, &kept, &par, settings, &mut report);
+                }
+                continue;
+            }
+        }
+        let mut d = input.d;
+        let result = if b.packaging {
+            let mut s = input.state;
+            s.stress = input.sig_old + c0 * d;
+            Ok((s, false, 0))
+        } else {
+            point_update(
+                &par,
+                &input.state,
+                &mut d,
+                b.plane_stress,
+                settings,
+                &mut report,
+            )
+        };
+        finish_point(b, i, &input, &d, result, &mut report);
+    }
+    solve_kept(b, &mut batch, &kept, &par, settings, &mut report);
+    Ok(report)
+}
+
+/// What the update of one point reads from the block, in the model's convention.
+#[derive(Clone, Copy, Default)]
+struct PointInput {
+    sig_old: Sym,
+    d: Sym,
+    rho: f64,
+    state: State,
+}
+
+impl PointInput {
+    fn read<R: Real>(b: &Block<'_, R>, i: usize) -> PointInput {
+        let (n, nc, ns) = (b.nblock, b.layout.ncomp(), b.nstatev);
         let mut buf = [0.0; 6];
         for (k, v) in buf.iter_mut().enumerate().take(nc) {
             *v = b.stress_old[i + k * n].get();
@@ -262,89 +310,120 @@ pub fn explicit_update<R: Real>(
         for (k, v) in buf.iter_mut().enumerate().take(nc) {
             *v = b.strain_inc[i + k * n].get();
         }
-        let mut d = b.layout.to_model(&buf[..nc]);
-        let rho = b.density[i].get();
+        let d = b.layout.to_model(&buf[..nc]);
         let mut statev = [0.0; 9];
         for (j, v) in statev.iter_mut().enumerate().take(ns.min(9)) {
             *v = b.state_old[i + j * n].get();
         }
-        let state = layout::state_from_statev(&statev[..ns.min(9)], sig_old);
-
-        let result = if b.packaging {
-            let mut s = state;
-            s.stress = sig_old + c0 * d;
-            Ok((s, false, 0))
-        } else {
-            point_update(&par, &state, &mut d, b.plane_stress, settings, &mut report)
-        };
-        // The point's outputs in f64; written only if every one is finite in the host's
-        // precision, otherwise the point keeps its old values (absurd but finite input can
-        // overflow, in f64 or on the way back to f32).
-        let outputs = result.and_then(|(new, open, iters)| {
-            let mut sig = [0.0; 6];
-            b.layout.from_model(&new.stress, &mut sig[..nc]);
-            // The thickness strain increment, written back in plane stress only.
-            let mut eps = [0.0; 6];
-            if b.plane_stress {
-                b.layout.from_model(&d, &mut eps[..nc]);
-            }
-            let mut sv = [0.0; 9];
-            layout::write_statev(&new, open, iters, &mut sv);
-            let work = if b.packaging {
-                0.0
-            } else {
-                0.5 * (sig_old + new.stress).dot(&d)
-            };
-            let ei = b.ener_intern_old[i].get() + work / rho;
-            let ed = b.ener_inelas_old[i].get() + (new.dissipation() - state.dissipation()) / rho;
-            let fits = |v: &f64| v.abs() <= R::LARGEST;
-            let svn = if b.packaging { 0 } else { ns.min(9) };
-            let ok = sig[..nc].iter().all(fits)
-                && (!b.plane_stress || fits(&eps[2]))
-                && sv[..svn].iter().all(fits)
-                && fits(&ei)
-                && fits(&ed);
-            if ok {
-                Ok((sig, eps[2], sv, svn, ei, ed))
-            } else {
-                Err(IntegrationError::Overflow)
-            }
-        });
-        match outputs {
-            Ok((sig, eps33, sv, svn, ei, ed)) => {
-                for (k, v) in sig.iter().enumerate().take(nc) {
-                    b.stress_new[i + k * n] = R::put(*v);
-                }
-                if b.plane_stress && !b.packaging {
-                    b.strain_inc[i + 2 * n] = R::put(eps33);
-                }
-                // State variables the model does not own are copied through.
-                for j in 0..ns {
-                    b.state_new[i + j * n] = b.state_old[i + j * n];
-                }
-                for (j, v) in sv.iter().enumerate().take(svn) {
-                    b.state_new[i + j * n] = R::put(*v);
-                }
-                b.ener_intern_new[i] = R::put(ei);
-                b.ener_inelas_new[i] = R::put(ed);
-            }
-            Err(e) => {
-                if report.failed == 0 {
-                    report.first_failure = Some((i, e));
-                }
-                report.failed += 1;
-                for k in 0..nc {
-                    b.stress_new[i + k * n] = b.stress_old[i + k * n];
-                }
-                for j in 0..ns {
-                    b.state_new[i + j * n] = b.state_old[i + j * n];
-                }
-                b.ener_intern_new[i] = b.ener_intern_old[i];
-                b.ener_inelas_new[i] = b.ener_inelas_old[i];
-            }
+        PointInput {
+            sig_old,
+            d,
+            rho: b.density[i].get(),
+            state: layout::state_from_statev(&statev[..ns.min(9)], sig_old),
         }
     }
-    Ok(report)
+}
+
+/// Solves the crushing points kept in `batch` (`kept[slot]` is the point and its input) and
+/// writes their outputs; a point the batch could not integrate in one step is taken again
+/// alone, with its increment split as [`point_update`] does.
+fn solve_kept<R: Real>(
+    b: &mut Block<'_, R>,
+    batch: &mut StepBatch<'_>,
+    kept: &[(usize, PointInput); BATCH],
+    par: &Params,
+    settings: &Settings,
+    report: &mut BlockReport,
+) {
+    batch.solve(|slot, result| {
+        let (i, input) = kept[slot];
+        let mut d = input.d;
+        let result = match result {
+            Ok((state, outcome, it)) => Ok((state, outcome == model::Outcome::Open, it)),
+            Err(_) => point_update(par, &input.state, &mut d, false, settings, report),
+        };
+        finish_point(b, i, &input, &d, result, report);
+    });
+}
+
+/// Writes the outputs of point `i` from its update (`d`: its strain increment, with the
+/// thickness strain in plane stress); written only if every one is finite in the host's
+/// precision, otherwise (or where the update failed) the point keeps its old values (absurd
+/// but finite input can overflow, in f64 or on the way back to f32).
+fn finish_point<R: Real>(
+    b: &mut Block<'_, R>,
+    i: usize,
+    input: &PointInput,
+    d: &Sym,
+    result: Result<(State, bool, usize), IntegrationError>,
+    report: &mut BlockReport,
+) {
+    let (n, nc, ns) = (b.nblock, b.layout.ncomp(), b.nstatev);
+    let (sig_old, state, rho) = (input.sig_old, input.state, input.rho);
+    let outputs = result.and_then(|(new, open, iters)| {
+        let mut sig = [0.0; 6];
+        b.layout.from_model(&new.stress, &mut sig[..nc]);
+        // The thickness strain increment, written back in plane stress only.
+        let mut eps = [0.0; 6];
+        if b.plane_stress {
+            b.layout.from_model(d, &mut eps[..nc]);
+        }
+        let mut sv = [0.0; 9];
+        layout::write_statev(&new, open, iters, &mut sv);
+        let work = if b.packaging {
+            0.0
+        } else {
+            0.5 * (sig_old + new.stress).dot(d)
+        };
+        let ei = b.ener_intern_old[i].get() + work / rho;
+        let ed = b.ener_inelas_old[i].get() + (new.dissipation() - state.dissipation()) / rho;
+        let fits = |v: &f64| v.abs() <= R::LARGEST;
+        let svn = if b.packaging { 0 } else { ns.min(9) };
+        let ok = sig[..nc].iter().all(fits)
+            && (!b.plane_stress || fits(&eps[2]))
+            && sv[..svn].iter().all(fits)
+            && fits(&ei)
+            && fits(&ed);
+        if ok {
+            Ok((sig, eps[2], sv, svn, ei, ed))
+        } else {
+            Err(IntegrationError::Overflow)
+        }
+    });
+    match outputs {
+        Ok((sig, eps33, sv, svn, ei, ed)) => {
+            for (k, v) in sig.iter().enumerate().take(nc) {
+                b.stress_new[i + k * n] = R::put(*v);
+            }
+            if b.plane_stress && !b.packaging {
+                b.strain_inc[i + 2 * n] = R::put(eps33);
+            }
+            // State variables the model does not own are copied through.
+            for j in 0..ns {
+                b.state_new[i + j * n] = b.state_old[i + j * n];
+            }
+            for (j, v) in sv.iter().enumerate().take(svn) {
+                b.state_new[i + j * n] = R::put(*v);
+            }
+            b.ener_intern_new[i] = R::put(ei);
+            b.ener_inelas_new[i] = R::put(ed);
+        }
+        Err(e) => {
+            // Crushing points finish in batches, not in order: keep the lowest.
+            if report.first_failure.map_or(true, |(first, _)| i < first) {
+                report.first_failure = Some((i, e));
+            }
+            report.failed += 1;
+            for k in 0..nc {
+                b.stress_new[i + k * n] = b.stress_old[i + k * n];
+            }
+            for j in 0..ns {
+                b.state_new[i + j * n] = b.state_old[i + j * n];
+            }
+            b.ener_intern_new[i] = b.ener_intern_old[i];
+            b.ener_inelas_new[i] = b.ener_inelas_old[i];
+        }
+    }
 }
 
 /// Points per elastic sweep (its buffers live on the stack).

@@ -51,6 +51,7 @@
 //! increment returns), then [`return_map`] (one backward-Euler step), then [`scheme`] (the
 //! composite schemes built from those steps, and the split fallback of explicit hosts).
 
+mod lanes;
 pub mod params;
 pub mod return_map;
 pub mod scheme;

@@ -4,10 +4,12 @@
 //! [`super::scheme`], which depends on this module (never the reverse).
 
 use super::elastic_strain;
+use super::lanes::{Lanes, F4};
 use super::params::{ParamError, Params};
 use super::state::{IntegrationError, Outcome, Settings, State, StepJacobian, Update};
 use super::tensor::{self, Sym, Tangent};
 use nalgebra::{Matrix4, Vector4};
+use std::ops::{Add, Div, Mul, Sub};
 
 /// Undamaged elastic compliance `S0 = C0⁻¹ = I⊗I / (9K) + P / (2G)` (Mandel).
 pub fn elastic_compliance(par: &Params) -> Tangent {
@@ -191,7 +193,115 @@ pub fn step(
     }
 }
 
+/// Crushing steps one [`StepBatch`] keeps.
+pub const BATCH: usize = 16;
+
+/// Crushing systems solved at once, interleaved (the lanes of [`F4`]).
+const LANES: usize = 4;
+
+/// Backward-Euler steps without a tangent, as [`step`] takes them, gathered so that up to
+/// [`BATCH`] crushing ones are solved together: their reduced Newton iterations run four at
+/// a time, interleaved, a lane taking the next system as soon as its own is solved (see
+/// `reduced_newton_lanes`). Each step gets the result it has alone, bit for bit, in less
+/// time. A host with many points (the explicit update) offers each step to
+/// [`StepBatch::push`]; the crushing ones are kept, the others are left to it.
+pub struct StepBatch<'a> {
+    par: &'a Params,
+    settings: Settings,
+    trials: [Option<(Trial, State)>; BATCH],
+    tags: [usize; BATCH],
+    len: usize,
+}
+
+impl<'a> StepBatch<'a> {
+    /// An empty batch for the material `par`.
+    pub fn new(par: &'a Params, settings: &Settings) -> Self {
+        StepBatch {
+            par,
+            settings: *settings,
+            trials: [None; BATCH],
+            tags: [0; BATCH],
+            len: 0,
+        }
+    }
+
+    /// Keeps the step from `state` by `dstrain` under `tag` if it crushes, and says so;
+    /// `false` for a step that is elastic, opens or has bad input, which the caller takes
+    /// itself (with [`step`], which gives it cheaply). Room must be left ([`Self::is_full`]).
+    pub fn push(&mut self, tag: usize, state: &State, dstrain: &Sym) -> bool {
+        assert!(self.len < BATCH, "StepBatch::push on a full batch");
+        let Ok(t) = Trial::new(self.par, state, dstrain) else {
+            return false;
+        };
+        if t.outcome(self.par, state.b, &self.settings) != Outcome::Plastic {
+            return false;
+        }
+        self.trials[self.len] = Some((t, *state));
+        self.tags[self.len] = tag;
+        self.len += 1;
+        true
+    }
+
+    /// Steps kept.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether another step fits.
+    pub fn is_full(&self) -> bool {
+        self.len == BATCH
+    }
+
+    /// Whether no step is kept.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Solves the steps kept and hands each to `done` with its tag and what [`step`] gives
+    /// for it, in the order they were kept; the batch is then empty.
+    pub fn solve(
+        &mut self,
+        mut done: impl FnMut(usize, Result<(State, Outcome, usize), IntegrationError>),
+    ) {
+        let n = self.len;
+        if n == 0 {
+            return;
+        }
+        self.len = 0;
+        let par = self.par;
+        let trials = &self.trials;
+        let kept = |i: usize| trials[i].as_ref().expect("a kept step in each slot used");
+        // Slots past the last step repeat it (never solved).
+        let locals: [Local<'_>; BATCH] = std::array::from_fn(|i| {
+            let (t, state) = kept(i.min(n - 1));
+            t.local(par, state.b)
+        });
+        let mut solved = [None; BATCH];
+        let eval = |sys: &[usize; LANES], x: &[f64; LANES], l: &[f64; LANES]| {
+            reduced4(sys.map(|k| &locals[k]), x, l)
+        };
+        reduced_newton_lanes(
+            &locals[..n],
+            &fast_settings(&self.settings),
+            eval,
+            &mut solved,
+        );
+        for i in 0..n {
+            let (t, state) = kept(i);
+            let result = match solved[i] {
+                Some(ok) => Ok(ok),
+                None => locals[i].fallback(&self.settings),
+            };
+            done(
+                self.tags[i],
+                result.map(|(xs, it)| (t.plastic_state(par, state, &xs).0, Outcome::Plastic, it)),
+            );
+        }
+    }
+}
+
 /// The elastic trial state of a step.
+#[derive(Clone, Copy)]
 struct Trial {
     /// Elastic strain at the start.
     eps_n: Sym,
@@ -448,6 +558,7 @@ fn yield_of_strains(par: &Params, x: f64, z: f64, b: f64) -> f64 {
 /// P_B = B - B_n - 2λ (1-B)² cos²ω                                     = R_B
 /// P_y = x² ((1-B)² E_B / E_c - 1) + (3 G z / (M K))²                  = x² R_y
 /// ```
+#[derive(Clone, Copy)]
 struct Local<'a> {
     par: &'a Params,
     x_tr: f64,
@@ -542,13 +653,16 @@ impl<'a> Local<'a> {
     /// increments), the bracketed solve of [`Local::bracketed`], polished by Newton. All
     /// three stop on the same scaled residuals.
     fn solve(&self, settings: &Settings) -> Result<(Vector4<f64>, usize), IntegrationError> {
-        let fast = Settings {
-            max_iter: settings.max_iter.min(FAST_PATH_ITERATIONS),
-            ..*settings
-        };
-        if let Some(ok) = self.reduced_newton(&fast) {
-            return Ok(ok);
+        match self.reduced_newton(&fast_settings(settings)) {
+            Some(ok) => Ok(ok),
+            None => self.fallback(settings),
         }
+    }
+
+    /// What [`Local::solve`] does where the reduced Newton failed: Newton on the full
+    /// system from the trial state, then the bracketed solve polished by Newton.
+    fn fallback(&self, settings: &Settings) -> Result<(Vector4<f64>, usize), IntegrationError> {
+        let fast = fast_settings(settings);
         let start = Vector4::new(self.x_tr, self.z_tr, self.b_n, 0.0);
         // Converging cases need at most ~15 iterations; beyond that, fall back early.
         match self.newton(start, &fast) {
@@ -574,12 +688,47 @@ impl<'a> Local<'a> {
     /// The reduced residuals `(f_v, f_y) = (P_v / x, P_y / x²)` in the unknowns `(x, λ)`,
     /// with `B` and `z` eliminated in closed form from `P_B = 0` and `P_s = 0` (as in
     /// [`Local::state_at`]), their Jacobian `∂(f_v, f_y)/∂(x, λ)`, and `(z, B)`.
-    fn reduced(&self, x: f64, l: f64) -> ([f64; 2], [[f64; 2]; 2], f64, f64) {
+    fn reduced(&self, x: f64, l: f64) -> Reduced {
+        self.reduced_lanes(self.x_tr, self.z_tr, self.b_n, x, l)
+    }
+
+    /// The constant factors of [`Local::reduced_lanes`], each formed as the scalar formula
+    /// forms it: `-2 cos²ω`, `K/2`, `3G/2`, `3G`, `3ϑG`, `1/E_c`, `2 (3G/(MK))²`.
+    fn factors(&self) -> [f64; 7] {
+        let p = self.par;
+        [
+            -2.0 * p.cos2,
+            0.5 * p.k,
+            1.5 * p.g,
+            3.0 * p.g,
+            3.0 * p.theta * p.g,
+            1.0 / p.ec,
+            2.0 * self.kz2,
+        ]
+    }
+
+    /// [`Local::reduced`] over lanes: the systems of the same material at trial states
+    /// `(x_tr, z_tr, b_n)`, each lane the scalar result bit for bit (see [`super::lanes`]).
+    #[inline(always)]
+    fn reduced_lanes<T: Lanes>(
+        &self,
+        x_tr: T,
+        z_tr: T,
+        b_n: T,
+        x: T,
+        l: T,
+    ) -> ([T; 2], [[T; 2]; 2], T, T)
+    where
+        f64: Add<T, Output = T> + Sub<T, Output = T> + Mul<T, Output = T> + Div<T, Output = T>,
+    {
         let p = self.par;
         let th = p.theta;
-        let u_n = 1.0 - self.b_n;
+        // The material's constant factors (formed outside: in here `f64 * f64` would be
+        // taken for the bound's `f64 * T`).
+        let [c2m2, k_half, g_half3, g3, th3g, iec, kz2_2] = self.factors();
+        let u_n = 1.0 - b_n;
         let u = 2.0 * u_n / (1.0 + (1.0 + 8.0 * l * p.cos2 * u_n).sqrt());
-        let u_l = -2.0 * p.cos2 * u * u / (1.0 + 4.0 * l * p.cos2 * u);
+        let u_l = c2m2 * u * u / (1.0 + 4.0 * l * p.cos2 * u);
         let (a, a_l) = (u * u, 2.0 * u * u_l);
         let (w, w_l) = (1.0 - th * (1.0 - u), th * u_l);
         let iw = 1.0 / w;
@@ -587,28 +736,27 @@ impl<'a> Local<'a> {
         let kappa_l = self.cs * iw * (1.0 - l * w_l * iw);
         let iden = 1.0 / (x * x + kappa);
         let r = x * x * iden;
-        let z = r * self.z_tr;
-        let z_x = 2.0 * x * self.z_tr * kappa * iden * iden;
+        let z = r * z_tr;
+        let z_x = 2.0 * x * z_tr * kappa * iden * iden;
         let z_l = -z * kappa_l * iden;
-        let e = th * (0.5 * p.k * x * x + 1.5 * p.g * z * z);
-        let e_x = th * (p.k * x + 3.0 * p.g * z * z_x);
-        let e_l = 3.0 * th * p.g * z * z_l;
+        let e = th * (k_half * x * x + g_half3 * z * z);
+        let e_x = th * (p.k * x + g3 * z * z_x);
+        let e_l = th3g * z * z_l;
         let cv = self.cv;
         let h = a * e * iw;
         let h_x = a * e_x * iw;
         let h_l = (a_l * e + a * e_l - h * w_l) * iw;
         let ix = 1.0 / x;
         let zx = z * ix;
-        let iec = 1.0 / p.ec;
         let f = [
-            x - self.x_tr + l * cv * h * ix,
+            x - x_tr + l * cv * h * ix,
             a * e * iec - 1.0 + self.kz2 * zx * zx,
         ];
         let j = [
             [1.0 + l * cv * (h_x - h * ix) * ix, cv * (h + l * h_l) * ix],
             [
-                a * e_x * iec + 2.0 * self.kz2 * zx * (z_x - zx) * ix,
-                (a_l * e + a * e_l) * iec + 2.0 * self.kz2 * zx * z_l * ix,
+                a * e_x * iec + kz2_2 * zx * (z_x - zx) * ix,
+                (a_l * e + a * e_l) * iec + kz2_2 * zx * z_l * ix,
             ],
         ];
         (f, j, z, 1.0 - u)
@@ -649,47 +797,10 @@ impl<'a> Local<'a> {
     /// `x > 0`, `λ ≥ 0` and are backtracked on the residual merit; `None` where that does
     /// not converge, for the full solve to take over.
     fn reduced_newton(&self, settings: &Settings) -> Option<(Vector4<f64>, usize)> {
-        let (mut x, mut l) = (self.x_tr, 0.0);
-        let (mut f, mut j) = self.reduced_at_trial();
-        let norm = |f: &[f64; 2]| (f[0] / self.scale).abs().max(f[1].abs());
-        let merit = |f: &[f64; 2]| (f[0] / self.scale).powi(2) + f[1] * f[1];
-        for it in 0..settings.max_iter {
-            let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
-            if !(det.is_finite() && det != 0.0) {
-                return None;
-            }
-            let dx = (-f[0] * j[1][1] + f[1] * j[0][1]) / det;
-            let dl = (-f[1] * j[0][0] + f[0] * j[1][0]) / det;
-            let mut alpha: f64 = 1.0;
-            if dx < 0.0 {
-                alpha = alpha.min(0.9 * x / -dx);
-            }
-            if dl < 0.0 {
-                if l <= 0.0 {
-                    return None;
-                }
-                alpha = alpha.min(0.9 * l / -dl);
-            }
-            let m0 = merit(&f);
-            let (z, b) = loop {
-                let (xt, lt) = (x + alpha * dx, l + alpha * dl);
-                let (ft, jt, zt, bt) = self.reduced(xt, lt);
-                let mt = merit(&ft);
-                if mt.is_finite() && mt <= (1.0 - 1e-4 * alpha) * m0 {
-                    (x, l, f, j) = (xt, lt, ft, jt);
-                    break (zt, bt);
-                }
-                alpha *= 0.5;
-                if alpha < 1e-6 {
-                    return None;
-                }
-            };
-            if norm(&f) <= settings.tol {
-                let ok = l >= 0.0 && b >= self.b_n && b < 1.0 && x > 0.0 && z >= 0.0;
-                return (ok && z.is_finite()).then(|| (Vector4::new(x, z, b, l), it + 1));
-            }
-        }
-        None
+        let eval = |_: &[usize; 1], x: &[f64; 1], l: &[f64; 1]| [self.reduced(x[0], l[0])];
+        let mut out = [None];
+        reduced_newton_lanes(&[*self], settings, eval, &mut out);
+        out[0]
     }
 
     /// Safeguarded Newton from `xs`: steps are shortened to keep `x > 0`, `z ≥ 0` and
@@ -817,6 +928,173 @@ impl<'a> Local<'a> {
         let l = brent(f, 0.0, hi, 1e-15 * hi)?;
         let (x, z, b) = self.state_at(l)?;
         Some(Vector4::new(x, z, b, l))
+    }
+}
+
+/// The settings of the fast path: at most [`FAST_PATH_ITERATIONS`] iterations.
+fn fast_settings(settings: &Settings) -> Settings {
+    Settings {
+        max_iter: settings.max_iter.min(FAST_PATH_ITERATIONS),
+        ..*settings
+    }
+}
+
+/// What [`Local::reduced`] gives: `(f_v, f_y)`, their Jacobian, `z` and `B`.
+type Reduced = ([f64; 2], [[f64; 2]; 2], f64, f64);
+
+/// [`Local::reduced`] of four systems of the same material at once, each as alone.
+fn reduced4(ls: [&Local<'_>; LANES], x: &[f64; LANES], l: &[f64; LANES]) -> [Reduced; LANES] {
+    let lane = |v: fn(&Local<'_>) -> f64| F4::new(ls.map(v));
+    let (f, j, z, b) = ls[0].reduced_lanes(
+        lane(|c| c.x_tr),
+        lane(|c| c.z_tr),
+        lane(|c| c.b_n),
+        F4::new(*x),
+        F4::new(*l),
+    );
+    let ([f0, f1], [[j00, j01], [j10, j11]]) = (f.map(F4::lanes), j.map(|r| r.map(F4::lanes)));
+    let (z, b) = (z.lanes(), b.lanes());
+    std::array::from_fn(|i| {
+        (
+            [f0[i], f1[i]],
+            [[j00[i], j01[i]], [j10[i], j11[i]]],
+            z[i],
+            b[i],
+        )
+    })
+}
+
+/// One system's progress in [`reduced_newton_lanes`].
+#[derive(Clone, Copy, Default)]
+struct Lane {
+    /// The system solved (an index into the systems).
+    sys: usize,
+    x: f64,
+    l: f64,
+    f: [f64; 2],
+    j: [[f64; 2]; 2],
+    /// The Newton direction, the step length along it, the merit at its start.
+    dx: f64,
+    dl: f64,
+    alpha: f64,
+    m0: f64,
+    /// The point being tried.
+    xt: f64,
+    lt: f64,
+    /// Iterations done.
+    it: usize,
+    /// Still iterating; backtracking along the current direction.
+    live: bool,
+    search: bool,
+}
+
+impl Lane {
+    /// Starts an iteration: the Newton direction and the longest step along it that keeps
+    /// `x > 0` and `λ ≥ 0`. `false` where there is none (the solve has failed).
+    fn direction(&mut self, merit: impl Fn(&[f64; 2]) -> f64) -> bool {
+        let (f, j) = (self.f, self.j);
+        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+        if !(det.is_finite() && det != 0.0) {
+            return false;
+        }
+        self.dx = (-f[0] * j[1][1] + f[1] * j[0][1]) / det;
+        self.dl = (-f[1] * j[0][0] + f[0] * j[1][0]) / det;
+        let mut alpha: f64 = 1.0;
+        if self.dx < 0.0 {
+            alpha = alpha.min(0.9 * self.x / -self.dx);
+        }
+        if self.dl < 0.0 {
+            if self.l <= 0.0 {
+                return false;
+            }
+            alpha = alpha.min(0.9 * self.l / -self.dl);
+        }
+        self.alpha = alpha;
+        self.m0 = merit(&f);
+        true
+    }
+}
+
+/// The reduced Newton of [`Local::reduced_newton`] on the systems `ls`, `N` at a time: a
+/// lane takes the next system as soon as its own is solved or has failed, and `out[k]` is
+/// the result for `ls[k]` (left `None` where it fails). Each system takes exactly the steps
+/// it takes alone (the same operations in the same order, so the same result bit for bit);
+/// what changes is that the square roots and divisions of `N` independent systems overlap
+/// in the processor instead of each waiting for the last. `eval(sys, x, λ)` is
+/// [`Local::reduced`] of system `sys[i]` at `(x[i], λ[i])` for each lane; idle lanes are
+/// evaluated too and ignored.
+fn reduced_newton_lanes<const N: usize>(
+    ls: &[Local<'_>],
+    settings: &Settings,
+    eval: impl Fn(&[usize; N], &[f64; N], &[f64; N]) -> [Reduced; N],
+    out: &mut [Option<(Vector4<f64>, usize)>],
+) {
+    let merit = |c: &Local<'_>, f: &[f64; 2]| (f[0] / c.scale).powi(2) + f[1] * f[1];
+    let mut next = 0;
+    let mut take = |s: &mut Lane| {
+        if next < ls.len() {
+            let (f, j) = ls[next].reduced_at_trial();
+            *s = Lane {
+                sys: next,
+                x: ls[next].x_tr,
+                f,
+                j,
+                live: true,
+                ..Lane::default()
+            };
+            next += 1;
+        } else {
+            s.live = false;
+        }
+    };
+    let mut lanes = [Lane::default(); N];
+    lanes.iter_mut().for_each(&mut take);
+    loop {
+        let mut any = false;
+        for s in lanes.iter_mut() {
+            // A lane starting an iteration without a direction has failed: the next system.
+            while s.live && !s.search && {
+                let c = &ls[s.sys];
+                !(s.it < settings.max_iter && s.direction(|f| merit(c, f)))
+            } {
+                take(s);
+            }
+            (s.xt, s.lt) = (s.x + s.alpha * s.dx, s.l + s.alpha * s.dl);
+            any |= s.live;
+        }
+        if !any {
+            return;
+        }
+        let tried = eval(
+            &lanes.map(|s| s.sys),
+            &lanes.map(|s| s.xt),
+            &lanes.map(|s| s.lt),
+        );
+        for (s, (ft, jt, z, b)) in lanes.iter_mut().zip(tried) {
+            if !s.live {
+                continue;
+            }
+            let c = &ls[s.sys];
+            let mt = merit(c, &ft);
+            if mt.is_finite() && mt <= (1.0 - 1e-4 * s.alpha) * s.m0 {
+                (s.x, s.l, s.f, s.j, s.search) = (s.xt, s.lt, ft, jt, false);
+                if (ft[0] / c.scale).abs().max(ft[1].abs()) <= settings.tol {
+                    let (x, l) = (s.x, s.l);
+                    let ok = l >= 0.0 && b >= c.b_n && b < 1.0 && x > 0.0 && z >= 0.0;
+                    out[s.sys] =
+                        (ok && z.is_finite()).then(|| (Vector4::new(x, z, b, l), s.it + 1));
+                    take(s);
+                } else {
+                    s.it += 1;
+                }
+            } else {
+                s.alpha *= 0.5;
+                s.search = true;
+                if s.alpha < 1e-6 {
+                    take(s);
+                }
+            }
+        }
     }
 }
 
@@ -977,6 +1255,84 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A deterministic stream of numbers in [0, 1) (xorshift64*).
+    struct Stream(u64);
+    impl Stream {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    #[test]
+    fn a_batch_gives_each_step_what_it_gets_alone_bit_for_bit() {
+        let par = Params::quartz_sand();
+        let settings = Settings::backward_euler();
+        let mut rng = Stream(0x9e37_79b9_7f4a_7c15);
+        // Start states along compression paths that crush (B up to about 0.9).
+        let mut starts = Vec::new();
+        for path in 0..12 {
+            let mut st = State::virgin();
+            let shear = 0.15 * path as f64 / 11.0;
+            let d =
+                Sym::from_column_slice(&[3e-3, 3e-3 - shear * 1e-2, 3e-3, shear * 4e-3, 0.0, 0.0]);
+            for _ in 0..30 {
+                st = step(&par, &st, &d, &settings).map_or(st, |r| r.0);
+                starts.push(st);
+            }
+        }
+        // Increments from 1e-8 to 3 in random directions, mostly compressive (crushing),
+        // some tensile (elastic, opening), a few non-finite (bad input).
+        let (mut crushing, mut fallback, mut others) = (0, 0, 0);
+        let mut batch = StepBatch::new(&par, &settings);
+        let mut kept = Vec::new();
+        let mut check = |tag: usize,
+                         got: Result<(State, Outcome, usize), IntegrationError>,
+                         kept: &[(State, Sym)]| {
+            let (st, d) = &kept[tag];
+            let alone = step(&par, st, d, &settings);
+            assert_eq!(format!("{got:?}"), format!("{alone:?}"), "step {tag}");
+            if matches!(got, Ok((_, _, it)) if it > FAST_PATH_ITERATIONS) {
+                fallback += 1;
+            }
+        };
+        for k in 0..6000 {
+            let st = starts[(rng.next() * starts.len() as f64) as usize];
+            let size = 10f64.powf(-8.0 + 8.5 * rng.next());
+            let bias = if rng.next() < 0.85 { 1.0 } else { -1.0 };
+            let mut d = Sym::from_fn(|i, _| {
+                let r = 2.0 * rng.next() - 1.0;
+                size * if i < 3 { bias * 0.6 + 0.5 * r } else { 0.4 * r }
+            });
+            if k % 997 == 0 {
+                d[1] = f64::NAN;
+            }
+            kept.push((st, d));
+            let tag = kept.len() - 1;
+            if batch.push(tag, &st, &d) {
+                crushing += 1;
+                if batch.is_full() || rng.next() < 0.05 {
+                    // Full batches and, now and then, part-filled ones.
+                    batch.solve(|t, r| check(t, r, &kept));
+                }
+            } else {
+                others += 1;
+            }
+        }
+        batch.solve(|t, r| check(t, r, &kept));
+        assert!(batch.is_empty());
+        assert!(
+            crushing > 3000 && others > 500,
+            "{crushing} crushing, {others} others"
+        );
+        assert!(
+            fallback > 0,
+            "no step needed the fallback: the test misses that path"
+        );
     }
 
     #[test]
