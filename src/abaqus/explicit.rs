@@ -426,8 +426,10 @@ fn finish_point<R: Real>(
     }
 }
 
-/// Points per elastic sweep (its buffers live on the stack).
-const SWEEP: usize = 128;
+/// Points per elastic sweep. Its buffers live on the stack and are zeroed whole for every
+/// sweep, so a sweep longer than the blocks hosts pass pays for points it does not have
+/// (ABAQUS/Explicit passes up to 136, the mill solver 64).
+const SWEEP: usize = 64;
 
 /// The elastic points among `done.len()` points from `first`, in the host's layout column by
 /// column (no conversion to the model's; contiguous loops the compiler vectorises): the trial
