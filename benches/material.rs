@@ -2,59 +2,15 @@
 //! its tangent) and `vumat_` / `breakage_vumat_f32` (blocks of 136 points, no tangent),
 //! each for an elastic and a crushing increment. Run with `cargo bench --bench material`.
 
-#[path = "../tests/common/mod.rs"]
-mod common;
+#[path = "shared/mod.rs"]
+mod shared;
 
-use abaqus_host::{BlockShape, UmatCall, VumatBlock};
+use abaqus_host::UmatCall;
 use breakage::ffi::{breakage_vumat_f32, umat_, vumat_};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use shared::{case, reference_library, vumat_case, NB, PROPS};
 use std::hint::black_box;
 use std::ptr::{null, null_mut};
-
-const PROPS: [f64; 6] = [3.0e8, 2.0e8, 3.0e5, 1.3, 70.0, 0.871];
-const NB: usize = 136;
-
-/// A prestressed state (VUMAT order, tension positive) and an increment: elastic
-/// unloading, or further crushing compression.
-fn case(crushing: bool) -> ([f64; 6], [f64; 9], [f64; 6]) {
-    // Isotropic precompression past p_cr (B about 0.1), computed once through the UMAT.
-    let (mut s, mut v) = ([0.0; 6], [0.0; 9]);
-    for _ in 0..20 {
-        umat_call(&mut s, &mut v, &[-3e-3, -3e-3, -3e-3, 0.0, 0.0, 0.0]);
-    }
-    let d = if crushing {
-        [-1e-4, -0.8e-4, -0.9e-4, 2e-5, -1e-5, 1.5e-5]
-    } else {
-        [1e-5, 0.5e-5, 0.8e-5, 1e-6, 0.0, -1e-6]
-    };
-    (s, v, d)
-}
-
-/// A plain C reference material compiled here with the system's C compiler at -O2: `src`
-/// (relative to the crate) into `lib<name>.so`.
-fn reference_library(src: &str, name: &str) -> abaqus_host::Library {
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
-    let out = dir.join(format!("lib{name}.so"));
-    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(src);
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let ok = std::process::Command::new(&cc)
-        .args([
-            "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-o",
-        ])
-        .arg(&out)
-        .arg(&src)
-        .arg("-lm")
-        .status()
-        .unwrap_or_else(|e| panic!("{cc}: {e}"))
-        .success();
-    assert!(ok, "{} did not compile", src.display());
-    abaqus_host::Library::open(&out).expect("the reference library loads")
-}
-
-fn umat_call(s: &mut [f64; 6], v: &mut [f64; 9], d: &[f64; 6]) {
-    let mut ddsdde = [0.0; 36];
-    common::umat_call(&PROPS, 3, 3, s, v, d, &mut ddsdde);
-}
 
 fn bench_umat(c: &mut Criterion) {
     // The driver tests' plain linear-elastic C UMAT (PROPS: E, nu).
@@ -138,10 +94,6 @@ fn bench_umat(c: &mut Criterion) {
 }
 
 /// Column-major (136, n) block of a per-point vector.
-fn tile<const N: usize>(x: &[f64; N]) -> Vec<f64> {
-    (0..N * NB).map(|j| x[j / NB]).collect()
-}
-
 fn bench_vumat(c: &mut Criterion) {
     let reference = reference_library("benches/c/hooke.c", "hooke_reference");
     // SAFETY: hooke.c's vumat_ has the VUMAT signature; `reference` outlives the calls.
@@ -150,18 +102,10 @@ fn bench_vumat(c: &mut Criterion) {
     g.throughput(Throughput::Elements(NB as u64));
     let (nb, ndir, nshr, ns, nf, np, la) = (NB as i32, 3, 3, 9, 0, 6, 0);
     for crushing in [false, true] {
-        let (s, v, d) = case(crushing);
-        let vd = [d[0], d[1], d[2], d[3] / 2.0, d[5] / 2.0, d[4] / 2.0]; // tensor shear, VUMAT order
-        let vs = [s[0], s[1], s[2], s[3], s[5], s[4]];
-        let (so, vo, dd) = (tile(&vs), tile(&v), tile(&vd));
-        let rho = vec![1590.0; NB];
         let name = if crushing { "crushing" } else { "elastic" };
-        let t = 1.0;
-        let mut block = VumatBlock::new(BlockShape::three_d(NB, 9), PROPS.to_vec(), "SAND");
-        (block.step_time, block.total_time, block.dt) = (t, t, t);
-        block.density.copy_from_slice(&rho);
-        block.stress_old.copy_from_slice(&so);
-        block.state_old.copy_from_slice(&vo);
+        let (mut block, dd) = vumat_case(crushing);
+        let (so, vo) = (block.stress_old.clone(), block.state_old.clone());
+        let rho = block.density.clone();
         g.bench_function(BenchmarkId::new("f64", name), |b| {
             b.iter(|| {
                 block.strain_inc.copy_from_slice(&dd);
@@ -241,7 +185,7 @@ fn bench_vumat(c: &mut Criterion) {
             })
         });
         // Sanity: the crushing block really crushes, the elastic one does not.
-        assert_eq!(vn[..NB].iter().all(|&b| b > v[0]), crushing);
+        assert_eq!(vn[..NB].iter().all(|&b| b > vo[0]), crushing);
     }
     g.finish();
 }
