@@ -137,19 +137,18 @@ pub fn check_sizes(
 /// state finite: branch-free column sweeps.
 fn block_inputs_valid<R: Real>(b: &Block<'_, R>) -> bool {
     let n = b.nblock;
-    let finite = |col: &[R]| {
-        col.iter()
-            .fold(true, |ok, v| ok & (v.get().abs() <= R::LARGEST))
-    };
-    let rho = b.density[..n]
-        .iter()
-        .fold(true, |ok, v| ok & (v.get() > 0.0) & v.get().is_finite());
-    let bcol = b.state_old[..n]
-        .iter()
-        .fold(true, |ok, v| ok & (v.get() >= 0.0) & (v.get() < 1.0));
-    rho && bcol
-        && finite(&b.stress_old[..n * b.layout.ncomp()])
-        && finite(&b.state_old[..n * NSTATV_REQUIRED])
+    let finite = |v: f64| v.abs() <= R::LARGEST;
+    all(&b.density[..n], |v| (v > 0.0) & v.is_finite())
+        && all(&b.state_old[..n], |v| (v >= 0.0) & (v < 1.0))
+        && all(&b.stress_old[..n * b.layout.ncomp()], finite)
+        && all(&b.state_old[..n * NSTATV_REQUIRED], finite)
+}
+
+/// Whether `ok` holds for every value of `col`: the failures counted without a branch, a
+/// reduction the compiler vectorises (a fold of `bool`s it does not).
+#[inline(always)]
+fn all<R: Real>(col: &[R], ok: impl Fn(f64) -> bool) -> bool {
+    col.iter().map(|v| usize::from(!ok(v.get()))).sum::<usize>() == 0
 }
 
 /// The fatal error naming the first point with bad input (`Ok` if there is none).
@@ -472,11 +471,12 @@ fn elastic_sweep<R: Real>(b: &mut Block<'_, R>, es: &ElasticStep, first: usize, 
     }
     // Finite in the host's precision: column by column, branch-free.
     let fits = |v: f64| v.abs() <= R::LARGEST;
-    let mut finite = [true; SWEEP];
+    // Failures as integer masks, which vectorise (`bool`s do not).
+    let mut unfit = [0u64; SWEEP];
     let mut shear2 = [0.0f64; SWEEP];
     for sk in s.iter().take(nc) {
         for j in 0..m {
-            finite[j] &= fits(sk[j]);
+            unfit[j] |= u64::from(!fits(sk[j]));
         }
     }
     for sk in s.iter().take(nc).skip(3) {
@@ -493,7 +493,7 @@ fn elastic_sweep<R: Real>(b: &mut Block<'_, R>, es: &ElasticStep, first: usize, 
         let dev2 = (s[0][j] - mean).powi(2) + (s[1][j] - mean).powi(2) + (s[2][j] - mean).powi(2);
         let ei = eo[j].get() + work[j] / rho[j].get();
         done[j] =
-            es.admits(bcol[j].get(), -mean, 1.5 * (dev2 + 2.0 * shear2[j])) & finite[j] & fits(ei);
+            es.admits(bcol[j].get(), -mean, 1.5 * (dev2 + 2.0 * shear2[j])) & (unfit[j] == 0) & fits(ei);
         b.ener_intern_new[first + j] = R::put(ei);
     }
     if !done.contains(&true) {
