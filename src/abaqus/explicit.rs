@@ -135,6 +135,8 @@ pub fn check_sizes(
 
 /// Whether every point's density is positive, its B in [0, 1) and its old stress and
 /// state finite: branch-free column sweeps.
+// `(v >= 0.0) & (v < 1.0)`, not `contains`, whose `&&` is a branch.
+#[allow(clippy::manual_range_contains)]
 fn block_inputs_valid<R: Real>(b: &Block<'_, R>) -> bool {
     let n = b.nblock;
     let finite = |v: f64| v.abs() <= R::LARGEST;
@@ -492,8 +494,9 @@ fn elastic_sweep<R: Real>(b: &mut Block<'_, R>, es: &ElasticStep, first: usize, 
         let mean = (s[0][j] + s[1][j] + s[2][j]) / 3.0;
         let dev2 = (s[0][j] - mean).powi(2) + (s[1][j] - mean).powi(2) + (s[2][j] - mean).powi(2);
         let ei = eo[j].get() + work[j] / rho[j].get();
-        done[j] =
-            es.admits(bcol[j].get(), -mean, 1.5 * (dev2 + 2.0 * shear2[j])) & (unfit[j] == 0) & fits(ei);
+        done[j] = es.admits(bcol[j].get(), -mean, 1.5 * (dev2 + 2.0 * shear2[j]))
+            & (unfit[j] == 0)
+            & fits(ei);
         b.ener_intern_new[first + j] = R::put(ei);
     }
     if !done.contains(&true) {
