@@ -7,60 +7,16 @@
 //! usually do: plain backward Euler with a forward-difference tangent (7 solves a call).
 //! Writes target/work-precision/work_precision.csv, one SVG per path, and a table.
 
-use breakage::model::{backward_euler, integrate, tensor, Params, Scheme, Settings, State, Sym};
-use plotters::prelude::*;
+#[path = "shared/mod.rs"]
+mod shared;
+
+use breakage::model::{backward_euler, integrate, Params, Scheme, Settings, State, Sym};
+use shared::{paths, plot, PathDef, SEGMENT};
 use std::fmt::Write as _;
 use std::time::Instant;
 
 const SIZES: [f64; 8] = [1e-4, 2e-4, 5e-4, 1e-3, 2e-3, 4e-3, 1e-2, 2e-2];
-const SEGMENT: f64 = 0.02; // every size divides it
 const REF_STEP: f64 = 1e-5;
-
-struct PathDef {
-    name: &'static str,
-    pre: Sym,           // elastic precompression, one step
-    segments: Vec<Sym>, // unit directions of SEGMENT-long pieces
-}
-
-fn paths() -> Vec<PathDef> {
-    let iso = tensor::identity() / 3.0;
-    let mut seed: u64 = 0x9e3779b97f4a7c15;
-    let mut rnd = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
-    let random: Vec<Sym> = (0..6)
-        .map(|_| {
-            let v = Sym::new(rnd(), rnd(), rnd(), rnd(), rnd(), rnd()) + tensor::identity() * 0.8;
-            v / v.norm()
-        })
-        .collect();
-    let shear = Sym::new(1.0, -1.0, 0.0, 0.0, 0.0, 0.6);
-    vec![
-        PathDef {
-            name: "oedometric",
-            pre: Sym::zeros(),
-            segments: vec![Sym::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0); 6],
-        },
-        PathDef {
-            name: "isotropic",
-            pre: Sym::zeros(),
-            segments: vec![iso * 3.0 / 3f64.sqrt(); 6],
-        },
-        PathDef {
-            name: "constant-volume shear",
-            pre: iso * 0.036,
-            segments: vec![shear / shear.norm(); 6],
-        },
-        PathDef {
-            name: "random 3D",
-            pre: Sym::zeros(),
-            segments: random,
-        },
-    ]
-}
 
 #[derive(Clone, Copy)]
 enum Method {
@@ -211,7 +167,8 @@ fn main() {
         }
         plot(
             &dir.join(format!("{}.svg", p.name.replace(' ', "_"))),
-            p.name,
+            &format!("work precision, {} path (increments 1e-4 to 2e-2)", p.name),
+            "time per call with tangent [ns]",
             &series,
         );
     }
@@ -219,56 +176,4 @@ fn main() {
     std::fs::write(dir.join("table.md"), &table).unwrap();
     println!("\nat 0.4 % strain increments (4e-3):\n{table}");
     println!("wrote {}", dir.display());
-}
-
-fn plot(path: &std::path::Path, title: &str, series: &[(String, Vec<(f64, f64)>)]) {
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64);
-    for (_, pts) in series {
-        for &(x, y) in pts {
-            x0 = x0.min(x);
-            x1 = x1.max(x);
-            y0 = y0.min(y);
-            y1 = y1.max(y);
-        }
-    }
-    let root = SVGBackend::new(path, (900, 620)).into_drawing_area();
-    root.fill(&WHITE).unwrap();
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("work precision, {title} path (increments 1e-4 to 2e-2)"),
-            ("sans-serif", 20),
-        )
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(80)
-        .build_cartesian_2d(
-            (x0 / 1.3..x1 * 1.3).log_scale(),
-            (y0 / 2.0..y1 * 2.0).log_scale(),
-        )
-        .unwrap();
-    chart
-        .configure_mesh()
-        .x_desc("time per call with tangent [ns]")
-        .y_desc("largest stress error along the path (relative)")
-        .draw()
-        .unwrap();
-    for (i, (name, pts)) in series.iter().enumerate() {
-        let c = Palette99::pick(i).to_rgba();
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
-            .unwrap()
-            .label(name.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-        chart
-            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))
-            .unwrap();
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .unwrap();
-    root.present().unwrap();
 }

@@ -1,5 +1,6 @@
-//! What the material benchmarks share: the parameters, the two material-point cases, the
-//! 136-point VUMAT blocks built from them and the plain C reference materials.
+//! What the benchmarks share: the parameters, the two material-point cases, the 136-point
+//! VUMAT blocks built from them, the plain C reference materials, the reference strain
+//! paths of the work-precision benchmarks and their log-log plot.
 
 #![allow(dead_code)]
 
@@ -7,6 +8,11 @@
 mod common;
 
 use abaqus_host::{BlockShape, VumatBlock};
+use breakage::model::{tensor, Sym};
+use plotters::prelude::*;
+
+/// Strain of each piece of a reference path (every increment size divides it).
+pub const SEGMENT: f64 = 0.02;
 
 pub const PROPS: [f64; 6] = [3.0e8, 2.0e8, 3.0e5, 1.3, 70.0, 0.871];
 pub const NB: usize = 136;
@@ -72,4 +78,110 @@ pub fn vumat_case(crushing: bool) -> (VumatBlock, Vec<f64>) {
     block.state_old.copy_from_slice(&vo);
     block.strain_inc.copy_from_slice(&dd);
     (block, dd)
+}
+
+/// A reference strain path: an elastic precompression, then pieces of [`SEGMENT`] strain.
+pub struct PathDef {
+    pub name: &'static str,
+    /// Elastic precompression, one step (model convention).
+    pub pre: Sym,
+    /// Unit directions of the SEGMENT-long pieces.
+    pub segments: Vec<Sym>,
+}
+
+/// The four reference paths of the work-precision benchmarks: oedometric, isotropic,
+/// constant-volume shear after isotropic precompression, a random 3D path; 12 % strain each.
+pub fn paths() -> Vec<PathDef> {
+    let iso = tensor::identity() / 3.0;
+    let mut seed: u64 = 0x9e3779b97f4a7c15;
+    let mut rnd = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    let random: Vec<Sym> = (0..6)
+        .map(|_| {
+            let v = Sym::new(rnd(), rnd(), rnd(), rnd(), rnd(), rnd()) + tensor::identity() * 0.8;
+            v / v.norm()
+        })
+        .collect();
+    let shear = Sym::new(1.0, -1.0, 0.0, 0.0, 0.0, 0.6);
+    vec![
+        PathDef {
+            name: "oedometric",
+            pre: Sym::zeros(),
+            segments: vec![Sym::new(1.0, 0.0, 0.0, 0.0, 0.0, 0.0); 6],
+        },
+        PathDef {
+            name: "isotropic",
+            pre: Sym::zeros(),
+            segments: vec![iso * 3.0 / 3f64.sqrt(); 6],
+        },
+        PathDef {
+            name: "constant-volume shear",
+            pre: iso * 0.036,
+            segments: vec![shear / shear.norm(); 6],
+        },
+        PathDef {
+            name: "random 3D",
+            pre: Sym::zeros(),
+            segments: random,
+        },
+    ]
+}
+
+/// A log-log SVG of error series against `x_desc`, one line per series.
+pub fn plot(
+    path: &std::path::Path,
+    caption: &str,
+    x_desc: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+) {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64);
+    for (_, pts) in series {
+        for &(x, y) in pts {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+    }
+    let root = SVGBackend::new(path, (900, 620)).into_drawing_area();
+    root.fill(&WHITE).unwrap();
+    let mut chart = ChartBuilder::on(&root)
+        .caption(caption, ("sans-serif", 20))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(80)
+        .build_cartesian_2d(
+            (x0 / 1.3..x1 * 1.3).log_scale(),
+            (y0 / 2.0..y1 * 2.0).log_scale(),
+        )
+        .unwrap();
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc("largest stress error along the path (relative)")
+        .draw()
+        .unwrap();
+    for (i, (name, pts)) in series.iter().enumerate() {
+        let c = Palette99::pick(i).to_rgba();
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
+            .unwrap()
+            .label(name.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        chart
+            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))
+            .unwrap();
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .unwrap();
+    root.present().unwrap();
 }
