@@ -21,7 +21,7 @@ use abaqus_host::{BlockShape, VumatBlock};
 use breakage::abaqus::{layout, ExplicitLayout};
 use breakage::ffi::vumat_;
 use breakage::model::{integrate, Params, Scheme, Settings, State, Sym};
-use shared::{paths, plot, PathDef, SEGMENT};
+use shared::{errors, output_dir, paths, plot, PathDef, SEGMENT};
 use std::fmt::Write as _;
 use std::time::Instant;
 
@@ -110,25 +110,9 @@ fn run_vumat(par: &Params, ps: &[PathDef], h: f64) -> (Vec<Vec<(Sym, f64)>>, f64
     (out, busy * 1e9 / (n * segments * nb) as f64)
 }
 
-/// The largest stress error relative to `smax` and B error of `res` (increments `k`
-/// reference steps long) against `reference`.
-fn errors(res: &[(Sym, f64)], reference: &[(Sym, f64)], k: usize, smax: f64) -> (f64, f64) {
-    let (mut es, mut eb) = (0.0f64, 0.0f64);
-    for (i, (s, b)) in res.iter().enumerate() {
-        let (sr, br) = reference[(i + 1) * k - 1];
-        es = es.max((s - sr).norm() / smax);
-        eb = eb.max((b - br).abs());
-    }
-    (es, eb)
-}
-
 fn main() {
     let par = Params::quartz_sand();
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .parent()
-        .unwrap()
-        .join("explicit-precision");
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = output_dir("explicit-precision");
     let accurate = Settings {
         scheme: Scheme::Richardson,
         accuracy: 1e-7,

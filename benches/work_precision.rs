@@ -11,7 +11,7 @@
 mod shared;
 
 use breakage::model::{backward_euler, integrate, Params, Scheme, Settings, State, Sym};
-use shared::{paths, plot, PathDef, SEGMENT};
+use shared::{errors, output_dir, paths, plot, PathDef, SEGMENT};
 use std::fmt::Write as _;
 use std::time::Instant;
 
@@ -98,11 +98,7 @@ fn run(par: &Params, p: &PathDef, h: f64, m: &Method) -> Vec<(Sym, f64)> {
 
 fn main() {
     let par = Params::quartz_sand();
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
-        .parent()
-        .unwrap()
-        .join("work-precision");
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = output_dir("work-precision");
     let mut csv = String::from("path,scheme,increment,stress_error,b_error,ns_per_call\n");
     let mut table = String::from(
         "| path | scheme | stress error | B error | ns per call |\n|---|---|---|---|---|\n",
@@ -137,12 +133,7 @@ fn main() {
             for &h in &SIZES {
                 let k = (h / REF_STEP).round() as usize;
                 let res = run(&par, &p, h, &m);
-                let (mut es, mut eb) = (0.0f64, 0.0f64);
-                for (i, (s, b)) in res.iter().enumerate() {
-                    let (sr, br) = reference[(i + 1) * k - 1];
-                    es = es.max((s - sr).norm() / smax);
-                    eb = eb.max((b - br).abs());
-                }
+                let (es, eb) = errors(&res, &reference, k, smax);
                 // Time: repeat the path until 30 ms have passed.
                 let (mut calls, t0) = (0usize, Instant::now());
                 while t0.elapsed().as_secs_f64() < 0.03 {

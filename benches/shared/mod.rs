@@ -10,6 +10,7 @@ mod common;
 use abaqus_host::{BlockShape, VumatBlock};
 use breakage::model::{tensor, Sym};
 use plotters::prelude::*;
+use std::path::PathBuf;
 
 /// Strain of each piece of a reference path (every increment size divides it).
 pub const SEGMENT: f64 = 0.02;
@@ -184,4 +185,26 @@ pub fn plot(
         .draw()
         .unwrap();
     root.present().unwrap();
+}
+
+/// The largest stress error relative to `smax` and B error of `res` (increments `k`
+/// reference steps long) against `reference`.
+pub fn errors(res: &[(Sym, f64)], reference: &[(Sym, f64)], k: usize, smax: f64) -> (f64, f64) {
+    let (mut es, mut eb) = (0.0f64, 0.0f64);
+    for (i, (s, b)) in res.iter().enumerate() {
+        let (sr, br) = reference[(i + 1) * k - 1];
+        es = es.max((s - sr).norm() / smax);
+        eb = eb.max((b - br).abs());
+    }
+    (es, eb)
+}
+
+/// `target/<name>/`, created: where a benchmark writes its CSV, table and pictures.
+pub fn output_dir(name: &str) -> PathBuf {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .parent()
+        .unwrap()
+        .join(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
 }
