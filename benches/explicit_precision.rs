@@ -163,6 +163,12 @@ fn main() {
                 .zip(&be)
                 .map(|(a, b)| ((a.0 - b.0).norm() / smax).max((a.1 - b.1).abs()))
                 .fold(0.0, f64::max);
+            // The explicit update is the model's backward Euler, to the Newton tolerance.
+            assert!(
+                same < 1e-10,
+                "{} at {h}: vumat_ differs from backward Euler by {same}",
+                p.name
+            );
             let _ = writeln!(csv, "{},{h},{es},{eb},{ds},{db},{same},{ns}", p.name);
             let _ = writeln!(
                 table,
