@@ -1,6 +1,8 @@
 //! No heap allocation in the solver's time loop: a counting global allocator (all threads,
-//! rayon's workers included) around explicit steps of the mill problem, once the loop is
-//! warm (the thread pool started, the buffers sized).
+//! the solver team's included) around explicit steps of the mill problem, once the loop is
+//! warm (the threads started, the buffers sized). A test without libtest's harness
+//! (`harness = false`): the harness's own threads allocate when they print, for instance
+//! its notice that a test has run for over 60 seconds, which a loaded machine reaches.
 
 use breakage_driver::mill::run::problem;
 use breakage_driver::mill::scene::MillScene;
@@ -30,7 +32,11 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-#[test]
+fn main() {
+    explicit_steps_do_not_allocate();
+    println!("test explicit_steps_do_not_allocate ... ok");
+}
+
 fn explicit_steps_do_not_allocate() {
     let mut scene = MillScene::builtin_default();
     scene.set("mesh.across", "4").unwrap();
