@@ -2,8 +2,9 @@
  * A recording VUMAT: forwards every call to the breakage library's vumat_ (loaded from the
  * path in $BREAKAGE_LIB) and counts the strain increments it passes, in half-decades of
  * their norm sqrt(de:de) (tensor shear), for all points and for the points that crush (B
- * grows). The counts are printed to stderr when the host exits. This is how the README's
- * "increments the mill produces" were measured:
+ * grows), and the crushing points' Newton iterations (STATEV 9, when there are 9). The
+ * counts are printed to stderr when the host exits. This is how the README's "increments the
+ * mill produces" were measured:
  *
  *   cc -O2 -shared -fPIC -o /tmp/librecord.so benches/c/record_increments.c -ldl -lm
  *   BREAKAGE_LIB=$PWD/target/release/libbreakage.so \
@@ -29,6 +30,8 @@ typedef void (*vumat_fn)(const int *, const int *, const int *, const int *, con
 #define BUCKETS 40 /* half-decades from 1e-15 */
 static vumat_fn real_vumat;
 static long count_all[BUCKETS], count_crush[BUCKETS];
+#define MAXIT 16 /* Newton iterations of a crushing point (STATEV 9), the last counting more */
+static long count_iter[MAXIT];
 static double sum_crush, max_crush;
 
 static int bucket(double v) {
@@ -72,7 +75,7 @@ void vumat_(const int *nblock, const int *ndir, const int *nshr, const int *nsta
          cmname_len);
   if (*steptime == 0.0 && *totaltime == 0.0) return; /* the packaging call */
   int nb = *nblock, nd = *ndir, nc = *ndir + *nshr;
-  long all[BUCKETS] = {0}, crush[BUCKETS] = {0};
+  long all[BUCKETS] = {0}, crush[BUCKETS] = {0}, iter[MAXIT] = {0};
   double sum = 0.0, max = 0.0;
   for (int i = 0; i < nb; i++) {
     double s = 0.0;
@@ -84,6 +87,10 @@ void vumat_(const int *nblock, const int *ndir, const int *nshr, const int *nsta
     all[bucket(v)]++;
     if (*nstatev > 0 && statenew[i] > stateold[i]) {
       crush[bucket(v)]++;
+      if (*nstatev >= 9) {
+        double it = statenew[i + 8 * nb];
+        iter[it < 0 ? 0 : it >= MAXIT - 1 ? MAXIT - 1 : (int)it]++;
+      }
       sum += v;
       if (v > max) max = v;
     }
@@ -92,6 +99,8 @@ void vumat_(const int *nblock, const int *ndir, const int *nshr, const int *nsta
     if (all[b]) __atomic_fetch_add(&count_all[b], all[b], __ATOMIC_RELAXED);
     if (crush[b]) __atomic_fetch_add(&count_crush[b], crush[b], __ATOMIC_RELAXED);
   }
+  for (int k = 0; k < MAXIT; k++)
+    if (iter[k]) __atomic_fetch_add(&count_iter[k], iter[k], __ATOMIC_RELAXED);
   /* Once per call: the sum and the largest under a spin lock. */
   static int lock;
   while (__atomic_exchange_n(&lock, 1, __ATOMIC_ACQUIRE)) {
@@ -110,4 +119,8 @@ __attribute__((destructor)) static void report(void) {
     if (count_all[b])
       fprintf(stderr, "record_increments: |de| in [%.2e, %.2e): %ld, crushing %ld\n",
               pow(10.0, (b - 30) / 2.0), pow(10.0, (b - 29) / 2.0), count_all[b], count_crush[b]);
+  for (int k = 0; k < MAXIT; k++)
+    if (count_iter[k])
+      fprintf(stderr, "record_increments: crushing points with %d%s Newton iterations (STATEV 9): %ld\n",
+              k, k == MAXIT - 1 ? " or more" : "", count_iter[k]);
 }
