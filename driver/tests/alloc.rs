@@ -33,6 +33,14 @@ unsafe impl GlobalAlloc for Counting {
 static GLOBAL: Counting = Counting;
 
 fn main() {
+    // `--list` answered as libtest answers it, for runners that list first (cargo nextest).
+    let args: Vec<String> = std::env::args().collect();
+    if args.iter().any(|a| a == "--list") {
+        if !args.iter().any(|a| a == "--ignored") {
+            println!("explicit_steps_do_not_allocate: test");
+        }
+        return;
+    }
     explicit_steps_do_not_allocate();
     println!("test explicit_steps_do_not_allocate ... ok");
 }
