@@ -41,8 +41,14 @@ fn main() {
         }
         return;
     }
+    // A name filter (`cargo test -p breakage-driver some_test`) that does not match skips it.
+    let name = "explicit_steps_do_not_allocate";
+    let filters: Vec<&String> = args[1..].iter().filter(|a| !a.starts_with('-')).collect();
+    if !filters.is_empty() && !filters.iter().any(|f| name.contains(f.as_str())) {
+        return;
+    }
     explicit_steps_do_not_allocate();
-    println!("test explicit_steps_do_not_allocate ... ok");
+    println!("test {name} ... ok");
 }
 
 fn explicit_steps_do_not_allocate() {
