@@ -101,7 +101,7 @@ fn run_vumat(par: &Params, ps: &[PathDef], h: f64) -> (Vec<Vec<(Sym, f64)>>, f64
             busy += t0.elapsed().as_secs_f64();
             for (p, o) in out.iter_mut().enumerate() {
                 let i = p * COPIES;
-                let s: Vec<f64> = (0..6).map(|c| block.stress_new[i + c * nb]).collect();
+                let s: [f64; 6] = std::array::from_fn(|c| block.stress_new[i + c * nb]);
                 o.push((lay.to_model(&s), block.state_new[i]));
             }
             block.advance();
