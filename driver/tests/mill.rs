@@ -379,6 +379,100 @@ fn every_vumat_entry_gives_the_same_run() {
     assert!(Vumat::load(&built_library(), "no_such_symbol").is_err());
 }
 
+/// The recording VUMAT the README's increment counts come from (`benches/c/record_increments.c`,
+/// a C VUMAT that forwards to this build's `vumat_` and counts what passes) is transparent and
+/// counts every material call: through `--vumat` the run's mechanics are the direct run's bit
+/// for bit (the breakage columns aside, which a foreign VUMAT does not get), and its point
+/// updates are the solver's element updates less the first pass, which calls no material.
+#[test]
+fn the_recording_vumat_counts_every_update_and_changes_nothing() {
+    let lib = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("librecord_increments.so");
+    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../benches/c/record_increments.c");
+    let ok = Command::new(std::env::var("CC").unwrap_or_else(|_| "cc".into()))
+        .args([
+            "-shared", "-fPIC", "-O1", "-Wall", "-Wextra", "-Werror", "-o",
+        ])
+        .arg(&lib)
+        .arg(&src)
+        .args(["-ldl", "-lm"])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok, "record_increments.c did not compile");
+    let dir = out_dir("recording_vumat");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("column.toml");
+    std::fs::write(
+        &scene,
+        "title = \"recorded\"\n[mill]\ngap = 2.0e-3\n[feed]\nheight = 6.0e-3\nbottom = 1.0\n\
+         inflow = false\n[mesh]\nacross = 4\nalong = 32\n[run]\nend_time = 0.01\n",
+    )
+    .unwrap();
+    let scene = scene.to_str().unwrap();
+    let direct = breakage_ok(&["mill", scene, "--out"], &dir.join("direct"));
+    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
+        .env("BREAKAGE_LIB", built_library())
+        .args(["mill", scene, "--vumat", lib.to_str().unwrap(), "--out"])
+        .arg(dir.join("recorded"))
+        .output()
+        .unwrap();
+    let (stdout, stderr) = (
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr),
+    );
+    assert!(out.status.success(), "{stdout}\n{stderr}");
+    // "Run: N steps, ..., M element updates in ..."
+    let run_line = |s: &str| {
+        s.lines()
+            .find(|l| l.starts_with("Run: "))
+            .unwrap()
+            .to_string()
+    };
+    let updates = |line: &str| -> u64 {
+        let before = line.split(" element updates").next().unwrap();
+        before.rsplit(' ').next().unwrap().parse().unwrap()
+    };
+    let (l_direct, l_recorded) = (run_line(&direct), run_line(&stdout));
+    let steps = |l: &str| l.split(" steps").next().unwrap().to_string();
+    assert_eq!(steps(&l_direct), steps(&l_recorded));
+    assert_eq!(updates(&l_direct), updates(&l_recorded));
+    // "record_increments: P point updates, C crushing (..."
+    let counts = stderr
+        .lines()
+        .find_map(|l| l.strip_prefix("record_increments: "))
+        .and_then(|l| l.split_once(" point updates, "))
+        .unwrap_or_else(|| panic!("no counts on stderr:\n{stderr}"));
+    let points: u64 = counts.0.parse().unwrap();
+    let crushing: u64 = counts.1.split(' ').next().unwrap().parse().unwrap();
+    let first_pass = 4 * 32;
+    assert_eq!(points, updates(&l_direct) - first_pass);
+    assert!(crushing > 0 && crushing < points, "{crushing} of {points}");
+    // The mechanical columns of mill.csv (not B_passed and the breakage shares).
+    let mechanics = |d: &str| -> Vec<String> {
+        let text = std::fs::read_to_string(dir.join(d).join("mill.csv")).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let keep: Vec<usize> = (0..header.len())
+            .filter(|&i| {
+                !matches!(
+                    header[i],
+                    "breakage_J_per_m" | "compaction_J_per_m" | "shear_J_per_m" | "B_passed"
+                )
+            })
+            .collect();
+        assert!(keep.len() >= 18 && header.contains(&"moment_N_m_per_m"));
+        lines
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                keep.iter().map(|&i| f[i]).collect::<Vec<_>>().join(",")
+            })
+            .collect()
+    };
+    let (a, b) = (mechanics("direct"), mechanics("recorded"));
+    assert!(a.len() > 10);
+    assert_eq!(a, b);
+}
+
 /// The report's warnings fire where they should: a gap so wide that the feed pressure and
 /// gravity do more work than the rollers (not milled, left out of the sweep's optimum), and
 /// a run stopped before the feed has passed.
