@@ -2,9 +2,12 @@
 //! the parameters come back within their reported standard errors, unidentifiable cases are
 //! flagged, a foreign UMAT's PROPS are fitted, and bad data is refused with its place.
 
+mod common;
+
 use breakage_driver::fit::{fit, parse_csv, Fit, Kind, TestData};
 use breakage_driver::scene::Scene;
 use breakage_driver::umat::Umat;
+use common::c_library;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -220,16 +223,7 @@ fn what_the_data_cannot_identify_is_flagged() {
 #[test]
 fn a_foreign_umats_props_are_fitted() {
     // The driver tests' linear-elastic C UMAT (PROPS: E, nu).
-    let lib = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("libfit_linear_umat.so");
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c/linear_umat.c");
-    let ok = std::process::Command::new(std::env::var("CC").unwrap_or_else(|_| "cc".into()))
-        .args(["-shared", "-fPIC", "-O2", "-o"])
-        .arg(&lib)
-        .arg(&src)
-        .status()
-        .unwrap()
-        .success();
-    assert!(ok);
+    let lib = c_library("tests/c/linear_umat.c", "fit_linear_umat", &["-lm"]);
     let umat = Umat::load(&lib, "umat_").unwrap();
     let material = "[material]\nprops = [5.0e7, 0.3]\nnstatv = 1\nname = \"LINEAR\"\n";
     let scene = Scene::from_toml(&format!(

@@ -2,7 +2,7 @@
 //! the `breakage mill` / `breakage sweep` commands.
 
 mod common;
-use common::built_library;
+use common::{built_library, c_library};
 
 use breakage_driver::mill::report::{self, summarize};
 use breakage_driver::mill::run::run;
@@ -386,19 +386,11 @@ fn every_vumat_entry_gives_the_same_run() {
 /// updates are the solver's element updates less the first pass, which calls no material.
 #[test]
 fn the_recording_vumat_counts_every_update_and_changes_nothing() {
-    let lib = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("librecord_increments.so");
-    let src = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../benches/c/record_increments.c");
-    let ok = Command::new(std::env::var("CC").unwrap_or_else(|_| "cc".into()))
-        .args([
-            "-shared", "-fPIC", "-O1", "-Wall", "-Wextra", "-Werror", "-o",
-        ])
-        .arg(&lib)
-        .arg(&src)
-        .args(["-ldl", "-lm"])
-        .status()
-        .unwrap()
-        .success();
-    assert!(ok, "record_increments.c did not compile");
+    let lib = c_library(
+        "../benches/c/record_increments.c",
+        "record_increments",
+        &["-ldl", "-lm"],
+    );
     let dir = out_dir("recording_vumat");
     std::fs::create_dir_all(&dir).unwrap();
     let scene = dir.join("column.toml");

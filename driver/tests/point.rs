@@ -2,14 +2,13 @@
 //! run-time loaded UMAT path, a foreign UMAT with PNEWDT cut-backs, malformed scenes.
 
 mod common;
-use common::{built_library, cli};
+use common::{built_library, c_library, cli};
 
 use breakage_driver::output::derived;
 use breakage_driver::run::{run, Row, RunOptions};
 use breakage_driver::scene::Scene;
 use breakage_driver::umat::Umat;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn example(name: &str) -> Scene {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -153,20 +152,7 @@ fn runtime_loaded_library_gives_the_builtin_results() {
 }
 
 fn linear_umat() -> PathBuf {
-    let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("liblinear_umat.so");
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/c/linear_umat.c");
-    let ok = Command::new(std::env::var("CC").unwrap_or_else(|_| "cc".into()))
-        .args([
-            "-shared", "-fPIC", "-O1", "-Wall", "-Wextra", "-Werror", "-o",
-        ])
-        .arg(&out)
-        .arg(&src)
-        .arg("-lm")
-        .status()
-        .unwrap()
-        .success();
-    assert!(ok, "the test UMAT did not compile");
-    out
+    c_library("tests/c/linear_umat.c", "linear_umat", &["-lm"])
 }
 
 #[test]
