@@ -4,8 +4,9 @@
 //! moving with them, and the feed pressure moves onto its top edges. The element and node
 //! counts stay fixed; the mesh is a ring of rows.
 
+use crate::error::SolveError;
 use crate::mesh::Mesh;
-use crate::solver::{SolveError, Solver};
+use crate::solver::Solver;
 use std::collections::VecDeque;
 
 /// The row ring of a column mesh fed at its top.

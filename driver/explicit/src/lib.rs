@@ -20,28 +20,48 @@
 //! | module | what |
 //! |---|---|
 //! | [`mesh`] | structured quad meshes |
-//! | [`element`] | the element's kinematics, hourglass vectors, effective moduli, stable step |
+//! | [`params`] | every numerical setting, with its unit and default |
+//! | [`problem`] | the problem: mesh, material, loads, surfaces, constraints, hooks |
+//! | [`element`] | the quadrilateral's kinematics: gradients, deformation gradient, rotation, lengths |
+//! | [`hourglass`] | hourglass control of the one-point element |
+//! | [`stable`] | the stable step and the material's effective modulus that sets it |
+//! | `pass` | the element pass: kinematics, the VUMAT call, forces, per block in parallel |
+//! | `nodal` | nodal forces by kind and their work |
 //! | [`material`] | the material: a [`VumatEntry`], PROPS, state, name |
 //! | [`contact`] | rigid roller and wall |
 //! | [`energy`] | the energy account |
 //! | [`inflow`] | a continuous feed: column rows born again at the top |
-//! | [`solver`] | the problem, the step, the hooks, the errors |
+//! | [`solver`] | the step: velocities, positions, the passes, freezing, births, the results |
+//! | [`error`] | why a run stopped |
 //! | [`team`] | the threads of the parallel passes, awake between passes |
+//!
+//! The modules form a chain without cycles: `solver` uses the passes, `pass` the element,
+//! hourglass, stable-step, material and problem modules, and none of those uses `solver`.
 
 pub mod contact;
 pub mod element;
 pub mod energy;
+pub mod error;
+pub mod hourglass;
 pub mod inflow;
 pub mod material;
 pub mod mesh;
+mod nodal;
+pub mod params;
+mod pass;
+pub mod problem;
 pub mod solver;
+pub mod stable;
 pub mod team;
 
 pub use contact::{Roller, Wall};
 pub use energy::Energy;
+pub use error::SolveError;
 pub use inflow::ColumnInflow;
 pub use material::{CallStatus, Material, Vumat, VumatEntry, MAX_INTEGRATED};
 pub use mesh::Mesh;
-pub use solver::{
-    Hooks, NoHooks, Problem, SolveError, Solver, SolverParams, Timers, FREEZE_INTERVAL,
-};
+pub use params::SolverParams;
+pub use pass::IMPLAUSIBLE_STRESS;
+pub use problem::{Hooks, NoHooks, Problem, FREEZE_INTERVAL};
+pub use solver::{Solver, Timers};
+pub use stable::MODULUS_CAP;

@@ -1,0 +1,47 @@
+//! Every numerical setting of the solver, with its unit and default.
+
+/// Every numerical setting of the solver, with its unit and default.
+#[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverParams {
+    /// Factor on the stable time step (-). Default 0.9; lower it (0.6–0.8) if a run with
+    /// strong distortion goes unstable.
+    pub safety: f64,
+    /// Linear bulk viscosity b1 (-). Default 0.06, as ABAQUS/Explicit; damps ringing.
+    pub bulk_linear: f64,
+    /// Quadratic bulk viscosity b2 (-). Default 1.2, as ABAQUS/Explicit; smears shocks.
+    pub bulk_quadratic: f64,
+    /// Flanagan–Belytschko hourglass stiffness, as a fraction of the element's effective
+    /// dilatational modulus (-). Default 0.05; raise it if the hourglass energy is small but
+    /// the mesh shows zig-zag modes, lower it if it exceeds a few % of the internal energy.
+    pub hourglass_stiffness: f64,
+    /// Hourglass viscosity, as a fraction of critical damping of a node (-). Default 0.1.
+    pub hourglass_viscosity: f64,
+    /// Normal (and tangential) penalty stiffness of a contact node, as a fraction of the
+    /// material's initial dilatational modulus K + 4G/3 (N/m per m of depth over Pa).
+    /// Default 0.5: penetrations of a few % of the gap at mill pressures. The stable step
+    /// accounts for the springs of the nodes in contact, so a stiffer penalty costs time
+    /// steps, not stability.
+    pub contact_stiffness: f64,
+    /// Elements per VUMAT call (-). Default 64 (ABAQUS uses 136); any size gives the same
+    /// result.
+    pub block: usize,
+    /// Threads of the element pass (-), the calling thread included. Default 0: as many as
+    /// rayon's global pool (`RAYON_NUM_THREADS`). Any number gives the same result.
+    pub threads: usize,
+}
+
+impl Default for SolverParams {
+    fn default() -> Self {
+        SolverParams {
+            safety: 0.9,
+            bulk_linear: 0.06,
+            bulk_quadratic: 1.2,
+            hourglass_stiffness: 0.05,
+            hourglass_viscosity: 0.1,
+            contact_stiffness: 0.5,
+            block: 64,
+            threads: 0,
+        }
+    }
+}

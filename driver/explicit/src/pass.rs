@@ -1,0 +1,506 @@
+//! The element pass: each block of elements' kinematics, its VUMAT call, the stresses, the
+//! internal, bulk-viscous and hourglass forces and the stable step; the elements' own state;
+//! fresh elements and ABAQUS's packaging call.
+
+// Index loops over components and nodes read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
+use crate::element::{self, char_length, defgrad, gradients, polar};
+use crate::error::{text, SolveError};
+use crate::hourglass;
+use crate::material::{CallStatus, Material, MAX_INTEGRATED};
+use crate::params::SolverParams;
+use crate::problem::{Hooks, Problem};
+use crate::stable::{self, MODULUS_CAP};
+use abaqus_host::VumatBlock;
+
+/// Stress components of a plane-strain point: 11, 22, 33, 12.
+pub(crate) const NCOMP: usize = 4;
+
+/// A stress beyond this (Pa), or a non-finite one, is the material's failure: no material
+/// carries it, and a single-precision VUMAT called with double-precision arrays returns
+/// such values.
+pub const IMPLAUSIBLE_STRESS: f64 = 1e20;
+
+/// An element: its nodes, reference gradients, masses, the material's stress and state at
+/// its point, its hourglass stresses, what it showed of the material's stiffness, and the
+/// results of its last update.
+#[derive(Clone)]
+pub(crate) struct Elem {
+    pub(crate) n: [usize; 4],
+    pub(crate) b0: [[f64; 4]; 2],
+    pub(crate) mass: f64,
+    pub(crate) mass_phys: f64,
+    pub(crate) stress: [f64; NCOMP],
+    pub(crate) state: Vec<f64>,
+    pub(crate) ener: [f64; 2],
+    pub(crate) q_hg: [f64; 2],
+    /// Effective dilatational modulus (Pa), and whether the material has shown it yet.
+    pub(crate) modulus: f64,
+    pub(crate) measured: bool,
+    pub(crate) frozen: bool,
+    pub(crate) marked: Option<(f64, f64)>,
+    // Results of the last pass.
+    pub(crate) force: [f64; 8],
+    pub(crate) force_bv: [f64; 8],
+    pub(crate) force_hg: [f64; 8],
+    pub(crate) dt: f64,
+    pub(crate) global_stress: [f64; NCOMP],
+    pub(crate) area: f64,
+    /// The deformation gradient and its polar rotation (cos, sin) at the end of the last
+    /// increment, which start the next one (`None` before the first).
+    pub(crate) f_old: Option<([f64; 4], (f64, f64))>,
+}
+
+/// The element kinematics of one increment that the force computation needs after the
+/// VUMAT call.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct Kin {
+    area_mid: f64,
+    area_new: f64,
+    b_new: [[f64; 4]; 2],
+    gamma: [f64; 4],
+    q: [f64; 2],
+    drot: (f64, f64),
+    rot_new: (f64, f64),
+    f_new: [f64; 4],
+    deps: [f64; NCOMP],
+    div: f64,
+    len: f64,
+    centroid: [f64; 2],
+}
+
+/// Per-block buffers (allocated once).
+pub(crate) struct Scratch {
+    pub(crate) idx: Vec<usize>,
+    pub(crate) block: VumatBlock,
+    pub(crate) kin: Vec<Kin>,
+}
+
+/// Read-only view of what an element pass needs.
+pub(crate) struct Ctx<'s, 'a> {
+    pub(crate) x: &'s [[f64; 2]],
+    pub(crate) x_old: &'s [[f64; 2]],
+    pub(crate) v: &'s [[f64; 2]],
+    pub(crate) dt: f64,
+    pub(crate) time: f64,
+    pub(crate) material: &'s Material<'a>,
+    pub(crate) params: &'s SolverParams,
+    pub(crate) hooks: &'s dyn Hooks,
+    /// The first bulk and shear moduli, and the dilatational modulus K + 4G/3 (Pa).
+    pub(crate) moduli0: (f64, f64),
+    /// See `moduli0`.
+    pub(crate) modulus0: f64,
+    /// Zero increment at time 0 with the stress kept: the forces of the initial state.
+    pub(crate) initial: bool,
+}
+
+#[derive(Clone, Copy)]
+pub(crate) struct PassStats {
+    pub(crate) dt: f64,
+    pub(crate) dt_element: usize,
+    pub(crate) internal: f64,
+    pub(crate) inelastic: f64,
+    pub(crate) state: [f64; MAX_INTEGRATED],
+    pub(crate) error: Option<(usize, f64)>,
+    pub(crate) nonfinite: Option<usize>,
+    pub(crate) material_failures: u64,
+    pub(crate) material_message: Option<[u8; 256]>,
+    pub(crate) fatal: Option<[u8; 256]>,
+    pub(crate) marked_mass: f64,
+}
+
+impl PassStats {
+    pub fn empty() -> Self {
+        PassStats {
+            dt: f64::INFINITY,
+            dt_element: 0,
+            internal: 0.0,
+            inelastic: 0.0,
+            state: [0.0; MAX_INTEGRATED],
+            error: None,
+            nonfinite: None,
+            material_failures: 0,
+            material_message: None,
+            fatal: None,
+            marked_mass: 0.0,
+        }
+    }
+    pub fn merge(mut self, o: PassStats) -> Self {
+        if o.dt < self.dt {
+            self.dt = o.dt;
+            self.dt_element = o.dt_element;
+        }
+        self.internal += o.internal;
+        self.inelastic += o.inelastic;
+        for k in 0..MAX_INTEGRATED {
+            self.state[k] += o.state[k];
+        }
+        self.error = match (self.error, o.error) {
+            (Some(a), Some(b)) => Some(if a.0 < b.0 { a } else { b }),
+            (a, b) => a.or(b),
+        };
+        self.nonfinite = match (self.nonfinite, o.nonfinite) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        self.material_failures += o.material_failures;
+        self.material_message = self.material_message.or(o.material_message);
+        self.fatal = self.fatal.or(o.fatal);
+        self.marked_mass += o.marked_mass;
+        self
+    }
+}
+
+/// The strain increment, spin and stretches of one element over the increment, and the
+/// VUMAT inputs of point `j` of the block.
+fn kinematics(e: &Elem, j: usize, b: &mut VumatBlock, c: &Ctx<'_, '_>) -> Result<Kin, f64> {
+    let xo = e.n.map(|i| c.x_old[i]);
+    let xn = e.n.map(|i| c.x[i]);
+    let vh = e.n.map(|i| c.v[i]);
+    let mut xm = [[0.0; 2]; 4];
+    for i in 0..4 {
+        xm[i] = [0.5 * (xo[i][0] + xn[i][0]), 0.5 * (xo[i][1] + xn[i][1])];
+    }
+    let (bm, am) = gradients(&xm);
+    let (bn, an) = gradients(&xn);
+    if an <= 0.0 || am <= 0.0 || !an.is_finite() {
+        return Err(an);
+    }
+    // Velocity gradient at mid-increment, [L11, L12, L21, L22].
+    let l = defgrad(&vh, &bm);
+    let d = [l[0], l[3], 0.5 * (l[1] + l[2])];
+    let spin = 0.5 * (l[2] - l[1]);
+    // The start of the increment is the end of the last one (the same coordinates).
+    let (fo, (co, so)) = e.f_old.unwrap_or_else(|| {
+        let fo = defgrad(&xo, &e.b0);
+        (fo, polar(&fo))
+    });
+    let fnew = defgrad(&xn, &e.b0);
+    let fm: [f64; 4] = std::array::from_fn(|i| 0.5 * (fo[i] + fnew[i]));
+    let ((cn, sn), (cm, sm)) = (polar(&fnew), polar(&fm));
+    let dt = c.dt;
+    // Green–Naghdi: strainInc = R_midᵀ D R_mid dt.
+    let e11 = (cm * cm * d[0] + 2.0 * cm * sm * d[2] + sm * sm * d[1]) * dt;
+    let e22 = (sm * sm * d[0] - 2.0 * cm * sm * d[2] + cm * cm * d[1]) * dt;
+    let e12 = ((cm * cm - sm * sm) * d[2] + cm * sm * (d[1] - d[0])) * dt;
+    // Rotation of the corotational frame over the increment.
+    let (cd, sd) = (cn * co + sn * so, sn * co - cn * so);
+    let dphi = element::small_angle(sd, cd);
+    let gamma = element::hourglass_gamma(&xm, &bm);
+    let q = [
+        (0..4).map(|i| gamma[i] * vh[i][0]).sum::<f64>(),
+        (0..4).map(|i| gamma[i] * vh[i][1]).sum::<f64>(),
+    ];
+    let centroid = [
+        0.25 * (xn[0][0] + xn[1][0] + xn[2][0] + xn[3][0]),
+        0.25 * (xn[0][1] + xn[1][1] + xn[2][1] + xn[3][1]),
+    ];
+    // VUMAT inputs, component-major with stride nblock.
+    let nb = b.len();
+    let at = |c: usize| j + c * nb;
+    b.density[j] = e.mass_phys / am;
+    let cx: f64 = xm.iter().map(|p| p[0]).sum::<f64>() * 0.25;
+    let cy: f64 = xm.iter().map(|p| p[1]).sum::<f64>() * 0.25;
+    b.coord_mp[at(0)] = cx;
+    b.coord_mp[at(1)] = cy;
+    b.coord_mp[at(2)] = 0.0;
+    b.char_length[j] = am.sqrt();
+    for (comp, v) in [e11, e22, 0.0, e12].into_iter().enumerate() {
+        b.strain_inc[at(comp)] = v;
+    }
+    b.rel_spin_inc[j] = -(spin * dt - dphi);
+    let stretch = |f: &[f64; 4], (cp, sp): (f64, f64)| {
+        [
+            cp * f[0] + sp * f[2],
+            -sp * f[1] + cp * f[3],
+            1.0,
+            cp * f[1] + sp * f[3],
+        ]
+    };
+    let (uo, un) = (stretch(&fo, (co, so)), stretch(&fnew, (cn, sn)));
+    for comp in 0..NCOMP {
+        b.stretch_old[at(comp)] = uo[comp];
+        b.stretch_new[at(comp)] = un[comp];
+        b.stress_old[at(comp)] = e.stress[comp];
+    }
+    let (go, gn) = (
+        [fo[0], fo[3], 1.0, fo[1], fo[2]],
+        [fnew[0], fnew[3], 1.0, fnew[1], fnew[2]],
+    );
+    for comp in 0..5 {
+        b.defgrad_old[at(comp)] = go[comp];
+        b.defgrad_new[at(comp)] = gn[comp];
+    }
+    for (v, &value) in e.state.iter().enumerate() {
+        b.state_old[at(v)] = value;
+    }
+    b.ener_intern_old[j] = e.ener[0];
+    b.ener_inelas_old[j] = e.ener[1];
+    Ok(Kin {
+        area_mid: am,
+        area_new: an,
+        b_new: bn,
+        gamma,
+        q,
+        drot: (cd, sd),
+        rot_new: (cn, sn),
+        f_new: fnew,
+        deps: [e11, e22, 0.0, e12],
+        div: d[0] + d[1],
+        len: char_length(&xn, an),
+        centroid,
+    })
+}
+
+/// Calls the VUMAT for the block's points in use; `false` if the run must stop.
+fn call_material(s: &mut Scratch, c: &Ctx<'_, '_>, st: &mut PassStats) -> bool {
+    let b = &mut s.block;
+    if c.initial {
+        // The initial state's forces: the stress as it is, nothing called.
+        let n = b.len() * NCOMP;
+        let ns = b.len() * b.shape().nstatev;
+        b.stress_new[..n].copy_from_slice(&b.stress_old[..n]);
+        b.state_new[..ns].copy_from_slice(&b.state_old[..ns]);
+        let m = b.len();
+        b.ener_intern_new[..m].copy_from_slice(&b.ener_intern_old[..m]);
+        b.ener_inelas_new[..m].copy_from_slice(&b.ener_inelas_old[..m]);
+        return true;
+    }
+    (b.step_time, b.total_time, b.dt) = (c.time, c.time, c.dt);
+    // What a VUMAT leaves unwritten keeps its old value (many leave unchanged state
+    // variables, or enerInelasNew, alone), never another element's from the last call.
+    let (n, ns) = (b.len(), b.len() * b.shape().nstatev);
+    b.state_new[..ns].copy_from_slice(&b.state_old[..ns]);
+    b.ener_intern_new[..n].copy_from_slice(&b.ener_intern_old[..n]);
+    b.ener_inelas_new[..n].copy_from_slice(&b.ener_inelas_old[..n]);
+    let mut msg = [0u8; 256];
+    match c.material.vumat.call(b, &mut msg) {
+        CallStatus::Ok => true,
+        CallStatus::Warned => {
+            st.material_failures += 1;
+            if st.material_message.is_none() {
+                st.material_message = Some(msg);
+            }
+            true
+        }
+        CallStatus::Fatal => {
+            st.fatal = Some(msg);
+            false
+        }
+    }
+}
+
+/// Updates one block of elements: kinematics, the VUMAT call, forces, time step.
+pub(crate) fn element_block(
+    first: usize,
+    elems: &mut [Elem],
+    s: &mut Scratch,
+    c: &Ctx<'_, '_>,
+) -> PassStats {
+    let mut st = PassStats::empty();
+    s.idx.clear();
+    for (k, e) in elems.iter().enumerate() {
+        if !e.frozen {
+            s.idx.push(k);
+        }
+    }
+    let nb = s.idx.len();
+    if nb == 0 {
+        return st;
+    }
+    s.block.set_len(nb);
+    for (j, &k) in s.idx.iter().enumerate() {
+        match kinematics(&elems[k], j, &mut s.block, c) {
+            Ok(kin) => s.kin[j] = kin,
+            Err(area) => {
+                let el = first + k;
+                if st.error.is_none_or(|(e0, _)| el < e0) {
+                    st.error = Some((el, area));
+                }
+            }
+        }
+    }
+    if st.error.is_some() || !call_material(s, c, &mut st) {
+        return st;
+    }
+    let p = c.params;
+    let nsv = s.block.shape().nstatev;
+    let b = &s.block;
+    for (j, &k) in s.idx.iter().enumerate() {
+        let kin = s.kin[j];
+        let e = &mut elems[k];
+        let mut sig = [0.0; NCOMP];
+        let mut dsig = [0.0; NCOMP];
+        let mut work = 0.0;
+        for comp in 0..NCOMP {
+            sig[comp] = b.stress_new[b.at(j, comp)];
+            dsig[comp] = sig[comp] - e.stress[comp];
+            let w = if comp == 3 { 2.0 } else { 1.0 };
+            work += w * 0.5 * (e.stress[comp] + sig[comp]) * kin.deps[comp];
+        }
+        if sig
+            .iter()
+            .any(|v| v.is_nan() || v.abs() > IMPLAUSIBLE_STRESS)
+        {
+            st.nonfinite = Some(st.nonfinite.map_or(first + k, |o| o.min(first + k)));
+            continue;
+        }
+        st.internal += work * kin.area_mid;
+        for (slot, &v) in c.material.integrated_state.iter().enumerate() {
+            st.state[slot] += (b.state_new[b.at(j, v)] - e.state[v]) * kin.area_mid;
+        }
+        st.inelastic += (b.ener_inelas_new[j] - e.ener[1]) * e.mass_phys;
+        // The material's dilatational modulus: its stiffest response so far, relative to
+        // the first elastic one along each increment's direction, times the first modulus
+        // (never softer than it has shown, so that unloading after softening stays
+        // stable). An increment that ends stress free (an opening, a fracture) shows no
+        // stiffness; one estimate counts up to MODULUS_CAP times the first modulus.
+        let norm = |v: &[f64; NCOMP]| v[0].abs().max(v[1].abs()).max(v[2].abs()).max(v[3].abs());
+        if !c.initial && norm(&sig) > 1e-9 * norm(&e.stress) {
+            if let Some(r) = stable::stiffness_ratio(&dsig, &kin.deps, c.moduli0) {
+                let m = r.min(MODULUS_CAP) * c.modulus0;
+                e.modulus = if e.measured { e.modulus.max(m) } else { m };
+                e.measured = true;
+            }
+        }
+        e.stress = sig;
+        e.f_old = Some((kin.f_new, kin.rot_new));
+        for v in 0..nsv {
+            e.state[v] = b.state_new[b.at(j, v)];
+        }
+        e.ener = [b.ener_intern_new[j], b.ener_inelas_new[j]];
+        // Cauchy stress in the global frame.
+        let (cr, sr) = kin.rot_new;
+        let g11 = cr * cr * sig[0] - 2.0 * cr * sr * sig[3] + sr * sr * sig[1];
+        let g22 = sr * sr * sig[0] + 2.0 * cr * sr * sig[3] + cr * cr * sig[1];
+        let g12 = cr * sr * (sig[0] - sig[1]) + (cr * cr - sr * sr) * sig[3];
+        e.global_stress = [g11, g22, sig[2], g12];
+        e.area = kin.area_new;
+        if e.marked.is_none() && c.hooks.marks(kin.centroid) {
+            e.marked = Some((c.time, e.mass_phys / kin.area_new));
+            st.marked_mass += e.mass_phys;
+        }
+        // Wave speed of the effective modulus, scaled density.
+        let rho = e.mass / kin.area_new;
+        let modulus = e.modulus.max(f64::MIN_POSITIVE);
+        let cw = (modulus / rho).sqrt();
+        let len = kin.len;
+        // Bulk viscosity (tension positive).
+        let div = kin.div;
+        let mut sbv = p.bulk_linear * rho * cw * len * div;
+        if div < 0.0 {
+            sbv -= rho * (p.bulk_quadratic * len).powi(2) * div * div;
+        }
+        e.dt = stable::stable_dt(len, cw, div, p);
+        if e.dt < st.dt {
+            st.dt = e.dt;
+            st.dt_element = first + k;
+        }
+        // Hourglass: stiffness part rotated with the element, plus viscosity.
+        let inc = hourglass::Increment {
+            gamma: &kin.gamma,
+            q: kin.q,
+            b: &kin.b_new,
+            area: kin.area_new,
+            drot: kin.drot,
+            modulus,
+            rho,
+            wave_speed: cw,
+            dt: c.dt,
+        };
+        hourglass::flanagan_belytschko(&mut e.q_hg, &inc, p, &mut e.force_hg);
+        let an = kin.area_new;
+        for i in 0..4 {
+            let (bx, by) = (kin.b_new[0][i], kin.b_new[1][i]);
+            e.force[2 * i] = -an * (g11 * bx + g12 * by);
+            e.force[2 * i + 1] = -an * (g12 * bx + g22 * by);
+            e.force_bv[2 * i] = -an * sbv * bx;
+            e.force_bv[2 * i + 1] = -an * sbv * by;
+        }
+    }
+    st
+}
+
+/// An element of fresh material on nodes `conn` at reference coordinates `xs`: the
+/// problem's density (mass scaled), zero stress, the initial state. `Err(area)` if its area
+/// is not positive.
+pub(crate) fn fresh_element(
+    conn: [usize; 4],
+    xs: &[[f64; 2]; 4],
+    problem: &Problem<'_>,
+    modulus0: f64,
+    measured: bool,
+    mut state: Vec<f64>,
+) -> Result<Elem, f64> {
+    let m = &problem.material;
+    let (b0, a0) = gradients(xs);
+    if a0 <= 0.0 || !a0.is_finite() {
+        return Err(a0);
+    }
+    let len = char_length(xs, a0);
+    let mut scale = problem.mass_scaling;
+    if problem.target_dt > 0.0 {
+        let dt = problem.params.safety * len / (modulus0 / (m.density * scale)).sqrt();
+        if dt < problem.target_dt {
+            scale *= (problem.target_dt / dt).powi(2);
+        }
+    }
+    Ok(Elem {
+        n: conn,
+        b0,
+        mass: m.density * scale * a0,
+        mass_phys: m.density * a0,
+        stress: [0.0; NCOMP],
+        state: {
+            state.clear();
+            state.extend_from_slice(&m.state0);
+            state
+        },
+        ener: [0.0; 2],
+        q_hg: [0.0; 2],
+        modulus: modulus0,
+        measured,
+        frozen: false,
+        marked: None,
+        force: [0.0; 8],
+        force_bv: [0.0; 8],
+        force_hg: [0.0; 8],
+        dt: f64::INFINITY,
+        global_stress: [0.0; NCOMP],
+        area: a0,
+        f_old: None,
+    })
+}
+
+/// ABAQUS's packaging call: time 0 and a small fictitious compressive increment, whose
+/// elastic response gives the material's effective moduli; nothing is kept but them.
+/// `None` when the response gives no positive modulus (a material stress free at zero
+/// stress, say): then the moduli of the problem stand.
+pub(crate) fn packaging_call(
+    b: &mut VumatBlock,
+    m: &Material<'_>,
+) -> Result<Option<(f64, f64)>, SolveError> {
+    b.set_len(1);
+    let de = [-1.0e-7, -0.5e-7, -0.25e-7, 0.25e-7];
+    for c in 0..NCOMP {
+        b.strain_inc[c] = de[c];
+        b.stress_old[c] = 0.0;
+    }
+    for (v, &s) in m.state0.iter().enumerate() {
+        b.state_old[v] = s;
+    }
+    b.density[0] = m.density;
+    b.char_length[0] = 1.0;
+    (b.step_time, b.total_time, b.dt) = (0.0, 0.0, 0.0);
+    let mut msg = [0u8; 256];
+    if m.vumat.call(b, &mut msg) == CallStatus::Fatal {
+        return Err(SolveError::Material {
+            time: 0.0,
+            message: text(&msg),
+        });
+    }
+    let ds: [f64; NCOMP] = std::array::from_fn(|c| b.stress_new[c]);
+    let (k, g) = stable::effective_moduli(&ds, &de, (f64::NAN, f64::NAN));
+    Ok((k > 0.0 && g >= 0.0 && k.is_finite() && g.is_finite()).then_some((k, g)))
+}

@@ -1,0 +1,193 @@
+//! A problem for the solver: the mesh, the material, loads, surfaces, constraints, the
+//! settings, and what an application adds through [`Hooks`].
+
+use crate::contact::{Roller, Wall};
+use crate::error::SolveError;
+use crate::material::{Material, MAX_INTEGRATED};
+use crate::mesh::Mesh;
+use crate::params::SolverParams;
+
+/// What an application adds to the generic solver. Every method has a default that does
+/// nothing. `marks` runs inside the parallel element pass; the others between steps.
+pub trait Hooks: Sync {
+    /// Whether an active element, whose centroid is at `centroid` (m) at the end of its
+    /// update, is to be marked now (say, it crossed a line). An element is marked once;
+    /// the solver records the time, the density then, and the marked mass.
+    fn marks(&self, _centroid: [f64; 2]) -> bool {
+        false
+    }
+    /// Whether an active element is to be frozen: taken out of the computation for good,
+    /// with the kinetic energy its nodes have. Asked every [`FREEZE_INTERVAL`] steps with
+    /// its centroid (m) and whether a node of it touches a rigid surface.
+    fn freezes(&self, _centroid: [f64; 2], _touching: bool) -> bool {
+        false
+    }
+    /// Velocity (m/s) at which nodes no element holds any more are carried along at time
+    /// `t` (outside the account: for pictures). Default: they stay.
+    fn carry_velocity(&self, _t: f64) -> [f64; 2] {
+        [0.0; 2]
+    }
+}
+
+/// Steps between two calls of [`Hooks::freezes`].
+pub const FREEZE_INTERVAL: u64 = 50;
+
+/// The hooks of a problem that needs none.
+pub struct NoHooks;
+impl Hooks for NoHooks {}
+
+/// A problem for the solver.
+pub struct Problem<'a> {
+    /// The mesh (reference configuration).
+    pub mesh: Mesh,
+    /// The material.
+    pub material: Material<'a>,
+    /// Mass-scaling factor on the density of every element (-); 1 for none.
+    pub mass_scaling: f64,
+    /// If positive, elements whose initial stable step is below it are mass scaled to it
+    /// (s), on top of `mass_scaling`.
+    pub target_dt: f64,
+    /// Gravity (m/s²), acting on the physical mass.
+    pub gravity: [f64; 2],
+    /// Prescribed velocities: (node, direction 0 = x / 1 = y, velocity m/s).
+    pub prescribed: Vec<(usize, usize, f64)>,
+    /// Edges (a, b) loaded by the follower pressure, ordered so that the material lies to
+    /// the left of a→b.
+    pub pressure_edges: Vec<(usize, usize)>,
+    /// Pressure on those edges (Pa), compressive positive.
+    pub pressure: f64,
+    /// Duration of the linear pressure ramp (s).
+    pub pressure_ramp: f64,
+    /// The rigid roller, if any.
+    pub roller: Option<Roller>,
+    /// The rigid wall, if any.
+    pub wall: Option<Wall>,
+    /// Nodes checked for contact with the roller and the wall.
+    pub contact_nodes: Vec<usize>,
+    /// Initial velocities (m/s), if not at rest.
+    pub initial_velocity: Option<Vec<[f64; 2]>>,
+    /// Numerical settings.
+    pub params: SolverParams,
+    /// What the application adds.
+    pub hooks: &'a dyn Hooks,
+}
+
+impl<'a> Problem<'a> {
+    /// A problem at rest on `mesh` with `material`: no mass scaling, loads, surfaces,
+    /// constraints or hooks, default settings. Set what the problem needs on the result.
+    pub fn new(mesh: Mesh, material: Material<'a>) -> Self {
+        Problem {
+            mesh,
+            material,
+            mass_scaling: 1.0,
+            target_dt: 0.0,
+            gravity: [0.0, 0.0],
+            prescribed: Vec::new(),
+            pressure_edges: Vec::new(),
+            pressure: 0.0,
+            pressure_ramp: 0.0,
+            roller: None,
+            wall: None,
+            contact_nodes: Vec::new(),
+            initial_velocity: None,
+            params: SolverParams::default(),
+            hooks: &NoHooks,
+        }
+    }
+
+    /// Settings a solver cannot run with: each would give a NaN or no time step.
+    pub(crate) fn check(&self) -> Result<(), SolveError> {
+        let bad = |m: String| Err(SolveError::Invalid(m));
+        let p = &self.params;
+        let m = &self.material;
+        let n = self.mesh.nodes.len();
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        let non_negative = |v: f64| v.is_finite() && v >= 0.0;
+        if self.mesh.elements.is_empty() {
+            return bad("the mesh has no elements".into());
+        }
+        if let Some(e) = self
+            .mesh
+            .elements
+            .iter()
+            .position(|c| c.iter().any(|&i| i >= n))
+        {
+            return bad(format!(
+                "element {} names a node beyond the {n} nodes",
+                e + 1
+            ));
+        }
+        for (v, name) in [
+            (p.safety, "params.safety"),
+            (p.contact_stiffness, "params.contact_stiffness"),
+            (self.mass_scaling, "mass_scaling"),
+            (m.moduli.0, "material.moduli (bulk)"),
+            (m.density, "material.density"),
+        ] {
+            if !positive(v) {
+                return bad(format!("{name} = {v} must be positive"));
+            }
+        }
+        for (v, name) in [
+            (m.moduli.1, "material.moduli (shear)"),
+            (p.bulk_linear, "params.bulk_linear"),
+            (p.bulk_quadratic, "params.bulk_quadratic"),
+            (p.hourglass_stiffness, "params.hourglass_stiffness"),
+            (p.hourglass_viscosity, "params.hourglass_viscosity"),
+            (self.target_dt, "target_dt"),
+            (self.pressure_ramp, "pressure_ramp"),
+        ] {
+            if !non_negative(v) {
+                return bad(format!("{name} = {v} must be >= 0"));
+            }
+        }
+        if p.block == 0 {
+            return bad("params.block must be at least 1".into());
+        }
+        if p.threads > 1024 {
+            return bad(format!(
+                "params.threads = {} is more than 1024 (0: as many as rayon's pool)",
+                p.threads
+            ));
+        }
+        if m.integrated_state.len() > MAX_INTEGRATED {
+            return bad(format!(
+                "material.integrated_state names {} state variables; at most {MAX_INTEGRATED}",
+                m.integrated_state.len()
+            ));
+        }
+        if let Some(&i) = m.integrated_state.iter().find(|&&i| i >= m.state0.len()) {
+            return bad(format!(
+                "material.integrated_state names state variable {} of {}",
+                i + 1,
+                m.state0.len()
+            ));
+        }
+        if let Some(&(node, dir, _)) = self.prescribed.iter().find(|&&(i, d, _)| i >= n || d > 1) {
+            return bad(format!(
+                "prescribed velocity on node {node}, direction {dir}"
+            ));
+        }
+        if self.initial_velocity.as_ref().is_some_and(|v| v.len() != n) {
+            return bad(format!("initial_velocity must give {n} velocities"));
+        }
+        if self.pressure_edges.iter().any(|&(a, b)| a >= n || b >= n) {
+            return bad(format!("a pressure edge names a node beyond the {n} nodes"));
+        }
+        if let Some(&node) = self.contact_nodes.iter().find(|&&i| i >= n) {
+            return bad(format!("contact node {node} beyond the {n} nodes"));
+        }
+        if let Some(r) = &self.roller {
+            let ok = positive(r.radius)
+                && non_negative(r.friction)
+                && non_negative(r.ramp)
+                && r.speed.is_finite();
+            if !ok {
+                return bad(format!(
+                    "roller {r:?}: radius > 0, friction, ramp >= 0, finite speed"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
