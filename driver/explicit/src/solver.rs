@@ -14,7 +14,7 @@
 //! ```
 //!
 //! What an application adds (marking elements that cross a line, freezing material that has
-//! left, carrying it along) comes in through [`Hooks`].
+//! left, carrying it along) comes in through [`Hooks`](crate::Hooks).
 
 // Index loops over components and nodes read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
