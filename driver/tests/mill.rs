@@ -52,16 +52,38 @@ fn out_dir(name: &str) -> PathBuf {
 
 #[test]
 fn coarse_mill_run_closes_its_account() {
-    let scene = coarse();
-    let v = Vumat::builtin();
-    let r = run(&scene, &v, &mut |_| {}).unwrap();
-    let s = summarize(&r).unwrap();
-    let e = &r.energy;
-    // Everything went through, and the account closes.
-    assert!(r.ended.contains("all material passed"), "{}", r.ended);
-    assert!((s.mass_passed_kg_per_m - s.feed_mass_kg_per_m).abs() < 1e-12);
-    let feed = scene.feed.density * scene.feed.half_width * scene.feed.height;
-    assert!((s.feed_mass_kg_per_m - feed).abs() < 1e-9 * feed);
+    closes_its_account(coarse());
+}
+
+/// The account closes with the other element technologies too: the fully integrated
+/// element and physical hourglass control (a bare word is a string for `--set`), over the
+/// column's first 60 ms (the fully integrated column's last elements at the roller invert at
+/// 96 ms, sheared flat: that element's limit, measured, not the account's).
+#[test]
+fn coarse_mill_run_closes_its_account_with_every_element() {
+    for (key, value) in [("solver.element", "full"), ("solver.hourglass", "physical")] {
+        let mut scene = coarse();
+        scene.set(key, value).unwrap();
+        scene.set("run.end_time", "0.06").unwrap();
+        let r = run(&scene, &Vumat::builtin(), &mut |_| {}).unwrap();
+        let s = summarize(&r).unwrap();
+        account_closes(&r.energy, &s);
+        assert!(s.mass_passed_kg_per_m > 0.0, "{value}");
+        assert!(
+            report::text(&r, &s).contains(value),
+            "the report names the element"
+        );
+    }
+    let mut scene = coarse();
+    assert!(scene
+        .set("solver.element", "fool")
+        .unwrap_err()
+        .contains("unknown variant"));
+}
+
+/// The energy account of a mill run closes: the balance, the nodal against the elements'
+/// internal work, the material's split against its enerInelas, the contact's own account.
+fn account_closes(e: &explicit_fe::Energy, s: &report::Summary) {
     assert!(s.balance_error < 1e-3, "balance {:?}", e);
     // The nodal work of the internal forces equals the elements' sum of sigma : d eps.
     assert!(
@@ -97,6 +119,19 @@ fn coarse_mill_run_closes_its_account() {
         contact.abs() < 1e-3 * e.roller_work,
         "contact account {contact} of {e:?}"
     );
+}
+
+fn closes_its_account(scene: MillScene) {
+    let v = Vumat::builtin();
+    let r = run(&scene, &v, &mut |_| {}).unwrap();
+    let s = summarize(&r).unwrap();
+    let e = &r.energy;
+    // Everything went through, and the account closes.
+    assert!(r.ended.contains("all material passed"), "{}", r.ended);
+    assert!((s.mass_passed_kg_per_m - s.feed_mass_kg_per_m).abs() < 1e-12);
+    let feed = scene.feed.density * scene.feed.half_width * scene.feed.height;
+    assert!((s.feed_mass_kg_per_m - feed).abs() < 1e-9 * feed);
+    account_closes(e, &s);
     // The rollers do (almost) all the work; the feed pressure a little.
     assert!(e.roller_work > 10.0 * e.external_work.abs());
     // Crushing happened, the product is finer and the figures are consistent.
@@ -129,6 +164,8 @@ fn coarse_mill_run_closes_its_account() {
     assert!(s.steady_state.pairs > 5 && s.steady_state.closest > 0.05);
     assert!(s.specific_throughput_constant_t_s_per_h_m3.is_none());
     assert!(report::text(&r, &s).contains("never reached steady state"));
+    // All of it passed and froze: no row is left for the banding measure.
+    assert!(s.banding.rows == 0 && s.banding.eps_v_mean_step.is_nan());
 }
 
 #[test]
@@ -591,6 +628,15 @@ fn the_default_scene_feeds_continuously_to_steady_state() {
     assert!((p.new_surface_per_work_m2_per_j - ds / st.specific_energy_j_per_kg).abs() < 1e-12);
     assert!(p.product_b > 0.3 && p.product_b < 1.0, "{p:?}");
     assert!(report::text(&r, &s).contains("steady product: B"));
+    // The banding measure: the first element column from the gap line up 3 mm (10 rows
+    // measured: 16 of the feed's height, drawn out along the flow as the channel narrows).
+    let bd = s.banding;
+    assert!(bd.rows >= 5 && bd.rows <= 16, "{bd:?}");
+    assert!(
+        bd.eps_v_oscillation <= bd.eps_v_max_step && bd.eps_v_max_step < 1.0,
+        "{bd:?}"
+    );
+    assert!(bd.b_mean_step.is_finite(), "{bd:?}");
 }
 
 /// With the rollers at rest (`mill.speed = 0`) the moment work vanishes: the energy account's

@@ -1,6 +1,6 @@
-//! The 4-node quadrilateral with one-point integration: mean-gradient B matrix, deformation
-//! gradient, polar rotation, characteristic length, Flanagan–Belytschko hourglass shape
-//! vectors.
+//! The 4-node quadrilateral: the mean-gradient B matrix of one-point integration, the
+//! gradients at the 2 x 2 Gauss points of full integration, deformation gradient, polar
+//! rotation, characteristic length, Flanagan–Belytschko hourglass shape vectors.
 
 // Index loops over components and nodes read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
@@ -84,6 +84,45 @@ pub fn char_length(x: &[[f64; 2]; 4], area: f64) -> f64 {
     area / m2.sqrt()
 }
 
+/// Natural coordinates (ξ, η) of the four nodes, counter-clockwise from (-1, -1).
+pub const NODES: [[f64; 2]; 4] = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+
+/// The 2 x 2 Gauss points (ξ, η) = (±1/√3, ±1/√3), each of weight 1, in node order.
+pub const GAUSS: [[f64; 2]; 4] = {
+    let g = 0.577_350_269_189_625_8; // 1/√3
+    [[-g, -g], [g, -g], [g, g], [-g, g]]
+};
+
+/// Bilinear shape functions N_I at natural coordinates (ξ, η).
+pub fn shape(xi: f64, eta: f64) -> [f64; 4] {
+    std::array::from_fn(|i| 0.25 * (1.0 + NODES[i][0] * xi) * (1.0 + NODES[i][1] * eta))
+}
+
+/// Gradients `∂N_I/∂x` (rows x, y) of the bilinear shape functions at natural coordinates
+/// (ξ, η) of a quadrilateral at `x`, and det J (m²: with Gauss weight 1, the area the point
+/// stands for; the four 2 x 2 points' sum to the area exactly).
+pub fn point_gradients(x: &[[f64; 2]; 4], xi: f64, eta: f64) -> ([[f64; 4]; 2], f64) {
+    let dxi: [f64; 4] = std::array::from_fn(|i| 0.25 * NODES[i][0] * (1.0 + NODES[i][1] * eta));
+    let deta: [f64; 4] = std::array::from_fn(|i| 0.25 * NODES[i][1] * (1.0 + NODES[i][0] * xi));
+    let (mut j11, mut j12, mut j21, mut j22) = (0.0, 0.0, 0.0, 0.0);
+    for i in 0..4 {
+        j11 += x[i][0] * dxi[i];
+        j12 += x[i][0] * deta[i];
+        j21 += x[i][1] * dxi[i];
+        j22 += x[i][1] * deta[i];
+    }
+    let det = j11 * j22 - j12 * j21;
+    let f = 1.0 / det;
+    // ∇N = J⁻ᵀ (∂N/∂ξ, ∂N/∂η) with J = [[x_ξ, x_η], [y_ξ, y_η]].
+    (
+        [
+            std::array::from_fn(|i| f * (j22 * dxi[i] - j21 * deta[i])),
+            std::array::from_fn(|i| f * (-j12 * dxi[i] + j11 * deta[i])),
+        ],
+        det,
+    )
+}
+
 /// Flanagan–Belytschko hourglass shape vector γ_I = ¼ (h_I - (h·x) ∂N_I/∂x) at
 /// coordinates `x` with gradients `b`.
 pub fn hourglass_gamma(x: &[[f64; 2]; 4], b: &[[f64; 4]; 2]) -> [f64; 4] {
@@ -129,5 +168,43 @@ mod tests {
         let g = hourglass_gamma(&x, &b);
         assert_eq!(g, [0.25, -0.25, 0.25, -0.25]);
         assert!((char_length(&x, a) - 1.0 / 2f64.sqrt()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn gauss_point_gradients_integrate_to_the_mean_gradient() {
+        // A distorted quad: the four points' det J sum to its area, and their gradients,
+        // weighted by det J, to the mean gradient times the area (both exact for 2 x 2).
+        let x = [[0.1, -0.2], [1.3, 0.1], [1.1, 0.9], [-0.2, 1.4]];
+        let (b, a) = gradients(&x);
+        let mut sum_det = 0.0;
+        let mut sum_b = [[0.0; 4]; 2];
+        for g in GAUSS {
+            let (bg, det) = point_gradients(&x, g[0], g[1]);
+            assert!(det > 0.0);
+            sum_det += det;
+            for r in 0..2 {
+                for i in 0..4 {
+                    sum_b[r][i] += det * bg[r][i];
+                }
+            }
+            // The gradients reproduce a linear field exactly: ∇(a·x) = a.
+            let (gx, gy): (f64, f64) = (
+                (0..4)
+                    .map(|i| bg[0][i] * (2.0 * x[i][0] - 3.0 * x[i][1]))
+                    .sum(),
+                (0..4)
+                    .map(|i| bg[1][i] * (2.0 * x[i][0] - 3.0 * x[i][1]))
+                    .sum(),
+            );
+            assert!((gx - 2.0).abs() < 1e-12 && (gy + 3.0).abs() < 1e-12);
+            let n = shape(g[0], g[1]);
+            assert!((n.iter().sum::<f64>() - 1.0).abs() < 1e-15);
+        }
+        assert!((sum_det - a).abs() < 1e-14);
+        for r in 0..2 {
+            for i in 0..4 {
+                assert!((sum_b[r][i] - a * b[r][i]).abs() < 1e-14, "{r} {i}");
+            }
+        }
     }
 }

@@ -24,6 +24,7 @@
 //! | [`problem`] | the problem: mesh, material, loads, surfaces, constraints, hooks |
 //! | [`element`] | the quadrilateral's kinematics: gradients, deformation gradient, rotation, lengths |
 //! | [`hourglass`] | hourglass control of the one-point element |
+//! | `full` | the fully integrated element (2 x 2 points, mean dilatation): its kinematics and forces |
 //! | [`stable`] | the stable step and the material's effective modulus that sets it |
 //! | `pass` | the element pass: kinematics, the VUMAT call, forces, per block in parallel |
 //! | `nodal` | nodal forces by kind and their work |
@@ -42,6 +43,7 @@ pub mod contact;
 pub mod element;
 pub mod energy;
 pub mod error;
+mod full;
 pub mod hourglass;
 pub mod inflow;
 pub mod material;
@@ -60,7 +62,7 @@ pub use error::SolveError;
 pub use inflow::ColumnInflow;
 pub use material::{CallStatus, Material, Vumat, VumatEntry, MAX_INTEGRATED};
 pub use mesh::Mesh;
-pub use params::SolverParams;
+pub use params::{Formulation, HourglassForm, SolverParams};
 pub use pass::IMPLAUSIBLE_STRESS;
 pub use problem::{Hooks, NoHooks, Problem, FREEZE_INTERVAL};
 pub use solver::{Solver, Timers};

@@ -1,5 +1,42 @@
 //! Every numerical setting of the solver, with its unit and default.
 
+/// The element technology of the quadrilaterals.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Formulation {
+    /// One point at the centre (mean-gradient B matrix), hourglass control (`CPE4R`).
+    #[default]
+    Reduced,
+    /// 2 x 2 Gauss points with the mean dilatation (B-bar / F-bar) over the element: four
+    /// material points per element through the same VUMAT blocks, no hourglass modes and
+    /// no hourglass control (ABAQUS's `CPE4`).
+    Full,
+}
+
+impl Formulation {
+    /// Material points per element.
+    pub fn points(self) -> usize {
+        match self {
+            Formulation::Reduced => 1,
+            Formulation::Full => 4,
+        }
+    }
+}
+
+/// The hourglass control of the one-point element ([`crate::hourglass`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HourglassForm {
+    /// Flanagan–Belytschko: a stiffness `hourglass_stiffness` times the element's effective
+    /// dilatational modulus, the same for both modes and any shape.
+    #[default]
+    FlanaganBelytschko,
+    /// Assumed strain: the stiffness with which a rectangle carries pure bending exactly,
+    /// following the element's shape and the material's effective modulus;
+    /// `hourglass_scale` scales it (1: exact).
+    Physical,
+}
+
 /// Every numerical setting of the solver, with its unit and default.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
@@ -17,6 +54,16 @@ pub struct SolverParams {
     pub hourglass_stiffness: f64,
     /// Hourglass viscosity, as a fraction of critical damping of a node (-). Default 0.1.
     pub hourglass_viscosity: f64,
+    /// Element technology: `"reduced"` (one point, hourglass control; default) or `"full"`
+    /// (2 x 2 points with the mean dilatation, no hourglass control; four material points
+    /// per element).
+    pub element: Formulation,
+    /// Hourglass control of the reduced element: `"flanagan-belytschko"` (default) or
+    /// `"physical"` (assumed strain, from the element's shape and effective modulus).
+    pub hourglass: HourglassForm,
+    /// Factor on the physical hourglass stiffness (-). Default 1: the stiffness that makes
+    /// a rectangle carry pure bending exactly. Unused by the other forms.
+    pub hourglass_scale: f64,
     /// Normal (and tangential) penalty stiffness of a contact node, as a fraction of the
     /// material's initial dilatational modulus K + 4G/3 (N/m per m of depth over Pa).
     /// Default 0.5: penetrations of a few % of the gap at mill pressures. The stable step
@@ -39,6 +86,9 @@ impl Default for SolverParams {
             bulk_quadratic: 1.2,
             hourglass_stiffness: 0.05,
             hourglass_viscosity: 0.1,
+            element: Formulation::Reduced,
+            hourglass: HourglassForm::FlanaganBelytschko,
+            hourglass_scale: 1.0,
             contact_stiffness: 0.5,
             block: 64,
             threads: 0,

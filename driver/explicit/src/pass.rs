@@ -9,7 +9,7 @@ use crate::element::{self, char_length, defgrad, gradients, polar};
 use crate::error::{text, SolveError};
 use crate::hourglass;
 use crate::material::{CallStatus, Material, MAX_INTEGRATED};
-use crate::params::SolverParams;
+use crate::params::{Formulation, HourglassForm, SolverParams};
 use crate::problem::{Hooks, Problem};
 use crate::stable::{self, MODULUS_CAP};
 use abaqus_host::VumatBlock;
@@ -35,6 +35,11 @@ pub(crate) struct Elem {
     pub(crate) state: Vec<f64>,
     pub(crate) ener: [f64; 2],
     pub(crate) q_hg: [f64; 2],
+    /// The points of a fully integrated element (empty for the one-point element): the
+    /// element's `stress`, `state` and `ener` are then their averages, for output.
+    pub(crate) pts: Vec<Point>,
+    /// Their state variables, point after point (empty for the one-point element).
+    pub(crate) pts_state: Vec<f64>,
     /// Effective dilatational modulus (Pa), and whether the material has shown it yet.
     pub(crate) modulus: f64,
     pub(crate) measured: bool,
@@ -52,27 +57,61 @@ pub(crate) struct Elem {
     pub(crate) f_old: Option<([f64; 4], (f64, f64))>,
 }
 
+/// A material point of a fully integrated element.
+#[derive(Clone, Copy)]
+pub(crate) struct Point {
+    /// Gradients `∂N_I/∂X` at the point in the reference configuration (rows x, y).
+    pub b0: [[f64; 4]; 2],
+    /// The point's share of the element's reference area (and mass).
+    pub share: f64,
+    /// Stress (corotational, 11, 22, 33, 12; Pa) and the specific energies (J/kg).
+    pub stress: [f64; NCOMP],
+    /// See `stress`.
+    pub ener: [f64; 2],
+    /// The (mean-dilatation) deformation gradient and its rotation at the end of the last
+    /// increment (`None` before the first).
+    pub f_old: Option<([f64; 4], (f64, f64))>,
+}
+
+/// A point's kinematics of one increment that a fully integrated element's forces need
+/// after the VUMAT call.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct PointKin {
+    /// Its corotational update.
+    pub rot: Corotated,
+    /// Gradients at the point at the end of the increment, and det J there and at
+    /// mid-increment (m²: the area the point stands for).
+    pub b_new: [[f64; 4]; 2],
+    /// See `b_new`.
+    pub det_new: f64,
+    /// See `b_new`.
+    pub det_mid: f64,
+}
+
 /// The element kinematics of one increment that the force computation needs after the
 /// VUMAT call.
 #[derive(Clone, Copy, Default)]
 pub(crate) struct Kin {
-    area_mid: f64,
-    area_new: f64,
-    b_new: [[f64; 4]; 2],
-    gamma: [f64; 4],
-    q: [f64; 2],
-    drot: (f64, f64),
-    rot_new: (f64, f64),
-    f_new: [f64; 4],
-    deps: [f64; NCOMP],
-    div: f64,
-    len: f64,
-    centroid: [f64; 2],
+    pub(crate) area_mid: f64,
+    pub(crate) area_new: f64,
+    pub(crate) b_new: [[f64; 4]; 2],
+    pub(crate) gamma: [f64; 4],
+    pub(crate) q: [f64; 2],
+    pub(crate) drot: (f64, f64),
+    pub(crate) rot_new: (f64, f64),
+    pub(crate) f_new: [f64; 4],
+    pub(crate) deps: [f64; NCOMP],
+    pub(crate) div: f64,
+    pub(crate) len: f64,
+    pub(crate) centroid: [f64; 2],
+    pub(crate) x_new: [[f64; 2]; 4],
 }
 
 /// Per-block buffers (allocated once).
 pub(crate) struct Scratch {
     pub(crate) idx: Vec<usize>,
+    /// The points' kinematics (fully integrated elements: four per element).
+    pub(crate) pkin: Vec<PointKin>,
     pub(crate) block: VumatBlock,
     pub(crate) kin: Vec<Kin>,
 }
@@ -91,6 +130,8 @@ pub(crate) struct Ctx<'s, 'a> {
     pub(crate) moduli0: (f64, f64),
     /// See `moduli0`.
     pub(crate) modulus0: f64,
+    /// The plane-strain (bending) modulus over the dilatational one, of the first moduli.
+    pub(crate) bending: f64,
     /// Zero increment at time 0 with the stress kept: the forces of the initial state.
     pub(crate) initial: bool,
 }
@@ -152,6 +193,107 @@ impl PassStats {
     }
 }
 
+/// One material point's kinematics over the increment, as the Green–Naghdi update needs
+/// them: the velocity gradient at mid-increment, the deformation gradient and its rotation
+/// at the start (the end of the last increment) and at the end.
+pub(crate) struct PointMotion {
+    /// Velocity gradient at mid-increment, [L11, L12, L21, L22] (1/s).
+    pub l: [f64; 4],
+    /// Deformation gradient at the start, [F11, F12, F21, F22], and its rotation (cos, sin).
+    pub f_old: ([f64; 4], (f64, f64)),
+    /// Deformation gradient at the end.
+    pub f_new: [f64; 4],
+}
+
+/// What the force computation needs of a point's corotational update.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct Corotated {
+    /// Strain increment in the corotational frame (11, 22, 33, 12; tensor shear).
+    pub deps: [f64; NCOMP],
+    /// Rotation over the increment and at its end, (cos, sin).
+    pub drot: (f64, f64),
+    /// See `drot`.
+    pub rot_new: (f64, f64),
+    /// The deformation gradient at the end.
+    pub f_new: [f64; 4],
+}
+
+/// The Green–Naghdi increment of one point (strainInc = R_midᵀ D R_mid Δt, the frame's
+/// rotation, stretches and deformation gradients) written into slot `j` of the VUMAT block
+/// with the point's stress and state; density (kg/m³), coordinates (m) and characteristic
+/// length (m) as given.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn point_inputs(
+    b: &mut VumatBlock,
+    j: usize,
+    dt: f64,
+    m: &PointMotion,
+    (density, coord, char_length): (f64, [f64; 2], f64),
+    stress: &[f64; NCOMP],
+    state: &[f64],
+    ener: [f64; 2],
+) -> Corotated {
+    let l = m.l;
+    let d = [l[0], l[3], 0.5 * (l[1] + l[2])];
+    let spin = 0.5 * (l[2] - l[1]);
+    let (fo, (co, so)) = m.f_old;
+    let fnew = m.f_new;
+    let fm: [f64; 4] = std::array::from_fn(|i| 0.5 * (fo[i] + fnew[i]));
+    let ((cn, sn), (cm, sm)) = (polar(&fnew), polar(&fm));
+    // Green–Naghdi: strainInc = R_midᵀ D R_mid dt.
+    let e11 = (cm * cm * d[0] + 2.0 * cm * sm * d[2] + sm * sm * d[1]) * dt;
+    let e22 = (sm * sm * d[0] - 2.0 * cm * sm * d[2] + cm * cm * d[1]) * dt;
+    let e12 = ((cm * cm - sm * sm) * d[2] + cm * sm * (d[1] - d[0])) * dt;
+    // Rotation of the corotational frame over the increment.
+    let (cd, sd) = (cn * co + sn * so, sn * co - cn * so);
+    let dphi = element::small_angle(sd, cd);
+    // VUMAT inputs, component-major with stride nblock.
+    let nb = b.len();
+    let at = |c: usize| j + c * nb;
+    b.density[j] = density;
+    b.coord_mp[at(0)] = coord[0];
+    b.coord_mp[at(1)] = coord[1];
+    b.coord_mp[at(2)] = 0.0;
+    b.char_length[j] = char_length;
+    for (comp, v) in [e11, e22, 0.0, e12].into_iter().enumerate() {
+        b.strain_inc[at(comp)] = v;
+    }
+    b.rel_spin_inc[j] = -(spin * dt - dphi);
+    let stretch = |f: &[f64; 4], (cp, sp): (f64, f64)| {
+        [
+            cp * f[0] + sp * f[2],
+            -sp * f[1] + cp * f[3],
+            1.0,
+            cp * f[1] + sp * f[3],
+        ]
+    };
+    let (uo, un) = (stretch(&fo, (co, so)), stretch(&fnew, (cn, sn)));
+    for comp in 0..NCOMP {
+        b.stretch_old[at(comp)] = uo[comp];
+        b.stretch_new[at(comp)] = un[comp];
+        b.stress_old[at(comp)] = stress[comp];
+    }
+    let (go, gn) = (
+        [fo[0], fo[3], 1.0, fo[1], fo[2]],
+        [fnew[0], fnew[3], 1.0, fnew[1], fnew[2]],
+    );
+    for comp in 0..5 {
+        b.defgrad_old[at(comp)] = go[comp];
+        b.defgrad_new[at(comp)] = gn[comp];
+    }
+    for (v, &value) in state.iter().enumerate() {
+        b.state_old[at(v)] = value;
+    }
+    b.ener_intern_old[j] = ener[0];
+    b.ener_inelas_old[j] = ener[1];
+    Corotated {
+        deps: [e11, e22, 0.0, e12],
+        drot: (cd, sd),
+        rot_new: (cn, sn),
+        f_new: fnew,
+    }
+}
+
 /// The strain increment, spin and stretches of one element over the increment, and the
 /// VUMAT inputs of point `j` of the block.
 fn kinematics(e: &Elem, j: usize, b: &mut VumatBlock, c: &Ctx<'_, '_>) -> Result<Kin, f64> {
@@ -169,24 +311,16 @@ fn kinematics(e: &Elem, j: usize, b: &mut VumatBlock, c: &Ctx<'_, '_>) -> Result
     }
     // Velocity gradient at mid-increment, [L11, L12, L21, L22].
     let l = defgrad(&vh, &bm);
-    let d = [l[0], l[3], 0.5 * (l[1] + l[2])];
-    let spin = 0.5 * (l[2] - l[1]);
     // The start of the increment is the end of the last one (the same coordinates).
-    let (fo, (co, so)) = e.f_old.unwrap_or_else(|| {
+    let f_old = e.f_old.unwrap_or_else(|| {
         let fo = defgrad(&xo, &e.b0);
         (fo, polar(&fo))
     });
-    let fnew = defgrad(&xn, &e.b0);
-    let fm: [f64; 4] = std::array::from_fn(|i| 0.5 * (fo[i] + fnew[i]));
-    let ((cn, sn), (cm, sm)) = (polar(&fnew), polar(&fm));
-    let dt = c.dt;
-    // Green–Naghdi: strainInc = R_midᵀ D R_mid dt.
-    let e11 = (cm * cm * d[0] + 2.0 * cm * sm * d[2] + sm * sm * d[1]) * dt;
-    let e22 = (sm * sm * d[0] - 2.0 * cm * sm * d[2] + cm * cm * d[1]) * dt;
-    let e12 = ((cm * cm - sm * sm) * d[2] + cm * sm * (d[1] - d[0])) * dt;
-    // Rotation of the corotational frame over the increment.
-    let (cd, sd) = (cn * co + sn * so, sn * co - cn * so);
-    let dphi = element::small_angle(sd, cd);
+    let motion = PointMotion {
+        l,
+        f_old,
+        f_new: defgrad(&xn, &e.b0),
+    };
     let gamma = element::hourglass_gamma(&xm, &bm);
     let q = [
         (0..4).map(|i| gamma[i] * vh[i][0]).sum::<f64>(),
@@ -196,65 +330,85 @@ fn kinematics(e: &Elem, j: usize, b: &mut VumatBlock, c: &Ctx<'_, '_>) -> Result
         0.25 * (xn[0][0] + xn[1][0] + xn[2][0] + xn[3][0]),
         0.25 * (xn[0][1] + xn[1][1] + xn[2][1] + xn[3][1]),
     ];
-    // VUMAT inputs, component-major with stride nblock.
-    let nb = b.len();
-    let at = |c: usize| j + c * nb;
-    b.density[j] = e.mass_phys / am;
     let cx: f64 = xm.iter().map(|p| p[0]).sum::<f64>() * 0.25;
     let cy: f64 = xm.iter().map(|p| p[1]).sum::<f64>() * 0.25;
-    b.coord_mp[at(0)] = cx;
-    b.coord_mp[at(1)] = cy;
-    b.coord_mp[at(2)] = 0.0;
-    b.char_length[j] = am.sqrt();
-    for (comp, v) in [e11, e22, 0.0, e12].into_iter().enumerate() {
-        b.strain_inc[at(comp)] = v;
-    }
-    b.rel_spin_inc[j] = -(spin * dt - dphi);
-    let stretch = |f: &[f64; 4], (cp, sp): (f64, f64)| {
-        [
-            cp * f[0] + sp * f[2],
-            -sp * f[1] + cp * f[3],
-            1.0,
-            cp * f[1] + sp * f[3],
-        ]
-    };
-    let (uo, un) = (stretch(&fo, (co, so)), stretch(&fnew, (cn, sn)));
-    for comp in 0..NCOMP {
-        b.stretch_old[at(comp)] = uo[comp];
-        b.stretch_new[at(comp)] = un[comp];
-        b.stress_old[at(comp)] = e.stress[comp];
-    }
-    let (go, gn) = (
-        [fo[0], fo[3], 1.0, fo[1], fo[2]],
-        [fnew[0], fnew[3], 1.0, fnew[1], fnew[2]],
-    );
-    for comp in 0..5 {
-        b.defgrad_old[at(comp)] = go[comp];
-        b.defgrad_new[at(comp)] = gn[comp];
-    }
-    for (v, &value) in e.state.iter().enumerate() {
-        b.state_old[at(v)] = value;
-    }
-    b.ener_intern_old[j] = e.ener[0];
-    b.ener_inelas_old[j] = e.ener[1];
+    let point = (e.mass_phys / am, [cx, cy], am.sqrt());
+    let r = point_inputs(b, j, c.dt, &motion, point, &e.stress, &e.state, e.ener);
     Ok(Kin {
         area_mid: am,
         area_new: an,
         b_new: bn,
         gamma,
         q,
-        drot: (cd, sd),
-        rot_new: (cn, sn),
-        f_new: fnew,
-        deps: [e11, e22, 0.0, e12],
-        div: d[0] + d[1],
+        drot: r.drot,
+        rot_new: r.rot_new,
+        f_new: r.f_new,
+        deps: r.deps,
+        div: l[0] + l[3],
         len: char_length(&xn, an),
         centroid,
+        x_new: xn,
     })
 }
 
+/// What an element's update ends with, whatever its points: its area, the hooks' mark, the
+/// bulk-viscous stress (Pa, tension positive) and the stable step (kept in `st` where it is
+/// the smallest, as element `el`). Returns the (scaled) density, the wave speed and the
+/// bulk-viscous stress.
+pub(crate) fn element_rates(
+    e: &mut Elem,
+    kin: &Kin,
+    c: &Ctx<'_, '_>,
+    st: &mut PassStats,
+    el: usize,
+) -> (f64, f64, f64) {
+    let p = c.params;
+    e.area = kin.area_new;
+    if e.marked.is_none() && c.hooks.marks(kin.centroid) {
+        e.marked = Some((c.time, e.mass_phys / kin.area_new));
+        st.marked_mass += e.mass_phys;
+    }
+    // Wave speed of the effective modulus, scaled density.
+    let rho = e.mass / kin.area_new;
+    let modulus = e.modulus.max(f64::MIN_POSITIVE);
+    let cw = (modulus / rho).sqrt();
+    let len = kin.len;
+    // Bulk viscosity (tension positive).
+    let div = kin.div;
+    let mut sbv = p.bulk_linear * rho * cw * len * div;
+    if div < 0.0 {
+        sbv -= rho * (p.bulk_quadratic * len).powi(2) * div * div;
+    }
+    e.dt = stable::stable_dt(len, cw, div, p);
+    if e.dt < st.dt {
+        st.dt = e.dt;
+        st.dt_element = el;
+    }
+    (rho, cw, sbv)
+}
+
+/// The dilatational modulus (Pa) that one point's increment showed, if it showed one: its
+/// stiffness along the increment's direction relative to the first elastic one, times the
+/// first modulus. The element keeps the stiffest (never softer than it has shown, so that
+/// unloading after softening stays stable). An increment that ends stress free (an opening,
+/// a fracture) shows no stiffness; one estimate counts up to [`MODULUS_CAP`] times the
+/// first modulus.
+pub(crate) fn shown_modulus(
+    sig: &[f64; NCOMP],
+    dsig: &[f64; NCOMP],
+    old: &[f64; NCOMP],
+    deps: &[f64; NCOMP],
+    c: &Ctx<'_, '_>,
+) -> Option<f64> {
+    let norm = |v: &[f64; NCOMP]| v[0].abs().max(v[1].abs()).max(v[2].abs()).max(v[3].abs());
+    if c.initial || norm(sig) <= 1e-9 * norm(old) {
+        return None;
+    }
+    stable::stiffness_ratio(dsig, deps, c.moduli0).map(|r| r.min(MODULUS_CAP) * c.modulus0)
+}
+
 /// Calls the VUMAT for the block's points in use; `false` if the run must stop.
-fn call_material(s: &mut Scratch, c: &Ctx<'_, '_>, st: &mut PassStats) -> bool {
+pub(crate) fn call_material(s: &mut Scratch, c: &Ctx<'_, '_>, st: &mut PassStats) -> bool {
     let b = &mut s.block;
     if c.initial {
         // The initial state's forces: the stress as it is, nothing called.
@@ -325,6 +479,7 @@ pub(crate) fn element_block(
         return st;
     }
     let p = c.params;
+    let physical = p.hourglass == HourglassForm::Physical;
     let nsv = s.block.shape().nstatev;
     let b = &s.block;
     for (j, &k) in s.idx.iter().enumerate() {
@@ -351,18 +506,10 @@ pub(crate) fn element_block(
             st.state[slot] += (b.state_new[b.at(j, v)] - e.state[v]) * kin.area_mid;
         }
         st.inelastic += (b.ener_inelas_new[j] - e.ener[1]) * e.mass_phys;
-        // The material's dilatational modulus: its stiffest response so far, relative to
-        // the first elastic one along each increment's direction, times the first modulus
-        // (never softer than it has shown, so that unloading after softening stays
-        // stable). An increment that ends stress free (an opening, a fracture) shows no
-        // stiffness; one estimate counts up to MODULUS_CAP times the first modulus.
-        let norm = |v: &[f64; NCOMP]| v[0].abs().max(v[1].abs()).max(v[2].abs()).max(v[3].abs());
-        if !c.initial && norm(&sig) > 1e-9 * norm(&e.stress) {
-            if let Some(r) = stable::stiffness_ratio(&dsig, &kin.deps, c.moduli0) {
-                let m = r.min(MODULUS_CAP) * c.modulus0;
-                e.modulus = if e.measured { e.modulus.max(m) } else { m };
-                e.measured = true;
-            }
+        // The material's dilatational modulus: the stiffest response it has shown.
+        if let Some(m) = shown_modulus(&sig, &dsig, &e.stress, &kin.deps, c) {
+            e.modulus = if e.measured { e.modulus.max(m) } else { m };
+            e.measured = true;
         }
         e.stress = sig;
         e.f_old = Some((kin.f_new, kin.rot_new));
@@ -376,27 +523,8 @@ pub(crate) fn element_block(
         let g22 = sr * sr * sig[0] + 2.0 * cr * sr * sig[3] + cr * cr * sig[1];
         let g12 = cr * sr * (sig[0] - sig[1]) + (cr * cr - sr * sr) * sig[3];
         e.global_stress = [g11, g22, sig[2], g12];
-        e.area = kin.area_new;
-        if e.marked.is_none() && c.hooks.marks(kin.centroid) {
-            e.marked = Some((c.time, e.mass_phys / kin.area_new));
-            st.marked_mass += e.mass_phys;
-        }
-        // Wave speed of the effective modulus, scaled density.
-        let rho = e.mass / kin.area_new;
+        let (rho, cw, sbv) = element_rates(e, &kin, c, &mut st, first + k);
         let modulus = e.modulus.max(f64::MIN_POSITIVE);
-        let cw = (modulus / rho).sqrt();
-        let len = kin.len;
-        // Bulk viscosity (tension positive).
-        let div = kin.div;
-        let mut sbv = p.bulk_linear * rho * cw * len * div;
-        if div < 0.0 {
-            sbv -= rho * (p.bulk_quadratic * len).powi(2) * div * div;
-        }
-        e.dt = stable::stable_dt(len, cw, div, p);
-        if e.dt < st.dt {
-            st.dt = e.dt;
-            st.dt_element = first + k;
-        }
         // Hourglass: stiffness part rotated with the element, plus viscosity.
         let inc = hourglass::Increment {
             gamma: &kin.gamma,
@@ -404,12 +532,18 @@ pub(crate) fn element_block(
             b: &kin.b_new,
             area: kin.area_new,
             drot: kin.drot,
+            x: &kin.x_new,
             modulus,
+            bending: c.bending,
             rho,
             wave_speed: cw,
             dt: c.dt,
         };
-        hourglass::flanagan_belytschko(&mut e.q_hg, &inc, p, &mut e.force_hg);
+        if physical {
+            hourglass::physical(&mut e.q_hg, &inc, p, &mut e.force_hg);
+        } else {
+            hourglass::flanagan_belytschko(&mut e.q_hg, &inc, p, &mut e.force_hg);
+        }
         let an = kin.area_new;
         for i in 0..4 {
             let (bx, by) = (kin.b_new[0][i], kin.b_new[1][i]);
@@ -431,12 +565,30 @@ pub(crate) fn fresh_element(
     problem: &Problem<'_>,
     modulus0: f64,
     measured: bool,
-    mut state: Vec<f64>,
+    (mut state, mut pts, mut pts_state): (Vec<f64>, Vec<Point>, Vec<f64>),
 ) -> Result<Elem, f64> {
     let m = &problem.material;
     let (b0, a0) = gradients(xs);
     if a0 <= 0.0 || !a0.is_finite() {
         return Err(a0);
+    }
+    pts.clear();
+    pts_state.clear();
+    if problem.params.element == Formulation::Full {
+        for g in element::GAUSS {
+            let (b0, det) = element::point_gradients(xs, g[0], g[1]);
+            if det <= 0.0 || !det.is_finite() {
+                return Err(det);
+            }
+            pts.push(Point {
+                b0,
+                share: det / a0,
+                stress: [0.0; NCOMP],
+                ener: [0.0; 2],
+                f_old: None,
+            });
+            pts_state.extend_from_slice(&m.state0);
+        }
     }
     let len = char_length(xs, a0);
     let mut scale = problem.mass_scaling;
@@ -459,6 +611,8 @@ pub(crate) fn fresh_element(
         },
         ener: [0.0; 2],
         q_hg: [0.0; 2],
+        pts,
+        pts_state,
         modulus: modulus0,
         measured,
         frozen: false,

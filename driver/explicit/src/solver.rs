@@ -23,10 +23,13 @@ use crate::contact::{self, ContactNode, Surfaces};
 use crate::element::char_length;
 use crate::energy::Energy;
 use crate::error::{text, SolveError};
+use crate::full;
+use crate::hourglass;
 use crate::material::MAX_INTEGRATED;
 use crate::nodal::{NodalForces, NodalWork, NODE_BLOCK};
+use crate::params::Formulation;
 use crate::pass::{
-    element_block, fresh_element, packaging_call, Ctx, Elem, Kin, PassStats, Scratch,
+    element_block, fresh_element, packaging_call, Ctx, Elem, Kin, PassStats, PointKin, Scratch,
 };
 use crate::problem::{Problem, FREEZE_INTERVAL};
 use crate::team::Team;
@@ -145,10 +148,17 @@ impl<'a> Solver<'a> {
         let mut node_elems = vec![0u32; nn];
         let m = &problem.material;
         let block = problem.params.block.max(1);
+        // A fully integrated element brings its four points to the same VUMAT call.
+        let np = problem.params.element.points();
         let mut scratch: Vec<Scratch> = (0..ne.div_ceil(block))
             .map(|_| Scratch {
                 idx: Vec::with_capacity(block),
-                block: VumatBlock::new(BlockShape::two_d(block, nsv), m.props.clone(), &m.name),
+                pkin: vec![PointKin::default(); if np > 1 { block * np } else { 0 }],
+                block: VumatBlock::new(
+                    BlockShape::two_d(block * np, nsv),
+                    m.props.clone(),
+                    &m.name,
+                ),
                 kin: vec![Kin::default(); block],
             })
             .collect();
@@ -158,8 +168,13 @@ impl<'a> Solver<'a> {
         let mut min_len = f64::INFINITY;
         for (k, conn) in problem.mesh.elements.iter().enumerate() {
             let xs = conn.map(|i| problem.mesh.nodes[i]);
-            let state = Vec::with_capacity(nsv);
-            let e = fresh_element(*conn, &xs, &problem, modulus0, packaged.is_some(), state)
+            let np = problem.params.element.points();
+            let buffers = (
+                Vec::with_capacity(nsv),
+                Vec::with_capacity(if np > 1 { np } else { 0 }),
+                Vec::with_capacity(if np > 1 { np * nsv } else { 0 }),
+            );
+            let e = fresh_element(*conn, &xs, &problem, modulus0, packaged.is_some(), buffers)
                 .map_err(|area| SolveError::Inverted {
                     element: k,
                     time: 0.0,
@@ -282,6 +297,7 @@ impl<'a> Solver<'a> {
             hooks: self.problem.hooks,
             moduli0: self.moduli0,
             modulus0: self.modulus0,
+            bending: hourglass::plane_strain_modulus(self.moduli0) / self.modulus0,
             initial,
         };
         self.team.for_chunks(
@@ -289,7 +305,12 @@ impl<'a> Solver<'a> {
             block,
             &mut self.scratch,
             &mut self.stats,
-            |first, chunk, scr, st| *st = element_block(first, chunk, scr, &ctx),
+            |first, chunk, scr, st| {
+                *st = match ctx.params.element {
+                    Formulation::Reduced => element_block(first, chunk, scr, &ctx),
+                    Formulation::Full => full::element_block(first, chunk, scr, &ctx),
+                }
+            },
         );
         let st = self
             .stats
@@ -757,14 +778,19 @@ impl<'a> Solver<'a> {
         let mut ke_in = 0.0;
         for &(k, conn) in born {
             let xs = conn.map(|i| self.x[i]);
-            let state = std::mem::take(&mut self.elems[k].state);
+            let old = &mut self.elems[k];
+            let buffers = (
+                std::mem::take(&mut old.state),
+                std::mem::take(&mut old.pts),
+                std::mem::take(&mut old.pts_state),
+            );
             let e = fresh_element(
                 conn,
                 &xs,
                 &self.problem,
                 self.modulus0,
                 self.packaged,
-                state,
+                buffers,
             )
             .map_err(|area| SolveError::Inverted {
                 element: k,

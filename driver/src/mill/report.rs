@@ -77,6 +77,9 @@ pub struct Summary {
     /// The steady-state search (two consecutive windows of `run.steady_window` passed mass
     /// that agree), and the steady stretch when found.
     pub steady_state: super::steady::SteadyState,
+    /// Row-to-row banding along the symmetry line through the nip at the end (the element,
+    /// not the material, when the field alternates row by row).
+    pub banding: super::run::Banding,
     /// Over the steady stretch: the mill's specific throughput constant m-dot = Q / (D L U)
     /// (t s / (h m³)); absent when the run never reached steady state.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -505,6 +508,7 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
         steady_specific_energy_kwh_per_t: steady,
         milled,
         steady_state,
+        banding: r.banding,
         steady_product,
         specific_throughput_constant_t_s_per_h_m3,
         specific_pressing_force_n_per_mm2,
@@ -851,6 +855,35 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
         o,
         "  largest contact penetration {:.2} % of the half gap",
         100.0 * s.max_penetration_over_half_gap
+    );
+    let sp = &r.scene.solver;
+    let _ = writeln!(
+        o,
+        "  element: {}",
+        match (sp.element, sp.hourglass) {
+            (explicit_fe::Formulation::Full, _) =>
+                "fully integrated (2 x 2 points, mean dilatation), no hourglass control".into(),
+            (_, explicit_fe::HourglassForm::FlanaganBelytschko) => format!(
+                "one point, Flanagan-Belytschko hourglass control {} of the modulus",
+                sp.hourglass_stiffness
+            ),
+            (_, explicit_fe::HourglassForm::Physical) => format!(
+                "one point, physical (assumed-strain) hourglass control x {}",
+                sp.hourglass_scale
+            ),
+        }
+    );
+    let bd = &s.banding;
+    let _ = writeln!(
+        o,
+        "  banding along the symmetry line, 0-{:.0} mm above the gap ({} rows): eps_v changes {:.4} per row on average, {:.4} at most, oscillation {:.4}; B {:.4} per row, oscillation {:.4}",
+        mm(super::run::BANDING_HEIGHT),
+        bd.rows,
+        bd.eps_v_mean_step,
+        bd.eps_v_max_step,
+        bd.eps_v_oscillation,
+        bd.b_mean_step,
+        bd.b_oscillation
     );
     if s.warnings.is_empty() {
         let _ = writeln!(o, "No warnings.");

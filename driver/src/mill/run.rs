@@ -125,6 +125,88 @@ pub struct MillRun {
     /// The elements' effective dilatational moduli for the stable step at the end, over the
     /// first (the packaging call's): smallest, median, largest.
     pub modulus_ratio: [f64; 3],
+    /// Row-to-row banding at the end, along the symmetry line through the nip.
+    pub banding: Banding,
+}
+
+/// How much a field changes from one element row to the next along the symmetry line,
+/// over the elements of the first column whose centroid lies between the gap line and
+/// [`BANDING_HEIGHT`] above it, at the end of the run: a smooth field changes by its
+/// gradient times the row height, and less on a finer mesh; a field that alternates row by
+/// row (an element mode, not the material's) changes by twice its amplitude whatever the
+/// mesh. `oscillation` separates the two: the mean of |f(j+1) - 2 f(j) + f(j-1)| / 4, which
+/// is the amplitude of an alternation and a quarter of h² f'' for a smooth field.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct Banding {
+    /// Rows compared.
+    pub rows: usize,
+    /// Logarithmic volumetric strain (compression positive): mean and largest change
+    /// between neighbouring rows, and the oscillation.
+    pub eps_v_mean_step: f64,
+    /// See `eps_v_mean_step`.
+    pub eps_v_max_step: f64,
+    /// See `eps_v_mean_step`.
+    pub eps_v_oscillation: f64,
+    /// The same of B (NaN for a foreign material).
+    pub b_mean_step: f64,
+    /// See `b_mean_step`.
+    pub b_oscillation: f64,
+}
+
+/// How far above the gap line the banding measure reaches (m).
+pub const BANDING_HEIGHT: f64 = 3.0e-3;
+
+/// Row-to-row changes of a field sampled along a line: (mean |step|, max |step|,
+/// oscillation); NaN with fewer than three samples.
+pub fn row_steps(f: &[f64]) -> (f64, f64, f64) {
+    if f.len() < 3 {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    let steps: Vec<f64> = f.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+    let mean = steps.iter().sum::<f64>() / steps.len() as f64;
+    let max = steps.iter().copied().fold(0.0, f64::max);
+    let osc = f
+        .windows(3)
+        .map(|w| (w[2] - 2.0 * w[1] + w[0]).abs() / 4.0)
+        .sum::<f64>()
+        / (f.len() - 2) as f64;
+    (mean, max, osc)
+}
+
+/// The banding measure of the solver's state now: the active elements with two nodes on
+/// the symmetry line x = 0, centroid between y = 0 and [`BANDING_HEIGHT`], bottom to top.
+fn banding(s: &Solver<'_>, layout: Option<BreakageLayout>, density: f64) -> Banding {
+    let mut col: Vec<(f64, f64, f64)> = (0..s.num_elements())
+        .filter(|&e| !s.frozen(e))
+        .filter(|&e| {
+            s.connectivity(e)
+                .iter()
+                .filter(|&&n| s.x[n][0] == 0.0)
+                .count()
+                >= 2
+        })
+        .filter_map(|e| {
+            let y = s.centroid(e)[1];
+            (y > 0.0 && y < BANDING_HEIGHT).then(|| {
+                let eps_v = (s.element_mass(e) / (density * s.element_area(e))).ln();
+                let b = layout.map_or(f64::NAN, |l| s.state(e)[l.b]);
+                (y, eps_v, b)
+            })
+        })
+        .collect();
+    col.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let eps: Vec<f64> = col.iter().map(|c| c.1).collect();
+    let b: Vec<f64> = col.iter().map(|c| c.2).collect();
+    let (em, ex, eo) = row_steps(&eps);
+    let (bm, _, bo) = row_steps(&b);
+    Banding {
+        rows: col.len(),
+        eps_v_mean_step: em,
+        eps_v_max_step: ex,
+        eps_v_oscillation: eo,
+        b_mean_step: bm,
+        b_oscillation: bo,
+    }
 }
 
 /// What the mill adds to the solver: the gap line y = 0 marks the material that passed,
@@ -502,5 +584,29 @@ pub fn run(
         material_message: s.material_message.clone(),
         modulus_ratio,
         limiting_element: (s.dt_element(), s.centroid(s.dt_element())),
+        banding: banding(&s, layout, scene.feed.density),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::row_steps;
+
+    #[test]
+    fn row_steps_tell_an_alternation_from_a_gradient() {
+        // A linear field: steps of its slope times the spacing, no oscillation.
+        let lin: Vec<f64> = (0..20).map(|j| 0.3 + 0.01 * j as f64).collect();
+        let (m, x, o) = row_steps(&lin);
+        assert!((m - 0.01).abs() < 1e-12 && (x - 0.01).abs() < 1e-12 && o < 1e-12);
+        // An alternation of amplitude 0.005 on it: steps of 0.01 ± 0.01, oscillation 0.005.
+        let alt: Vec<f64> = lin
+            .iter()
+            .enumerate()
+            .map(|(j, v)| v + if j % 2 == 0 { 0.005 } else { -0.005 })
+            .collect();
+        let (m, x, o) = row_steps(&alt);
+        assert!((o - 0.005).abs() < 1e-12, "{o}");
+        assert!((x - 0.02).abs() < 1e-12 && m > 0.009, "{m} {x}");
+        assert!(row_steps(&[1.0, 2.0]).0.is_nan());
+    }
 }

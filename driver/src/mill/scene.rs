@@ -310,10 +310,20 @@ impl MillScene {
     /// Sets one value by its dotted key (`mill.gap = 0.8e-3`), as sweeps and `--set` do.
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), String> {
         let mut table = toml::Table::try_from(&*self).map_err(|e| e.to_string())?;
-        let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
-            .map_err(|e| format!("--set {key}={value}: {e}"))?
-            .remove("v")
-            .ok_or("empty value")?;
+        // A bare word (`--set solver.element=full`) is a string, as if quoted.
+        let bare = !value.is_empty()
+            && value
+                .chars()
+                .all(|ch| ch.is_ascii_alphabetic() || ch == '-' || ch == '_')
+            && !matches!(value, "true" | "false" | "inf" | "nan");
+        let parsed: toml::Value = if bare {
+            toml::Value::String(value.to_string())
+        } else {
+            toml::from_str::<toml::Table>(&format!("v = {value}"))
+                .map_err(|e| format!("--set {key}={value}: {e}"))?
+                .remove("v")
+                .ok_or("empty value")?
+        };
         let parts: Vec<&str> = key.split('.').collect();
         let (last, path) = parts.split_last().ok_or("empty key")?;
         let mut t = &mut table;

@@ -1,0 +1,240 @@
+//! The fully integrated quadrilateral: 2 x 2 Gauss points, each a material point of its own
+//! through the same VUMAT blocks, with the mean dilatation over the element (B-bar for the
+//! strain rate, F-bar for the deformation gradient: de Souza Neto et al. 1996), so that
+//! plastic flow at constant volume does not lock. It has no zero-energy modes and needs no
+//! hourglass control: the reference the one-point element is measured against (ABAQUS's
+//! `CPE4`).
+//!
+//! At point g with gradients ∇N(g) and the element's mean gradients b̄ (the one-point
+//! element's), the velocity gradient is `L̄ = L(g) + ½ (div̄ - div(g)) I` (plane strain: the
+//! in-plane dilatation replaced by the element's mean), the deformation gradient
+//! `F̄ = F(g) (J̄ / det F(g))^½` with `J̄ = A / A₀`, and the nodal forces
+//! `f_I = -Σ_g det J(g) [σ(g) ∇N_I(g) + ½ (σ11 + σ22)(g) (b̄_I - ∇N_I(g))]`, the power of σ
+//! on L̄ exactly.
+
+// Index loops over components and nodes read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
+use crate::element::{char_length, defgrad, gradients, point_gradients, polar, shape, GAUSS};
+use crate::pass::{
+    call_material, element_rates, point_inputs, shown_modulus, Ctx, Elem, Kin, PassStats, PointKin,
+    PointMotion, Scratch, IMPLAUSIBLE_STRESS, NCOMP,
+};
+use abaqus_host::VumatBlock;
+
+/// Points per element.
+const NP: usize = 4;
+
+/// F-bar: `f` scaled to the determinant `jbar`, and its rotation.
+fn f_bar(f: [f64; 4], jbar: f64) -> ([f64; 4], (f64, f64)) {
+    let det = f[0] * f[3] - f[1] * f[2];
+    let a = (jbar / det).sqrt();
+    let fb = f.map(|v| a * v);
+    (fb, polar(&fb))
+}
+
+/// The kinematics of element `e` and its four points' VUMAT inputs at slots `4 j ..
+/// 4 j + 3`; `Err(area)` for an element (or a point) inverted.
+fn kinematics(
+    e: &Elem,
+    j: usize,
+    b: &mut VumatBlock,
+    pk: &mut [PointKin],
+    c: &Ctx<'_, '_>,
+) -> Result<Kin, f64> {
+    let xo = e.n.map(|i| c.x_old[i]);
+    let xn = e.n.map(|i| c.x[i]);
+    let vh = e.n.map(|i| c.v[i]);
+    let xm: [[f64; 2]; 4] =
+        std::array::from_fn(|i| [0.5 * (xo[i][0] + xn[i][0]), 0.5 * (xo[i][1] + xn[i][1])]);
+    let (bm, am) = gradients(&xm);
+    let (bn, an) = gradients(&xn);
+    if an <= 0.0 || am <= 0.0 || !an.is_finite() {
+        return Err(an);
+    }
+    let lm = defgrad(&vh, &bm);
+    let div_bar = lm[0] + lm[3];
+    let a0 = e.mass_phys / c.material.density;
+    let nsv = c.material.state0.len();
+    for g in 0..NP {
+        let [xi, eta] = GAUSS[g];
+        let (bgm, det_mid) = point_gradients(&xm, xi, eta);
+        let (bgn, det_new) = point_gradients(&xn, xi, eta);
+        if det_new <= 0.0 || det_mid <= 0.0 || !det_new.is_finite() {
+            return Err(det_new);
+        }
+        let pt = &e.pts[g];
+        let mut l = defgrad(&vh, &bgm);
+        let dv = 0.5 * (div_bar - (l[0] + l[3]));
+        l[0] += dv;
+        l[3] += dv;
+        let f_old = pt.f_old.unwrap_or_else(|| {
+            let ao = gradients(&xo).1;
+            f_bar(defgrad(&xo, &pt.b0), ao / a0)
+        });
+        let (f_new, _) = f_bar(defgrad(&xn, &pt.b0), an / a0);
+        let motion = PointMotion { l, f_old, f_new };
+        let n = shape(xi, eta);
+        let coord = [
+            (0..4).map(|i| n[i] * xm[i][0]).sum::<f64>(),
+            (0..4).map(|i| n[i] * xm[i][1]).sum::<f64>(),
+        ];
+        // The point's own density by the area it stands for, so that a state variable per
+        // unit volume times that area is the same integral as a specific energy times the
+        // point's mass.
+        let point = (e.mass_phys * pt.share / det_mid, coord, am.sqrt());
+        let state = &e.pts_state[g * nsv..(g + 1) * nsv];
+        let rot = point_inputs(
+            b,
+            NP * j + g,
+            c.dt,
+            &motion,
+            point,
+            &pt.stress,
+            state,
+            pt.ener,
+        );
+        pk[g] = PointKin {
+            rot,
+            b_new: bgn,
+            det_new,
+            det_mid,
+        };
+    }
+    Ok(Kin {
+        area_mid: am,
+        area_new: an,
+        b_new: bn,
+        div: div_bar,
+        len: char_length(&xn, an),
+        centroid: [
+            0.25 * (xn[0][0] + xn[1][0] + xn[2][0] + xn[3][0]),
+            0.25 * (xn[0][1] + xn[1][1] + xn[2][1] + xn[3][1]),
+        ],
+        x_new: xn,
+        ..Kin::default()
+    })
+}
+
+/// Updates one block of fully integrated elements: kinematics, the VUMAT call (four points
+/// an element), forces, time step.
+pub(crate) fn element_block(
+    first: usize,
+    elems: &mut [Elem],
+    s: &mut Scratch,
+    c: &Ctx<'_, '_>,
+) -> PassStats {
+    let mut st = PassStats::empty();
+    s.idx.clear();
+    for (k, e) in elems.iter().enumerate() {
+        if !e.frozen {
+            s.idx.push(k);
+        }
+    }
+    let nb = s.idx.len();
+    if nb == 0 {
+        return st;
+    }
+    s.block.set_len(NP * nb);
+    for (j, &k) in s.idx.iter().enumerate() {
+        let pk = &mut s.pkin[NP * j..NP * (j + 1)];
+        match kinematics(&elems[k], j, &mut s.block, pk, c) {
+            Ok(kin) => s.kin[j] = kin,
+            Err(area) => {
+                let el = first + k;
+                if st.error.is_none_or(|(e0, _)| el < e0) {
+                    st.error = Some((el, area));
+                }
+            }
+        }
+    }
+    if st.error.is_some() || !call_material(s, c, &mut st) {
+        return st;
+    }
+    let nsv = s.block.shape().nstatev;
+    let b = &s.block;
+    'elements: for (j, &k) in s.idx.iter().enumerate() {
+        let kin = s.kin[j];
+        let e = &mut elems[k];
+        // Every point's stress first: an element with one failed point keeps all four.
+        for g in 0..NP {
+            let slot = NP * j + g;
+            if (0..NCOMP).any(|comp| {
+                let v = b.stress_new[b.at(slot, comp)];
+                v.is_nan() || v.abs() > IMPLAUSIBLE_STRESS
+            }) {
+                st.nonfinite = Some(st.nonfinite.map_or(first + k, |o| o.min(first + k)));
+                continue 'elements;
+            }
+        }
+        let an = kin.area_new;
+        let mut force = [0.0; 8];
+        let mut mean_global = [0.0; NCOMP];
+        let mut mean_stress = [0.0; NCOMP];
+        let mut mean_ener = [0.0; 2];
+        e.state.iter_mut().for_each(|v| *v = 0.0);
+        for g in 0..NP {
+            let slot = NP * j + g;
+            let pk = s.pkin[slot];
+            let pt = &mut e.pts[g];
+            let mut sig = [0.0; NCOMP];
+            let mut dsig = [0.0; NCOMP];
+            let mut work = 0.0;
+            for comp in 0..NCOMP {
+                sig[comp] = b.stress_new[b.at(slot, comp)];
+                dsig[comp] = sig[comp] - pt.stress[comp];
+                let w = if comp == 3 { 2.0 } else { 1.0 };
+                work += w * 0.5 * (pt.stress[comp] + sig[comp]) * pk.rot.deps[comp];
+            }
+            st.internal += work * pk.det_mid;
+            let state = &mut e.pts_state[g * nsv..(g + 1) * nsv];
+            for (slot_i, &v) in c.material.integrated_state.iter().enumerate() {
+                st.state[slot_i] += (b.state_new[b.at(slot, v)] - state[v]) * pk.det_mid;
+            }
+            st.inelastic += (b.ener_inelas_new[slot] - pt.ener[1]) * e.mass_phys * pt.share;
+            if let Some(m) = shown_modulus(&sig, &dsig, &pt.stress, &pk.rot.deps, c) {
+                e.modulus = if e.measured { e.modulus.max(m) } else { m };
+                e.measured = true;
+            }
+            pt.stress = sig;
+            pt.f_old = Some((pk.rot.f_new, pk.rot.rot_new));
+            pt.ener = [b.ener_intern_new[slot], b.ener_inelas_new[slot]];
+            for v in 0..nsv {
+                state[v] = b.state_new[b.at(slot, v)];
+                e.state[v] += pt.share * state[v];
+            }
+            for comp in 0..NCOMP {
+                mean_stress[comp] += pt.share * sig[comp];
+            }
+            mean_ener[0] += pt.share * pt.ener[0];
+            mean_ener[1] += pt.share * pt.ener[1];
+            // Cauchy stress in the global frame, and the point's forces with the mean
+            // dilatation.
+            let (cr, sr) = pk.rot.rot_new;
+            let g11 = cr * cr * sig[0] - 2.0 * cr * sr * sig[3] + sr * sr * sig[1];
+            let g22 = sr * sr * sig[0] + 2.0 * cr * sr * sig[3] + cr * cr * sig[1];
+            let g12 = cr * sr * (sig[0] - sig[1]) + (cr * cr - sr * sr) * sig[3];
+            let half_tr = 0.5 * (g11 + g22);
+            let w = pk.det_new;
+            for i in 0..4 {
+                let (bx, by) = (pk.b_new[0][i], pk.b_new[1][i]);
+                let (dx, dy) = (kin.b_new[0][i] - bx, kin.b_new[1][i] - by);
+                force[2 * i] -= w * (g11 * bx + g12 * by + half_tr * dx);
+                force[2 * i + 1] -= w * (g12 * bx + g22 * by + half_tr * dy);
+            }
+            for (m, v) in mean_global.iter_mut().zip([g11, g22, sig[2], g12]) {
+                *m += w / an * v;
+            }
+        }
+        e.stress = mean_stress;
+        e.ener = mean_ener;
+        e.global_stress = mean_global;
+        e.force = force;
+        let (_, _, sbv) = element_rates(e, &kin, c, &mut st, first + k);
+        for i in 0..4 {
+            e.force_bv[2 * i] = -an * sbv * kin.b_new[0][i];
+            e.force_bv[2 * i + 1] = -an * sbv * kin.b_new[1][i];
+        }
+    }
+    st
+}
