@@ -1,56 +1,82 @@
 //! Mesh refinement of the default mill scene, on its steady state (MILL.md: the figures
 //! converge), with the solver's speed: `cargo bench -p breakage-driver --bench
 //! mill_refinement`. Writes `target/mill-refinement/table.md`: per mesh the steady-state
-//! figures, then for every three meshes refined by the same ratio the Richardson-extrapolated
-//! values and the observed order. Optional arguments: the meshes as AxB (default 3x24 6x48
-//! 12x96), `--set key=value` (any scene key, repeatable), `--scene FILE` and
-//! `--threads N` for the pool size.
+//! figures and the row-to-row banding along the symmetry line, then for every three
+//! consecutive meshes, per figure, the observed order, the extrapolated value and the grid
+//! convergence index of the finest mesh (Roache; Celik et al. 2008, any refinement ratios:
+//! `breakage_driver::convergence`). Optional arguments: the meshes as AxB (default 6x48
+//! 9x72 12x96), `--set key=value` (any scene key, repeatable), `--scene FILE`, `--threads N`
+//! for the pool size, and `--collect DIR ...` to take the runs from `breakage mill`
+//! output directories (their `summary.json` and `scene.toml`) instead of running them.
 
-use breakage_driver::mill::report::{summarize, Summary};
+use breakage_driver::convergence::three_grids;
+use breakage_driver::mill::report::summarize;
 use breakage_driver::mill::run::run;
 use breakage_driver::mill::scene::MillScene;
 use breakage_driver::mill::vumat::Vumat;
+use serde_json::Value;
 use std::fmt::Write;
 
-/// The steady-state figures compared across meshes.
-const NAMES: [&str; 6] = [
-    "specific energy [kWh/t]",
-    "new surface per work [cm2/J]",
-    "product B",
-    "moment [N m/m]",
-    "separating force [kN/m]",
-    "m-dot [t s/(h m3)]",
+/// The steady-state figures compared across meshes, with their path in `summary.json`
+/// and a factor to the unit of the name.
+const FIGURES: [(&str, &str, f64); 7] = [
+    (
+        "specific energy [kWh/t]",
+        "steady_product.specific_energy_kwh_per_t",
+        1.0,
+    ),
+    (
+        "new surface per work [cm2/J]",
+        "steady_product.new_surface_per_work_m2_per_j",
+        1e4,
+    ),
+    ("product B", "steady_product.product_b", 1.0),
+    (
+        "moment [N m/m]",
+        "steady_state.steady.moment_n_m_per_m",
+        1.0,
+    ),
+    (
+        "separating force [kN/m]",
+        "steady_state.steady.separating_force_n_per_m",
+        1e-3,
+    ),
+    (
+        "m-dot [t s/(h m3)]",
+        "specific_throughput_constant_t_s_per_h_m3",
+        1.0,
+    ),
+    ("flake density [kg/m3]", "flake_density_kg_per_m3", 1.0),
 ];
 
-/// Their values (NaN when the run did not reach steady state).
-fn figures(m: &Summary) -> [f64; 6] {
-    let nan = f64::NAN;
-    let st = m.steady_state.steady;
-    let p = m.steady_product;
-    [
-        p.map_or(nan, |p| p.specific_energy_kwh_per_t),
-        p.map_or(nan, |p| 1e4 * p.new_surface_per_work_m2_per_j),
-        p.map_or(nan, |p| p.product_b),
-        st.map_or(nan, |s| s.moment_n_m_per_m),
-        st.map_or(nan, |s| 1e-3 * s.separating_force_n_per_m),
-        m.specific_throughput_constant_t_s_per_h_m3.unwrap_or(nan),
-    ]
+/// A figure of a summary (NaN when absent: the run did not reach steady state).
+fn figure(summary: &Value, path: &str, factor: f64) -> f64 {
+    let mut v = summary;
+    for key in path.split('.') {
+        v = &v[key];
+    }
+    v.as_f64().map_or(f64::NAN, |x| factor * x)
 }
 
-/// Richardson extrapolation from three meshes refined by `ratio`: the observed order and
-/// the extrapolated value; `None` when the differences change sign or grow with refinement
-/// (no asymptotic range).
-fn richardson(f: [f64; 3], ratio: f64) -> Option<(f64, f64)> {
-    let (d1, d2) = (f[1] - f[0], f[2] - f[1]);
-    if d1 == 0.0 || d2 == 0.0 || d1.signum() != d2.signum() || !(d1 / d2).is_finite() {
-        return None;
+/// One mesh's run: its size, what the table prints of it, its summary.
+struct Mesh {
+    across: usize,
+    along: usize,
+    rows: usize,
+    steps: u64,
+    wall: f64,
+    summary: Value,
+}
+
+impl Mesh {
+    fn label(&self) -> String {
+        format!("{} x {}", self.across, self.along)
     }
-    let p = (d1 / d2).ln() / ratio.ln();
-    (p > 0.0).then(|| (p, f[2] + d2 / (ratio.powf(p) - 1.0)))
 }
 
 fn main() {
     let mut meshes = Vec::new();
+    let mut collect: Vec<String> = Vec::new();
     let mut threads = None;
     let mut sets = Vec::new();
     let mut scene = MillScene::builtin_default();
@@ -60,6 +86,9 @@ fn main() {
             threads = args.next().and_then(|v| v.parse::<usize>().ok());
         } else if a == "--set" {
             sets.extend(args.next());
+        } else if a == "--collect" {
+            // The output directories, up to the next flag (cargo bench appends --bench).
+            collect.extend(args.by_ref().filter(|d| !d.starts_with("--")));
         } else if a == "--scene" {
             let path = args.next().expect("--scene FILE");
             let text = std::fs::read_to_string(&path).expect("scene file");
@@ -76,7 +105,7 @@ fn main() {
         scene.set(k, v).unwrap_or_else(|e| panic!("{e}"));
     }
     if meshes.is_empty() {
-        meshes = vec![(3, 24), (6, 48), (12, 96)];
+        meshes = vec![(6, 48), (9, 72), (12, 96)];
     }
     if let Some(n) = threads {
         rayon::ThreadPoolBuilder::new()
@@ -93,88 +122,121 @@ fn main() {
                 .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
         })
         .unwrap_or_else(|| "unknown CPU".into());
-    let names = NAMES;
-    let mut table = format!(
-        "{}: mesh refinement on the steady state ({} threads, {cpu}; settings {})\n\n\
-         | mesh | rows | elements | steps | wall [s] | steady from [g/m] | {} | balance error |\n\
-         |---|---|---|---|---|---|{}---|\n",
+    let mut runs: Vec<Mesh> = Vec::new();
+    let mut table = String::new();
+    if collect.is_empty() {
+        for (nx, ny) in meshes {
+            let mut s = scene.clone();
+            s.set("mesh.across", &nx.to_string()).unwrap();
+            s.set("mesh.along", &ny.to_string()).unwrap();
+            eprintln!("running {nx} x {ny} ...");
+            match run(&s, &v, &mut |_| {}) {
+                Ok(r) => runs.push(Mesh {
+                    across: nx,
+                    along: ny,
+                    rows: s.rows(),
+                    steps: r.steps,
+                    wall: r.wall,
+                    summary: serde_json::to_value(summarize(&r).unwrap()).unwrap(),
+                }),
+                Err(e) => {
+                    let _ = writeln!(table, "- {nx} x {ny} failed: {e}");
+                }
+            }
+        }
+    } else {
+        for dir in &collect {
+            let dir = std::path::Path::new(dir);
+            let read = |name: &str| {
+                std::fs::read_to_string(dir.join(name))
+                    .unwrap_or_else(|e| panic!("{}: {e}", dir.join(name).display()))
+            };
+            let s = MillScene::from_toml(&read("scene.toml")).unwrap_or_else(|e| panic!("{e}"));
+            let summary: Value = serde_json::from_str(&read("summary.json")).unwrap();
+            runs.push(Mesh {
+                across: s.mesh.across,
+                along: s.mesh.along,
+                rows: s.rows(),
+                steps: summary["steps"].as_u64().unwrap_or(0),
+                wall: summary["wall_s"].as_f64().unwrap_or(f64::NAN),
+                summary,
+            });
+        }
+        runs.sort_by_key(|m| m.across);
+    }
+    let names: Vec<&str> = FIGURES.iter().map(|f| f.0).collect();
+    let mut head = format!(
+        "{}: mesh refinement on the steady state ({cpu}; settings {})\n\n\
+         | mesh | rows | elements | steps | wall [s] | steady from [g/m] | {} | banding: eps_v per row, oscillation | balance error |\n\
+         |---|---|---|---|---|---|{}---|---|\n",
         scene.title,
-        rayon::current_num_threads(),
-        if sets.is_empty() {
-            "as the scene".to_string()
+        if collect.is_empty() {
+            if sets.is_empty() {
+                "as the scene".to_string()
+            } else {
+                sets.join(", ")
+            }
         } else {
-            sets.join(", ")
+            format!("collected from {}", collect.join(", "))
         },
         names.join(" | "),
         "---|".repeat(names.len()),
     );
-    let mut rows: Vec<((usize, usize), Vec<f64>)> = Vec::new();
-    for (nx, ny) in meshes {
-        let mut s = scene.clone();
-        s.set("mesh.across", &nx.to_string()).unwrap();
-        s.set("mesh.along", &ny.to_string()).unwrap();
-        eprintln!("running {nx} x {ny} ...");
-        let r = match run(&s, &v, &mut |_| {}) {
-            Ok(r) => r,
-            Err(e) => {
-                let _ = writeln!(table, "| {nx} x {ny} | {} | failed: {e} |", s.rows());
-                continue;
-            }
-        };
-        let m = summarize(&r).unwrap();
-        let f = figures(&m);
+    for m in &runs {
+        let sm = &m.summary;
         let _ = writeln!(
-            table,
-            "| {nx} x {ny} | {} | {} | {} | {:.1} | {} | {} | {:.1e} |",
-            s.rows(),
-            s.rows() * nx,
-            r.steps,
-            r.wall,
-            m.steady_state
-                .steady
-                .map_or("not steady".to_string(), |st| format!(
-                    "{:.1}",
-                    1e3 * st.mass_passed_kg_per_m[0]
-                )),
-            f.iter()
-                .map(|v| format!("{v:.4}"))
+            head,
+            "| {} | {} | {} | {} | {:.1} | {} | {} | {:.4}, {:.4} | {:.1e} |",
+            m.label(),
+            m.rows,
+            m.rows * m.across,
+            m.steps,
+            m.wall,
+            sm["steady_state"]["steady"]["mass_passed_kg_per_m"][0]
+                .as_f64()
+                .map_or("not steady".to_string(), |v| format!("{:.1}", 1e3 * v)),
+            FIGURES
+                .iter()
+                .map(|&(_, path, f)| format!("{:.4}", figure(sm, path, f)))
                 .collect::<Vec<_>>()
                 .join(" | "),
-            m.balance_error
+            figure(sm, "banding.eps_v_mean_step", 1.0),
+            figure(sm, "banding.eps_v_oscillation", 1.0),
+            figure(sm, "balance_error", 1.0),
         );
-        eprintln!("{}", table.lines().last().unwrap_or(""));
-        rows.push(((nx, ny), f.to_vec()));
     }
-    // Every three consecutive meshes refined by one ratio.
-    for w in rows.windows(3) {
-        let ratios = [
-            w[1].0 .0 as f64 / w[0].0 .0 as f64,
-            w[2].0 .0 as f64 / w[1].0 .0 as f64,
-        ];
-        if (ratios[0] - ratios[1]).abs() > 1e-9 {
-            continue;
-        }
+    table = head + &table;
+    // Every three consecutive meshes, h = 1 / across (the meshes keep their aspect).
+    for w in runs.windows(3) {
+        let h = [w[2].across, w[1].across, w[0].across].map(|n| 1.0 / n as f64);
         let _ = writeln!(
             table,
-            "\nRichardson from {}x{}, {}x{}, {}x{} (ratio {}): extrapolated value (observed order); change of the finest pair\n",
-            w[0].0 .0, w[0].0 .1, w[1].0 .0, w[1].0 .1, w[2].0 .0, w[2].0 .1, ratios[0]
+            "\nThree meshes {}, {}, {} (ratios {:.3}, {:.3}): per figure the finest value, the observed order, the extrapolated value and the fine-grid GCI (Celik et al. 2008)\n\n\
+             | figure | {} | {} | {} | order | extrapolated | GCI fine | asymptotic ratio | converging |\n|---|---|---|---|---|---|---|---|---|",
+            w[0].label(), w[1].label(), w[2].label(), h[1] / h[0], h[2] / h[1],
+            w[2].label(), w[1].label(), w[0].label()
         );
-        for (k, name) in names.iter().enumerate() {
-            let f = [w[0].1[k], w[1].1[k], w[2].1[k]];
-            let change = (f[2] - f[1]) / f[2].abs().max(f64::MIN_POSITIVE);
+        for &(name, path, f) in &FIGURES {
+            let phi = [&w[2], &w[1], &w[0]].map(|m| figure(&m.summary, path, f));
+            let row = match three_grids(h, phi) {
+                Some(g) => format!(
+                    "{:.3} | {:.4} | {:.2} % | {:.2} | {}",
+                    g.order,
+                    g.extrapolated,
+                    100.0 * g.gci_fine,
+                    g.asymptotic_ratio,
+                    if g.oscillatory {
+                        "oscillating"
+                    } else {
+                        "monotone"
+                    }
+                ),
+                None => "- | - | - | - | no estimate".into(),
+            };
             let _ = writeln!(
                 table,
-                "- {name}: {}; finest pair {:+.2} %",
-                match richardson(f, ratios[0]) {
-                    _ if f.iter().any(|v| v.is_nan()) => {
-                        "no value: a mesh did not reach steady state".into()
-                    }
-                    Some((p, x)) => format!("{x:.4} (order {p:.2})"),
-                    None => {
-                        "no convergence (the differences change sign or grow)".into()
-                    }
-                },
-                100.0 * change
+                "| {name} | {:.4} | {:.4} | {:.4} | {row} |",
+                phi[0], phi[1], phi[2]
             );
         }
     }

@@ -1,0 +1,128 @@
+//! Discretisation error from three grids: the observed order, the Richardson-extrapolated
+//! value and the grid convergence index (GCI) of Roache (1994), by the procedure of Celik
+//! et al. (2008, *J. Fluids Eng.* 130, 078001; the one ASME V&V 20 adopts), which allows
+//! refinement ratios that differ between the two pairs.
+//!
+//! Grids 1 (finest), 2, 3 (coarsest) of representative sizes h1 < h2 < h3 give the figure
+//! φ1, φ2, φ3. With `r21 = h2/h1`, `r32 = h3/h2`, `ε21 = φ2 - φ1`, `ε32 = φ3 - φ2` and
+//! `s = sign(ε32/ε21)`, the observed order solves
+//! `p = |ln|ε32/ε21| + q(p)| / ln r21`, `q(p) = ln((r21^p - s) / (r32^p - s))` (by fixed-point
+//! iteration), the extrapolated value is `φext = (r21^p φ1 - φ2) / (r21^p - 1)` and the
+//! fine-grid index `GCI21 = 1.25 |(φ1 - φ2)/φ1| / (r21^p - 1)`. `s < 0` is oscillatory
+//! convergence: the procedure still gives numbers, but they are not an error band.
+
+/// What three grids say of one figure.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ThreeGrids {
+    /// Observed order of convergence.
+    pub order: f64,
+    /// Richardson-extrapolated value.
+    pub extrapolated: f64,
+    /// Grid convergence index of the finest grid, relative (0.03 = 3 %).
+    pub gci_fine: f64,
+    /// The same of the middle grid.
+    pub gci_coarse: f64,
+    /// `GCI32 / (r21^p GCI21)`: near 1 when the grids are in the asymptotic range.
+    pub asymptotic_ratio: f64,
+    /// The differences change sign between the pairs (oscillatory convergence).
+    pub oscillatory: bool,
+    /// Relative change of the finest pair, |φ1 - φ2| / |φ1|.
+    pub finest_change: f64,
+}
+
+/// The safety factor of the GCI for three grids.
+pub const SAFETY: f64 = 1.25;
+
+/// The three-grid estimate from sizes `h` and figures `phi`, finest first. `None` when a
+/// value is not finite, the sizes do not grow, the two finest grids agree exactly (no
+/// error to estimate) or the order iteration does not settle on a positive order.
+pub fn three_grids(h: [f64; 3], phi: [f64; 3]) -> Option<ThreeGrids> {
+    if phi.iter().chain(&h).any(|v| !v.is_finite()) || !(h[0] > 0.0 && h[0] < h[1] && h[1] < h[2]) {
+        return None;
+    }
+    let (r21, r32) = (h[1] / h[0], h[2] / h[1]);
+    let (e21, e32) = (phi[1] - phi[0], phi[2] - phi[1]);
+    if e21 == 0.0 || e32 == 0.0 {
+        return None;
+    }
+    let s = (e32 / e21).signum();
+    let ln_ratio = (e32 / e21).abs().ln();
+    let mut p = ln_ratio.abs() / r21.ln();
+    let mut settled = false;
+    for _ in 0..200 {
+        let q = ((r21.powf(p) - s) / (r32.powf(p) - s)).ln();
+        let next = (ln_ratio + q).abs() / r21.ln();
+        if !next.is_finite() {
+            return None;
+        }
+        if (next - p).abs() <= 1e-12 * next.max(1.0) {
+            p = next;
+            settled = true;
+            break;
+        }
+        p = next;
+    }
+    if !settled || p <= 0.0 {
+        return None;
+    }
+    let (a21, a32) = (r21.powf(p), r32.powf(p));
+    let extrapolated = (a21 * phi[0] - phi[1]) / (a21 - 1.0);
+    let gci_fine = SAFETY * (e21 / phi[0]).abs() / (a21 - 1.0);
+    let gci_coarse = SAFETY * (e32 / phi[1]).abs() / (a32 - 1.0);
+    Some(ThreeGrids {
+        order: p,
+        extrapolated,
+        gci_fine,
+        gci_coarse,
+        asymptotic_ratio: gci_coarse / (a21 * gci_fine),
+        oscillatory: s < 0.0,
+        finest_change: (e21 / phi[0]).abs(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_exact_power_law_gives_its_order_and_limit() {
+        // φ(h) = 2 + 0.3 h^1.7 on grids refined by 1.5 and then 4/3 (6 x 48, 9 x 72, 12 x 96).
+        let f = |h: f64| 2.0 + 0.3 * h.powf(1.7);
+        let h = [1.0 / 12.0, 1.0 / 9.0, 1.0 / 6.0];
+        let g = three_grids(h, h.map(f)).unwrap();
+        assert!((g.order - 1.7).abs() < 1e-9, "{g:?}");
+        assert!((g.extrapolated - 2.0).abs() < 1e-12, "{g:?}");
+        assert!(!g.oscillatory);
+        // The fine-grid GCI is 1.25 times the true relative error of φ1 (here small, the
+        // error relative to φ1 and to the limit nearly the same).
+        let true_rel = (f(h[0]) - 2.0) / f(h[0]);
+        assert!(
+            (g.gci_fine / (SAFETY * true_rel) - 1.0).abs() < 1e-9,
+            "{g:?}"
+        );
+        // In the asymptotic range the two indices are consistent.
+        assert!(
+            (g.asymptotic_ratio - f(h[0]) / f(h[1])).abs() < 1e-9,
+            "{g:?}"
+        );
+    }
+
+    #[test]
+    fn a_constant_ratio_is_richardson() {
+        // Ratio 2, second order: p = ln(ε32/ε21)/ln 2 directly.
+        let phi = [1.01, 1.04, 1.16];
+        let g = three_grids([1.0, 2.0, 4.0], phi).unwrap();
+        assert!((g.order - 2.0).abs() < 1e-12);
+        assert!((g.extrapolated - 1.0).abs() < 1e-12);
+        assert!((g.gci_fine - 1.25 * 0.03 / 1.01 / 3.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn oscillation_and_degenerate_input_are_flagged() {
+        let g = three_grids([1.0, 2.0, 4.0], [1.0, 1.1, 0.9]).unwrap();
+        assert!(g.oscillatory);
+        assert!(three_grids([1.0, 2.0, 4.0], [1.0, 1.0, 1.2]).is_none());
+        assert!(three_grids([1.0, 2.0, 4.0], [f64::NAN, 1.0, 1.2]).is_none());
+        assert!(three_grids([2.0, 1.0, 4.0], [1.0, 1.1, 1.3]).is_none());
+    }
+}
