@@ -117,7 +117,15 @@ pub fn physical_stiffness(x: &[[f64; 2]; 4], e_prime: f64) -> [[f64; 2]; 2] {
 /// `hourglass_scale`; the viscosity as in [`flanagan_belytschko`]. (With the moduli of each
 /// increment instead, the plastic tangent, the default mill's 6 x 48 mesh collapsed at
 /// 17 ms: a plastic tangent does not hold the mode.)
-pub fn physical(q_hg: &mut [f64; 2], inc: &Increment<'_>, p: &SolverParams, force: &mut [f64; 8]) {
+///
+/// Returns the largest eigenvalue of the stiffness (N/m per m): the hourglass mode's own
+/// frequency, `sqrt(λ / m)` for an element of mass `m`, which the stable step must allow.
+pub fn physical(
+    q_hg: &mut [f64; 2],
+    inc: &Increment<'_>,
+    p: &SolverParams,
+    force: &mut [f64; 8],
+) -> f64 {
     let (cd, sd) = inc.drot;
     let qh = *q_hg;
     let mut qrot = [cd * qh[0] - sd * qh[1], sd * qh[0] + cd * qh[1]];
@@ -133,6 +141,13 @@ pub fn physical(q_hg: &mut [f64; 2], inc: &Increment<'_>, p: &SolverParams, forc
             force[2 * i + dir] = -(qrot[dir] + c_hg * inc.q[dir]) * inc.gamma[i];
         }
     }
+    largest_eigenvalue(&k)
+}
+
+/// The largest eigenvalue of a symmetric 2 x 2 matrix.
+pub fn largest_eigenvalue(k: &[[f64; 2]; 2]) -> f64 {
+    let (m, d) = (0.5 * (k[0][0] + k[1][1]), 0.5 * (k[0][0] - k[1][1]));
+    m + (d * d + k[0][1] * k[1][0]).max(0.0).sqrt()
 }
 
 #[cfg(test)]
@@ -172,6 +187,7 @@ mod tests {
                 assert!((quad(ex, ex) / kx - 1.0).abs() < 1e-12, "{a} {b} {phi}");
                 assert!((quad(ey, ey) / ky - 1.0).abs() < 1e-12, "{a} {b} {phi}");
                 assert!(quad(ex, ey).abs() < 1e-12 * kx.max(ky));
+                assert!((largest_eigenvalue(&kk) / kx.max(ky) - 1.0).abs() < 1e-12);
             }
         }
     }

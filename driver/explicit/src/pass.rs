@@ -540,7 +540,18 @@ pub(crate) fn element_block(
             dt: c.dt,
         };
         if physical {
-            hourglass::physical(&mut e.q_hg, &inc, p, &mut e.force_hg);
+            // The mode's own stiffness counts in the stable step: its frequency
+            // sqrt(λ / m) over the element's mass, 2/ω combined with the element's step as
+            // 1/dt² = 1/dt_e² + 1/dt_hg² (the largest eigenvalue of a sum is at most the sum).
+            let lambda = hourglass::physical(&mut e.q_hg, &inc, p, &mut e.force_hg);
+            if lambda > 0.0 {
+                let dt_hg = p.safety * 2.0 * (e.mass / lambda).sqrt();
+                e.dt = 1.0 / (e.dt.powi(-2) + dt_hg.powi(-2)).sqrt();
+                if e.dt < st.dt {
+                    st.dt = e.dt;
+                    st.dt_element = first + k;
+                }
+            }
         } else {
             hourglass::flanagan_belytschko(&mut e.q_hg, &inc, p, &mut e.force_hg);
         }
