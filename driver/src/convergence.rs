@@ -28,7 +28,18 @@ pub struct ThreeGrids {
     pub oscillatory: bool,
     /// Relative change of the finest pair, |φ1 - φ2| / |φ1|.
     pub finest_change: f64,
+    /// Whether the grids look asymptotic: monotone convergence with an observed order in
+    /// [`ORDER_RANGE`]. Otherwise `gci_fine` is no error band.
+    pub asymptotic: bool,
+    /// The band Roache gives where the order cannot be trusted: the finest pair's change
+    /// with order 1 and safety factor 3, `3 |(φ1 - φ2)/φ1| / (r21 - 1)`.
+    pub conservative_gci: f64,
 }
+
+/// Observed orders taken as asymptotic; outside it (or oscillating) the GCI is replaced by
+/// the conservative band. The elements here are second order in displacement, first in
+/// stress and strain; an order far beyond 2 says the differences are not yet a power law.
+pub const ORDER_RANGE: [f64; 2] = [0.5, 4.0];
 
 /// The safety factor of the GCI for three grids.
 pub const SAFETY: f64 = 1.25;
@@ -77,6 +88,8 @@ pub fn three_grids(h: [f64; 3], phi: [f64; 3]) -> Option<ThreeGrids> {
         asymptotic_ratio: gci_coarse / (a21 * gci_fine),
         oscillatory: s < 0.0,
         finest_change: (e21 / phi[0]).abs(),
+        asymptotic: s > 0.0 && p >= ORDER_RANGE[0] && p <= ORDER_RANGE[1],
+        conservative_gci: 3.0 * (e21 / phi[0]).abs() / (r21 - 1.0),
     })
 }
 
@@ -92,7 +105,7 @@ mod tests {
         let g = three_grids(h, h.map(f)).unwrap();
         assert!((g.order - 1.7).abs() < 1e-9, "{g:?}");
         assert!((g.extrapolated - 2.0).abs() < 1e-12, "{g:?}");
-        assert!(!g.oscillatory);
+        assert!(!g.oscillatory && g.asymptotic);
         // The fine-grid GCI is 1.25 times the true relative error of φ1 (here small, the
         // error relative to φ1 and to the limit nearly the same).
         let true_rel = (f(h[0]) - 2.0) / f(h[0]);
@@ -120,7 +133,8 @@ mod tests {
     #[test]
     fn oscillation_and_degenerate_input_are_flagged() {
         let g = three_grids([1.0, 2.0, 4.0], [1.0, 1.1, 0.9]).unwrap();
-        assert!(g.oscillatory);
+        assert!(g.oscillatory && !g.asymptotic);
+        assert!((g.conservative_gci - 0.3).abs() < 1e-12);
         assert!(three_grids([1.0, 2.0, 4.0], [1.0, 1.0, 1.2]).is_none());
         assert!(three_grids([1.0, 2.0, 4.0], [f64::NAN, 1.0, 1.2]).is_none());
         assert!(three_grids([2.0, 1.0, 4.0], [1.0, 1.1, 1.3]).is_none());

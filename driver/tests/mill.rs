@@ -57,8 +57,9 @@ fn coarse_mill_run_closes_its_account() {
 
 /// The account closes with the other element technologies too: the fully integrated
 /// element and physical hourglass control (a bare word is a string for `--set`), over the
-/// column's first 60 ms (the fully integrated column's last elements at the roller invert at
-/// 96 ms, sheared flat: that element's limit, measured, not the account's).
+/// column's first 60 ms, the rollers working on it (the fully integrated column's elements at
+/// the roller invert at 96 ms, sheared flat: that element's limit, measured, not the
+/// account's).
 #[test]
 fn coarse_mill_run_closes_its_account_with_every_element() {
     for (key, value) in [("solver.element", "full"), ("solver.hourglass", "physical")] {
@@ -68,7 +69,7 @@ fn coarse_mill_run_closes_its_account_with_every_element() {
         let r = run(&scene, &Vumat::builtin(), &mut |_| {}).unwrap();
         let s = summarize(&r).unwrap();
         account_closes(&r.energy, &s);
-        assert!(s.mass_passed_kg_per_m > 0.0, "{value}");
+        assert!(r.energy.roller_work > 0.0, "{value}");
         assert!(
             report::text(&r, &s).contains(value),
             "the report names the element"
