@@ -88,7 +88,7 @@ pub fn three_grids(h: [f64; 3], phi: [f64; 3]) -> Option<ThreeGrids> {
         asymptotic_ratio: gci_coarse / (a21 * gci_fine),
         oscillatory: s < 0.0,
         finest_change: (e21 / phi[0]).abs(),
-        asymptotic: s > 0.0 && p >= ORDER_RANGE[0] && p <= ORDER_RANGE[1],
+        asymptotic: s > 0.0 && (ORDER_RANGE[0]..=ORDER_RANGE[1]).contains(&p),
         conservative_gci: 3.0 * (e21 / phi[0]).abs() / (r21 - 1.0),
     })
 }
