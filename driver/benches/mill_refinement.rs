@@ -131,6 +131,9 @@ fn main() {
             s.set("mesh.along", &ny.to_string()).unwrap();
             eprintln!("running {nx} x {ny} ...");
             match run(&s, &v, &mut |_| {}) {
+                Ok(r) if r.failure.is_some() => {
+                    let _ = writeln!(table, "- {nx} x {ny}: {}", r.ended);
+                }
                 Ok(r) => runs.push(Mesh {
                     across: nx,
                     along: ny,

@@ -438,7 +438,13 @@ fn run_mill(
     for f in &w.files {
         println!("wrote {}", f.display());
     }
-    Ok(())
+    match &r.failure {
+        Some(e) => Err(format!(
+            "{e}\n(what the run had until then is in {})",
+            dir.display()
+        )),
+        None => Ok(()),
+    }
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -82,6 +82,42 @@ fn coarse_mill_run_closes_its_account_with_every_element() {
         .contains("unknown variant"));
 }
 
+/// A run stopped by the solver (the fully integrated coarse column inverts an element at the
+/// roller at 96 ms) still writes what it had, says where it stopped, and exits non-zero
+/// naming the element.
+#[test]
+fn a_failed_run_writes_what_it_had_and_fails() {
+    let dir = out_dir("failed_run");
+    let scene =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/mill_column.toml");
+    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
+        .arg("mill")
+        .arg(&scene)
+        .args(["--set", "mesh.across=4", "--set", "mesh.along=32"])
+        .args(["--set", "solver.element=full", "--set", "run.end_time=0.12"])
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("inverted") && err.contains("column 4 of 4"),
+        "{err}"
+    );
+    assert!(err.contains(&dir.display().to_string()), "{err}");
+    let report = std::fs::read_to_string(dir.join("report.txt")).unwrap();
+    assert!(report.contains("stopped at t = 0.09"), "{report}");
+    let csv = std::fs::read_to_string(dir.join("mill.csv")).unwrap();
+    assert!(
+        csv.lines().count() > 400,
+        "the time series up to 96 ms (2e-4 s a row)"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert!(summary["ended"].as_str().unwrap().contains("inverted"));
+}
+
 /// The energy account of a mill run closes: the balance, the nodal against the elements'
 /// internal work, the material's split against its enerInelas, the contact's own account.
 fn account_closes(e: &explicit_fe::Energy, s: &report::Summary) {

@@ -114,6 +114,9 @@ pub struct MillRun {
     pub wave_speed: f64,
     /// Why the run ended.
     pub ended: String,
+    /// The solver's error when the run stopped on one (an element inverted, the material
+    /// failed): everything else holds the run up to then.
+    pub failure: Option<String>,
     /// VUMAT calls in which some point kept its old stress and state, and the first
     /// message.
     pub material_failures: u64,
@@ -454,7 +457,7 @@ pub fn run(
         frames.push(super::vtk::frame(&s, &statev, scene.feed.density));
         next_frame = every;
     }
-    let ended = (|| -> Result<String, String> {
+    let outcome = (|| -> Result<String, String> {
         loop {
             s.step().map_err(|e| fail(e, feed.as_ref()))?;
             if let Some(feed) = feed.as_mut() {
@@ -524,7 +527,16 @@ pub fn run(
                 return Ok(format!("run.end_time = {end} s reached"));
             }
         }
-    })()?;
+    })();
+    // A run stopped by an error keeps what it had: the time series, the product so far and
+    // the last state, for the report and the pictures; the caller says it failed.
+    let (ended, failure) = match outcome {
+        Ok(ended) => (ended, None),
+        Err(e) => (
+            format!("stopped at t = {:.4} s by an error: {e}", s.time),
+            Some(e),
+        ),
+    };
     rows.push(row(&s, layout, &left));
     let modulus_ratio = {
         let m0 = s.initial_modulus();
@@ -580,6 +592,7 @@ pub fn run(
         breakage_library: vumat.breakage.is_some(),
         wave_speed,
         ended,
+        failure,
         material_failures: s.material_failures,
         material_message: s.material_message.clone(),
         modulus_ratio,

@@ -57,6 +57,9 @@ pub fn sweep(
         .map(|(k, s)| Point {
             value: values[k],
             run: run(s, vumat, &mut |p| progress(k, p)).and_then(|r| {
+                if let Some(e) = &r.failure {
+                    return Err(e.clone());
+                }
                 let sum = summarize(&r)?;
                 Ok((r, sum))
             }),
