@@ -17,8 +17,8 @@
 
 use crate::element::{char_length, defgrad, gradients, point_gradients, polar, shape, GAUSS};
 use crate::pass::{
-    call_material, element_rates, point_inputs, shown_modulus, Ctx, Elem, Kin, PassStats, PointKin,
-    PointMotion, Scratch, IMPLAUSIBLE_STRESS, NCOMP,
+    active, call_material, element_rates, point_inputs, shown_modulus, Ctx, Elem, Kin, PassStats,
+    PointKin, PointMotion, Scratch, IMPLAUSIBLE_STRESS, NCOMP,
 };
 use abaqus_host::VumatBlock;
 
@@ -125,13 +125,7 @@ pub(crate) fn element_block(
     c: &Ctx<'_, '_>,
 ) -> PassStats {
     let mut st = PassStats::empty();
-    s.idx.clear();
-    for (k, e) in elems.iter().enumerate() {
-        if !e.frozen {
-            s.idx.push(k);
-        }
-    }
-    let nb = s.idx.len();
+    let nb = active(elems, &mut s.idx);
     if nb == 0 {
         return st;
     }
@@ -140,12 +134,7 @@ pub(crate) fn element_block(
         let pk = &mut s.pkin[NP * j..NP * (j + 1)];
         match kinematics(&elems[k], j, &mut s.block, pk, c) {
             Ok(kin) => s.kin[j] = kin,
-            Err(area) => {
-                let el = first + k;
-                if st.error.is_none_or(|(e0, _)| el < e0) {
-                    st.error = Some((el, area));
-                }
-            }
+            Err(area) => st.inverted(first + k, area),
         }
     }
     if st.error.is_some() || !call_material(s, c, &mut st) {

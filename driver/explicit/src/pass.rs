@@ -167,6 +167,12 @@ impl PassStats {
             marked_mass: 0.0,
         }
     }
+    /// Element `el` inverted (area `area`): the block reports the first.
+    pub fn inverted(&mut self, el: usize, area: f64) {
+        if self.error.is_none_or(|(e0, _)| el < e0) {
+            self.error = Some((el, area));
+        }
+    }
     pub fn merge(mut self, o: PassStats) -> Self {
         if o.dt < self.dt {
             self.dt = o.dt;
@@ -445,6 +451,19 @@ pub(crate) fn call_material(s: &mut Scratch, c: &Ctx<'_, '_>, st: &mut PassStats
     }
 }
 
+/// The block's active elements' indices into `idx`; their number.
+pub(crate) fn active(elems: &[Elem], idx: &mut Vec<usize>) -> usize {
+    idx.clear();
+    idx.extend(
+        elems
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| !e.frozen)
+            .map(|(k, _)| k),
+    );
+    idx.len()
+}
+
 /// Updates one block of elements: kinematics, the VUMAT call, forces, time step.
 pub(crate) fn element_block(
     first: usize,
@@ -453,13 +472,7 @@ pub(crate) fn element_block(
     c: &Ctx<'_, '_>,
 ) -> PassStats {
     let mut st = PassStats::empty();
-    s.idx.clear();
-    for (k, e) in elems.iter().enumerate() {
-        if !e.frozen {
-            s.idx.push(k);
-        }
-    }
-    let nb = s.idx.len();
+    let nb = active(elems, &mut s.idx);
     if nb == 0 {
         return st;
     }
@@ -467,12 +480,7 @@ pub(crate) fn element_block(
     for (j, &k) in s.idx.iter().enumerate() {
         match kinematics(&elems[k], j, &mut s.block, c) {
             Ok(kin) => s.kin[j] = kin,
-            Err(area) => {
-                let el = first + k;
-                if st.error.is_none_or(|(e0, _)| el < e0) {
-                    st.error = Some((el, area));
-                }
-            }
+            Err(area) => st.inverted(first + k, area),
         }
     }
     if st.error.is_some() || !call_material(s, c, &mut st) {
