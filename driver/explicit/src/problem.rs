@@ -134,6 +134,7 @@ impl<'a> Problem<'a> {
             (p.bulk_quadratic, "params.bulk_quadratic"),
             (p.hourglass_stiffness, "params.hourglass_stiffness"),
             (p.hourglass_viscosity, "params.hourglass_viscosity"),
+            (p.hourglass_scale, "params.hourglass_scale"),
             (self.target_dt, "target_dt"),
             (self.pressure_ramp, "pressure_ramp"),
         ] {

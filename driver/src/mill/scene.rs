@@ -550,6 +550,7 @@ impl MillScene {
             (s.bulk_quadratic, "solver.bulk_quadratic"),
             (s.hourglass_stiffness, "solver.hourglass_stiffness"),
             (s.hourglass_viscosity, "solver.hourglass_viscosity"),
+            (s.hourglass_scale, "solver.hourglass_scale"),
         ] {
             check(v.is_finite() && v >= 0.0, || {
                 format!("{k} = {v} must be >= 0")
