@@ -1,7 +1,8 @@
 //! # explicit-fe: a small explicit dynamic finite-element solver for any VUMAT
 //!
-//! 2D plane strain, updated Lagrangian, 4-node quadrilaterals with one-point integration,
-//! Flanagan–Belytschko hourglass control, linear and quadratic bulk viscosity, central
+//! 2D plane strain, updated Lagrangian, 4-node quadrilaterals with one-point integration and
+//! Flanagan–Belytschko or physical (assumed-strain) hourglass control, or fully integrated
+//! (2 x 2 points, mean dilatation; [`Formulation`]), linear and quadratic bulk viscosity, central
 //! differences with lumped mass, the Green–Naghdi corotational stress update through an
 //! ABAQUS/Explicit VUMAT called in blocks in parallel, penalty contact with analytical rigid
 //! surfaces (a turning roller with Coulomb friction, a wall), prescribed velocities,
