@@ -8,10 +8,14 @@
 //! 9x72 12x96), `--set key=value` (any scene key, repeatable), `--scene FILE`, `--threads N`
 //! for the pool size, and `--collect DIR ...` to take the runs from `breakage mill`
 //! output directories (their `summary.json` and `scene.toml`) instead of running them.
+//! Draws `target/mill-refinement/profiles.svg`: eps_v, the plastic shear strain and B
+//! across the channel at the wedge, the nip, the gap line and in the flake, the meshes
+//! overlaid.
 
 use breakage_driver::convergence::three_grids;
 use breakage_driver::mill::report::summarize;
-use breakage_driver::mill::run::run;
+use breakage_driver::mill::plots::profiles_chart;
+use breakage_driver::mill::run::{run, Profile};
 use breakage_driver::mill::scene::MillScene;
 use breakage_driver::mill::vumat::Vumat;
 use serde_json::Value;
@@ -251,4 +255,20 @@ fn main() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/mill-refinement");
     let _ = std::fs::create_dir_all(&dir);
     let _ = std::fs::write(dir.join("table.md"), &table);
+    // The fields across the channel, every mesh overlaid (runs from builds before the
+    // profiles were kept have none).
+    let profiles: Vec<(String, Vec<Profile>)> = runs
+        .iter()
+        .filter_map(|m| {
+            let p: Vec<Profile> = serde_json::from_value(m.summary["profiles"].clone()).ok()?;
+            (!p.is_empty()).then(|| (m.label(), p))
+        })
+        .collect();
+    if !profiles.is_empty() {
+        let path = dir.join("profiles.svg");
+        match profiles_chart(&path, &profiles) {
+            Ok(()) => eprintln!("wrote {}", path.display()),
+            Err(e) => eprintln!("{}: {e}", path.display()),
+        }
+    }
 }

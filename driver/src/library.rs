@@ -26,6 +26,8 @@ pub struct BreakageLayout {
     pub opening: Option<usize>,
     /// Whether the point is open (1) or not (0), if NSTATEV leaves room for it.
     pub open: Option<usize>,
+    /// The accumulated plastic shear strain, if the library names it.
+    pub shear: Option<usize>,
 }
 
 impl BreakageLayout {
@@ -126,6 +128,7 @@ impl BreakageInfo {
             dissipations: [at("DB")?, at("DV")?, at("DQ")?],
             opening: at("DT"),
             open: at("OPEN"),
+            shear: at("ESP"),
         })
     }
 }

@@ -1,7 +1,7 @@
 //! SVG pictures of a mill run and of a sweep (plotters).
 
 use super::report::Summary;
-use super::run::{MillRun, Snapshot};
+use super::run::{MillRun, Profile, Snapshot};
 use super::sweep::Figures;
 use crate::plots::{line_chart, log_x_chart, Series};
 use plotters::prelude::*;
@@ -466,4 +466,93 @@ fn marked_chart(
     }
     root.present().map_err(|e| e.to_string())?;
     Ok(())
+}
+
+/// The fields across the channel of several runs (one per mesh, say) overlaid: a row of
+/// panels per height of [`super::run::PROFILE_HEIGHTS`], a column per field (eps_v, the
+/// plastic shear strain, B), one line per run against x (mm).
+pub fn profiles_chart(path: &Path, runs: &[(String, Vec<Profile>)]) -> Result<(), String> {
+    type Field = fn(&Profile) -> &[f64];
+    let fields: [(&str, Field); 3] = [
+        ("volumetric strain eps_v [-]", |p| &p.eps_v),
+        ("plastic shear strain [-]", |p| &p.plastic_shear),
+        ("breakage B [-]", |p| &p.b),
+    ];
+    let heights: Vec<f64> = runs
+        .first()
+        .map(|r| r.1.iter().map(|p| p.height_m).collect())
+        .unwrap_or_default();
+    let (nr, nc) = (heights.len().max(1), fields.len());
+    let root = SVGBackend::new(path, (420 * nc as u32, 300 * nr as u32)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let root = root
+        .titled(
+            "across the channel at the end of the run, by mesh",
+            ("sans-serif", 20),
+        )
+        .map_err(|e| e.to_string())?;
+    let cells = root.split_evenly((nr, nc));
+    let palette = [BLUE, RED, GREEN, MAGENTA, BLACK, CYAN];
+    for (i, &y0) in heights.iter().enumerate() {
+        for (j, (name, get)) in fields.iter().enumerate() {
+            let series: Vec<(String, Vec<(f64, f64)>)> = runs
+                .iter()
+                .filter_map(|(label, ps)| {
+                    let p = ps.iter().find(|p| p.height_m == y0)?;
+                    let pts = p
+                        .x_m
+                        .iter()
+                        .zip(get(p).iter())
+                        .filter(|(_, v)| v.is_finite())
+                        .map(|(x, v)| (1e3 * x, *v))
+                        .collect();
+                    Some((label.clone(), pts))
+                })
+                .collect();
+            let all = series.iter().flat_map(|s| s.1.iter());
+            let (mut x1, mut v0, mut v1) = (0.0f64, f64::INFINITY, f64::NEG_INFINITY);
+            for &(x, v) in all {
+                x1 = x1.max(x);
+                v0 = v0.min(v);
+                v1 = v1.max(v);
+            }
+            if !v0.is_finite() {
+                continue;
+            }
+            let pad = 0.05 * (v1 - v0).max(1e-6);
+            let mut chart = ChartBuilder::on(&cells[i * nc + j])
+                .caption(
+                    format!("{name}, y = {:.0} mm", 1e3 * y0),
+                    ("sans-serif", 15),
+                )
+                .margin(8)
+                .x_label_area_size(32)
+                .y_label_area_size(56)
+                .build_cartesian_2d(0.0..(1.05 * x1).max(1e-3), (v0 - pad)..(v1 + pad))
+                .map_err(|e| e.to_string())?;
+            chart
+                .configure_mesh()
+                .x_desc("x [mm]")
+                .draw()
+                .map_err(|e| e.to_string())?;
+            for (k, (label, pts)) in series.iter().enumerate() {
+                let c = palette[k % palette.len()];
+                chart
+                    .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
+                    .map_err(|e| e.to_string())?
+                    .label(label.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c));
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 2, c.filled())))
+                    .map_err(|e| e.to_string())?;
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    root.present().map_err(|e| e.to_string())
 }

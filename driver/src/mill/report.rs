@@ -80,6 +80,9 @@ pub struct Summary {
     /// Row-to-row banding along the symmetry line through the nip at the end (the element,
     /// not the material, when the field alternates row by row).
     pub banding: super::run::Banding,
+    /// The fields across the channel at the wedge, the nip, the gap line and in the flake at
+    /// the end (`run::PROFILE_HEIGHTS`).
+    pub profiles: Vec<super::run::Profile>,
     /// Over the steady stretch: the mill's specific throughput constant m-dot = Q / (D L U)
     /// (t s / (h m³)); absent when the run never reached steady state.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -509,6 +512,7 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
         milled,
         steady_state,
         banding: r.banding,
+        profiles: r.profiles.clone(),
         steady_product,
         specific_throughput_constant_t_s_per_h_m3,
         specific_pressing_force_n_per_mm2,

@@ -130,6 +130,64 @@ pub struct MillRun {
     pub modulus_ratio: [f64; 3],
     /// Row-to-row banding at the end, along the symmetry line through the nip.
     pub banding: Banding,
+    /// The fields across the channel at [`PROFILE_HEIGHTS`] at the end.
+    pub profiles: Vec<Profile>,
+}
+
+/// The heights of the profiles across the channel (m above the gap line): the wedge, the
+/// nip, the gap line and the flake.
+pub const PROFILE_HEIGHTS: [f64; 4] = [6.0e-3, 2.0e-3, 0.0, -2.0e-3];
+
+/// The fields across the channel at one height at the end of the run: every active element
+/// whose nodes span the height, by the x of its centroid (from the symmetry line out to the
+/// roller).
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Profile {
+    /// Height above the gap line (m).
+    pub height_m: f64,
+    /// The elements' centroids' x (m).
+    pub x_m: Vec<f64>,
+    /// Logarithmic volumetric strain from the feed's density, compression positive (-).
+    pub eps_v: Vec<f64>,
+    /// Accumulated plastic shear strain (-; NaN where the material does not name one).
+    pub plastic_shear: Vec<f64>,
+    /// Breakage B (-; NaN for a foreign material).
+    pub b: Vec<f64>,
+}
+
+/// The profiles of the solver's state now at [`PROFILE_HEIGHTS`].
+fn profiles(s: &Solver<'_>, layout: Option<BreakageLayout>, density: f64) -> Vec<Profile> {
+    PROFILE_HEIGHTS
+        .iter()
+        .map(|&y0| {
+            let mut row: Vec<(f64, f64, f64, f64)> = (0..s.num_elements())
+                .filter(|&e| {
+                    let ys = s.connectivity(e).map(|n| s.x[n][1]);
+                    let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
+                    let hi = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    lo <= y0 && y0 < hi
+                })
+                .map(|e| {
+                    let st = s.state(e);
+                    let pick = |i: Option<usize>| i.map_or(f64::NAN, |i| st[i]);
+                    (
+                        s.centroid(e)[0],
+                        (s.element_mass(e) / (density * s.element_area(e))).ln(),
+                        pick(layout.and_then(|l| l.shear)),
+                        pick(layout.map(|l| l.b)),
+                    )
+                })
+                .collect();
+            row.sort_by(|a, b| a.0.total_cmp(&b.0));
+            Profile {
+                height_m: y0,
+                x_m: row.iter().map(|r| r.0).collect(),
+                eps_v: row.iter().map(|r| r.1).collect(),
+                plastic_shear: row.iter().map(|r| r.2).collect(),
+                b: row.iter().map(|r| r.3).collect(),
+            }
+        })
+        .collect()
 }
 
 /// How much a field changes from one element row to the next along the symmetry line,
@@ -598,6 +656,7 @@ pub fn run(
         modulus_ratio,
         limiting_element: (s.dt_element(), s.centroid(s.dt_element())),
         banding: banding(&s, layout, scene.feed.density),
+        profiles: profiles(&s, layout, scene.feed.density),
     })
 }
 
