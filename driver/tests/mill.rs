@@ -636,6 +636,17 @@ fn the_default_scene_feeds_continuously_to_steady_state() {
     let [m0, m1] = st.mass_passed_kg_per_m;
     assert!((m1 - m0 - scene.run.steady_mass).abs() < 1e-9, "{st:?}");
     assert!(s.steady_state.spread <= scene.run.steady_tolerance);
+    // No stretch starts before run.steady_after times the start-up column's mass passed.
+    assert!(
+        m0 >= scene.run.steady_after * r.initial_mass * (1.0 - 1e-9),
+        "stretch from {m0} kg/m, column {} kg/m",
+        r.initial_mass
+    );
+    let drift = s.steady_state.drift;
+    assert!(
+        drift.is_finite() && drift <= 2.0 * scene.run.steady_tolerance,
+        "{drift}"
+    );
     let p = s.steady_product.expect("steady product");
     // The stretch's B (from the time series of B over the passed mass) against the elements
     // that crossed the gap line in it, each with the B it left with: they differ by what
@@ -674,6 +685,26 @@ fn the_default_scene_feeds_continuously_to_steady_state() {
         "{bd:?}"
     );
     assert!(bd.b_mean_step.is_finite(), "{bd:?}");
+    // The profiles across the channel: above the gap line an element of every column spans
+    // the height (two where a row is slanted), in the channel between the symmetry line and
+    // the roller; in the flake below it too.
+    assert_eq!(s.profiles.len(), 4);
+    for p in &s.profiles {
+        let n = p.x_m.len();
+        assert!(
+            n >= scene.mesh.across && n <= 2 * scene.mesh.across,
+            "{n} samples at y = {}",
+            p.height_m
+        );
+        let y = p.height_m;
+        let r0 = scene.mill.radius;
+        let surface = 0.5 * scene.mill.gap + r0 - (r0 * r0 - y * y).sqrt();
+        assert!(p.x_m.windows(2).all(|w| w[0] <= w[1]), "{p:?}");
+        assert!(p.x_m[0] > 0.0 && p.x_m[n - 1] < surface, "{p:?}");
+        assert!(p.b.iter().all(|&b| (0.0..1.0).contains(&b)), "{p:?}");
+        assert!(p.plastic_shear.iter().all(|&g| g >= 0.0), "{p:?}");
+        assert!(p.eps_v.iter().all(|e| e.abs() < 1.0), "{p:?}");
+    }
 }
 
 /// With the rollers at rest (`mill.speed = 0`) the moment work vanishes: the energy account's

@@ -686,10 +686,11 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
             );
             let _ = writeln!(
                 o,
-                "  windows of {:.3} g/m in it agree within {:.1} % (tolerance {:.0} %)",
+                "  windows of {:.3} g/m in it agree within {:.1} % (tolerance {:.0} %); its two halves differ by {:.1} % at most",
                 1e3 * r.scene.run.steady_window,
                 100.0 * s.steady_state.spread,
-                100.0 * r.scene.run.steady_tolerance
+                100.0 * r.scene.run.steady_tolerance,
+                100.0 * s.steady_state.drift
             );
             let _ = writeln!(
                 o,
@@ -718,7 +719,11 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
                 "  never reached steady state: no stretch of {:.3} g/m passed{} whose windows of {:.3} g/m agree within {:.0} % ({})",
                 1e3 * r.scene.run.steady_mass,
                 if r.scene.feed.inflow {
-                    format!(" after the start-up's {:.2} g/m", 1e3 * r.initial_mass)
+                    format!(
+                        " after {} times the start-up's {:.2} g/m",
+                        r.scene.run.steady_after,
+                        1e3 * r.initial_mass
+                    )
                 } else {
                     String::new()
                 },

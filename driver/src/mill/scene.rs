@@ -231,6 +231,10 @@ pub struct RunSpec {
     /// two windows that agree (kg/m, at least two windows); a continuous-feed run stops
     /// once that much has passed.
     pub steady_mass: f64,
+    /// With a continuous feed, no steady stretch starts before this many times the mass the
+    /// start-up column held has passed (-, at least 1): the separating force and the flake
+    /// keep settling for half a column after the start-up's material is through.
+    pub steady_after: f64,
     /// Write the field history for ParaView (`vtk/mill.pvd` and its `.vtu`/`.vtp` files).
     pub vtk: bool,
     /// Interval of the ParaView frames (s); 0 takes a hundredth of `end_time`.
@@ -249,6 +253,7 @@ impl Default for RunSpec {
             steady_tolerance: 0.05,
             steady_b_tolerance: 0.01,
             steady_mass: 6.0e-3,
+            steady_after: 1.5,
             vtk: false,
             vtk_interval: 0.0,
         }
@@ -578,6 +583,12 @@ impl MillScene {
                 "run.steady_mass = {} kg/m must be at least two windows (2 x run.steady_window = {} kg/m)",
                 r.steady_mass,
                 2.0 * r.steady_window
+            )
+        })?;
+        check(r.steady_after >= 1.0 && r.steady_after <= 100.0, || {
+            format!(
+                "run.steady_after = {} must be in [1, 100] (times the start-up column's mass)",
+                r.steady_after
             )
         })?;
         check(r.stop_fraction > 0.0 && r.stop_fraction <= 1.0, || {

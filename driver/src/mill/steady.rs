@@ -30,7 +30,8 @@ pub struct SteadySpec {
 
 impl SteadySpec {
     /// The search a scene asks for, its column having held `initial_mass` kg/m at the start:
-    /// with a continuous feed no stretch starts before that much has passed.
+    /// with a continuous feed no stretch starts before `run.steady_after` times that much
+    /// has passed.
     pub fn of(scene: &super::scene::MillScene, initial_mass: f64) -> Self {
         let run = &scene.run;
         SteadySpec {
@@ -38,7 +39,11 @@ impl SteadySpec {
             tolerance: run.steady_tolerance,
             b_tolerance: run.steady_b_tolerance,
             mass: run.steady_mass,
-            from: if scene.feed.inflow { initial_mass } else { 0.0 },
+            from: if scene.feed.inflow {
+                run.steady_after * initial_mass
+            } else {
+                0.0
+            },
         }
     }
 }
@@ -178,6 +183,10 @@ pub struct SteadyState {
     /// their mean (moment, separating force, throughput, specific energy): how well the
     /// steady state held (-).
     pub spread: f64,
+    /// Over the steady stretch, the largest relative difference between its first and its
+    /// second half (moment, separating force, throughput, specific energy): a drift that
+    /// the windows' spread would not show (-).
+    pub drift: f64,
     /// The closest the windows came: the smallest largest relative difference seen (-).
     pub closest: f64,
     /// How many window pairs were compared.
@@ -196,6 +205,7 @@ pub fn detect(rows: &[Row], spec: &SteadySpec) -> SteadyState {
         closest: f64::INFINITY,
         pairs: 0,
         spread: f64::NAN,
+        drift: f64::NAN,
     };
     if w.is_nan() || w <= 0.0 {
         return out;
@@ -227,7 +237,12 @@ pub fn detect(rows: &[Row], spec: &SteadySpec) -> SteadyState {
                 }
                 let (holds, spread) = all_agree(&windows, spec);
                 if holds {
-                    out.steady = stretch(rows, m0, (m0 + span).min(total));
+                    let m1 = (m0 + span).min(total);
+                    out.steady = stretch(rows, m0, m1);
+                    let mid = 0.5 * (m0 + m1);
+                    if let (Some(a), Some(b)) = (stretch(rows, m0, mid), stretch(rows, mid, m1)) {
+                        out.drift = agree(&a, &b, spec).1;
+                    }
                     out.spread = spread;
                     return out;
                 }
@@ -364,6 +379,41 @@ mod tests {
             ..spec
         };
         assert!(detect(&r, &two).steady.expect("steady").time_s[0] < 0.05);
+    }
+
+    /// A moment that creeps up by 1 per second (2 % over a 40 ms stretch) passes the
+    /// windows' test at 5 %, and the drift says how much its halves differ; a settled one
+    /// shows none.
+    #[test]
+    fn the_drift_is_the_difference_of_the_stretch_halves() {
+        let spec = SteadySpec {
+            window: 0.003,
+            tolerance: 0.05,
+            b_tolerance: 0.01,
+            mass: 0.012,
+            from: 0.015,
+        };
+        let settled = detect(&rows(0.3, true), &spec);
+        assert!(settled.drift < 1e-4, "{settled:?}");
+        let mut r = rows(0.3, true);
+        for row in r.iter_mut() {
+            row.moment *= 1.0 + row.time;
+            row.separating_force *= 1.0 + row.time;
+        }
+        for k in 1..r.len() {
+            let dw = 0.5 * (r[k - 1].moment + r[k].moment) * 2.5 * (r[k].time - r[k - 1].time);
+            r[k].energy.roller_work = r[k - 1].energy.roller_work + dw;
+        }
+        let s = detect(&r, &spec);
+        let st = s.steady.expect("steady");
+        let [t0, t1] = st.time_s;
+        // The halves' means lie (t1 - t0) / 2 apart on a line of slope 1 per second.
+        let expected = 0.5 * (t1 - t0) / (1.0 + 0.75 * t1 + 0.25 * t0);
+        assert!(
+            (s.drift - expected).abs() < 0.05 * expected,
+            "{s:?} vs {expected}"
+        );
+        assert!(s.spread < 0.05 && s.drift > 0.015, "{s:?}");
     }
 
     #[test]
