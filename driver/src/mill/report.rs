@@ -692,6 +692,16 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
                 100.0 * r.scene.run.steady_tolerance,
                 100.0 * s.steady_state.drift
             );
+            let sc = &s.steady_state.scatter;
+            let _ = writeln!(
+                o,
+                "  the windows' largest deviations from their mean: moment {:.1} %, separating force {:.1} %, throughput {:.1} %, specific energy {:.1} %, B {:.4}",
+                100.0 * sc.moment,
+                100.0 * sc.separating_force,
+                100.0 * sc.throughput,
+                100.0 * sc.specific_energy,
+                sc.product_b
+            );
             let _ = writeln!(
                 o,
                 "  specific throughput constant m-dot = Q/(D L U) {:.2} t s/(h m3); specific pressing force F/(D L) {:.3} N/mm2",

@@ -142,6 +142,59 @@ fn agree(a: &Stretch, b: &Stretch, spec: &SteadySpec) -> (bool, f64) {
     )
 }
 
+/// How far each figure's windows stray from their mean over the steady stretch: the
+/// scatter that goes with each steady figure.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Scatter {
+    /// Largest relative deviation of a window's mean moment from the windows' mean (-).
+    pub moment: f64,
+    /// The same of the separating force (-).
+    pub separating_force: f64,
+    /// The same of the throughput (-).
+    pub throughput: f64,
+    /// The same of the specific energy (-).
+    pub specific_energy: f64,
+    /// Largest absolute deviation of a window's product B from the windows' mean (-).
+    pub product_b: f64,
+}
+
+impl Scatter {
+    /// The scatter of `windows` (NaN with none).
+    pub fn of(windows: &[Stretch]) -> Scatter {
+        let n = windows.len() as f64;
+        let dev = |f: fn(&Stretch) -> f64, relative: bool| {
+            let mean = windows.iter().map(f).sum::<f64>() / n;
+            let scale = if relative {
+                mean.abs().max(f64::MIN_POSITIVE)
+            } else {
+                1.0
+            };
+            windows
+                .iter()
+                .map(|w| (f(w) - mean).abs() / scale)
+                .fold(f64::NAN, f64::max)
+        };
+        Scatter {
+            moment: dev(|s| s.moment_n_m_per_m, true),
+            separating_force: dev(|s| s.separating_force_n_per_m, true),
+            throughput: dev(|s| s.throughput_kg_per_s_per_m, true),
+            specific_energy: dev(|s| s.specific_energy_j_per_kg, true),
+            product_b: dev(|s| s.product_b, false),
+        }
+    }
+
+    /// All NaN: no steady stretch.
+    fn none() -> Scatter {
+        Scatter {
+            moment: f64::NAN,
+            separating_force: f64::NAN,
+            throughput: f64::NAN,
+            specific_energy: f64::NAN,
+            product_b: f64::NAN,
+        }
+    }
+}
+
 /// Whether every one of `windows` agrees with their mean (each figure within the tolerance
 /// of the mean, B within the B tolerance), and the largest relative deviation.
 fn all_agree(windows: &[Stretch], spec: &SteadySpec) -> (bool, f64) {
@@ -187,6 +240,8 @@ pub struct SteadyState {
     /// second half (moment, separating force, throughput, specific energy): a drift that
     /// the windows' spread would not show (-).
     pub drift: f64,
+    /// Over the steady stretch, each figure's windows' largest deviation from their mean.
+    pub scatter: Scatter,
     /// The closest the windows came: the smallest largest relative difference seen (-).
     pub closest: f64,
     /// How many window pairs were compared.
@@ -206,6 +261,7 @@ pub fn detect(rows: &[Row], spec: &SteadySpec) -> SteadyState {
         pairs: 0,
         spread: f64::NAN,
         drift: f64::NAN,
+        scatter: Scatter::none(),
     };
     if w.is_nan() || w <= 0.0 {
         return out;
@@ -244,6 +300,7 @@ pub fn detect(rows: &[Row], spec: &SteadySpec) -> SteadyState {
                         out.drift = agree(&a, &b, spec).1;
                     }
                     out.spread = spread;
+                    out.scatter = Scatter::of(&windows);
                     return out;
                 }
             }
@@ -414,6 +471,20 @@ mod tests {
             "{s:?} vs {expected}"
         );
         assert!(s.spread < 0.05 && s.drift > 0.015, "{s:?}");
+        // The spread is the largest of the figures' scatters; the creeping moment's is about
+        // half its change over the stretch, B's none.
+        let sc = s.scatter;
+        let worst = sc
+            .moment
+            .max(sc.separating_force)
+            .max(sc.throughput)
+            .max(sc.specific_energy);
+        assert_eq!(worst, s.spread);
+        assert!(sc.throughput < 1e-9 && sc.product_b < 1e-12, "{sc:?}");
+        assert!(
+            sc.moment > 0.5 * s.drift && sc.moment < 1.5 * s.drift,
+            "{sc:?}"
+        );
     }
 
     #[test]
