@@ -174,8 +174,8 @@ fn main() {
     let names: Vec<&str> = FIGURES.iter().map(|f| f.0).collect();
     let mut head = format!(
         "{}: mesh refinement on the steady state ({cpu}; settings {})\n\n\
-         | mesh | rows | elements | steps | wall [s] | steady from [g/m] | {} | banding: eps_v per row, oscillation | balance error |\n\
-         |---|---|---|---|---|---|{}---|---|\n",
+         | mesh | rows | elements | steps | wall [s] | steady from [g/m] | {} | banding: eps_v per row, oscillation | stretch: windows' spread, halves' drift | balance error |\n\
+         |---|---|---|---|---|---|{}---|---|---|\n",
         scene.title,
         if collect.is_empty() {
             if sets.is_empty() {
@@ -193,7 +193,7 @@ fn main() {
         let sm = &m.summary;
         let _ = writeln!(
             head,
-            "| {} | {} | {} | {} | {:.1} | {} | {} | {:.4}, {:.4} | {:.1e} |",
+            "| {} | {} | {} | {} | {:.1} | {} | {} | {:.4}, {:.4} | {:.1} %, {:.1} % | {:.1e} |",
             m.label(),
             m.rows,
             m.rows * m.across,
@@ -209,6 +209,8 @@ fn main() {
                 .join(" | "),
             figure(sm, "banding.eps_v_mean_step", 1.0),
             figure(sm, "banding.eps_v_oscillation", 1.0),
+            figure(sm, "steady_state.spread", 100.0),
+            figure(sm, "steady_state.drift", 100.0),
             figure(sm, "balance_error", 1.0),
         );
     }
