@@ -575,9 +575,30 @@ pub(crate) fn element_block(
     st
 }
 
+/// Whether an element at `xs` can be made fresh: its area and, fully integrated, every Gauss
+/// point's Jacobian positive (`Err` with the offending one); its gradients and area if so.
+pub(crate) fn fresh_shape(
+    xs: &[[f64; 2]; 4],
+    problem: &Problem<'_>,
+) -> Result<([[f64; 4]; 2], f64), f64> {
+    let (b0, a0) = gradients(xs);
+    if a0 <= 0.0 || !a0.is_finite() {
+        return Err(a0);
+    }
+    if problem.params.element == Formulation::Full {
+        for g in element::GAUSS {
+            let det = element::point_gradients(xs, g[0], g[1]).1;
+            if det <= 0.0 || !det.is_finite() {
+                return Err(det);
+            }
+        }
+    }
+    Ok((b0, a0))
+}
+
 /// An element of fresh material on nodes `conn` at reference coordinates `xs`: the
 /// problem's density (mass scaled), zero stress, the initial state. `Err(area)` if its area
-/// is not positive.
+/// is not positive (see [`fresh_shape`]).
 pub(crate) fn fresh_element(
     conn: [usize; 4],
     xs: &[[f64; 2]; 4],
@@ -587,18 +608,12 @@ pub(crate) fn fresh_element(
     (mut state, mut pts, mut pts_state): (Vec<f64>, Vec<Point>, Vec<f64>),
 ) -> Result<Elem, f64> {
     let m = &problem.material;
-    let (b0, a0) = gradients(xs);
-    if a0 <= 0.0 || !a0.is_finite() {
-        return Err(a0);
-    }
+    let (b0, a0) = fresh_shape(xs, problem)?;
     pts.clear();
     pts_state.clear();
     if problem.params.element == Formulation::Full {
         for g in element::GAUSS {
             let (b0, det) = element::point_gradients(xs, g[0], g[1]);
-            if det <= 0.0 || !det.is_finite() {
-                return Err(det);
-            }
             pts.push(Point {
                 b0,
                 share: det / a0,

@@ -29,7 +29,7 @@ use crate::material::MAX_INTEGRATED;
 use crate::nodal::{NodalForces, NodalWork, NODE_BLOCK};
 use crate::params::Formulation;
 use crate::pass::{
-    element_block, fresh_element, packaging_call, Ctx, Elem, Kin, PassStats, PointKin, Scratch,
+    element_block, fresh_element, fresh_shape, packaging_call, Ctx, Elem, Kin, PassStats, PointKin, Scratch,
 };
 use crate::problem::{Problem, FREEZE_INTERVAL};
 use crate::team::Team;
@@ -753,6 +753,16 @@ impl<'a> Solver<'a> {
                     "rebirth: element {} would hold a node that is neither active nor placed",
                     element + 1
                 )));
+            }
+            // Its shape where it is born, before anything changes: a rebirth that fails
+            // leaves the solver as it was.
+            let xs = conn.map(|i| placed.iter().find(|p| p.0 == i).map_or(self.x[i], |p| p.1));
+            if let Err(area) = fresh_shape(&xs, &self.problem) {
+                return Err(SolveError::Inverted {
+                    element,
+                    time: self.time,
+                    area,
+                });
             }
         }
         for &(node, x, v) in placed {
