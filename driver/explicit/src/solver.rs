@@ -29,7 +29,8 @@ use crate::material::MAX_INTEGRATED;
 use crate::nodal::{NodalForces, NodalWork, NODE_BLOCK};
 use crate::params::Formulation;
 use crate::pass::{
-    element_block, fresh_element, fresh_shape, packaging_call, Ctx, Elem, Kin, PassStats, PointKin, Scratch,
+    element_block, fresh_element, fresh_shape, packaging_call, Ctx, Elem, Kin, PassStats, PointKin,
+    Scratch,
 };
 use crate::problem::{Problem, FREEZE_INTERVAL};
 use crate::team::Team;
