@@ -700,7 +700,7 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
                 100.0 * sc.separating_force,
                 100.0 * sc.throughput,
                 100.0 * sc.specific_energy,
-                sc.product_b
+                sc.b
             );
             let _ = writeln!(
                 o,

@@ -154,8 +154,9 @@ pub struct Scatter {
     pub throughput: f64,
     /// The same of the specific energy (-).
     pub specific_energy: f64,
-    /// Largest absolute deviation of a window's product B from the windows' mean (-).
-    pub product_b: f64,
+    /// Largest absolute deviation of a window's product B from the windows' mean (-; NaN for
+    /// a material without B).
+    pub b: f64,
 }
 
 impl Scatter {
@@ -179,7 +180,7 @@ impl Scatter {
             separating_force: dev(|s| s.separating_force_n_per_m, true),
             throughput: dev(|s| s.throughput_kg_per_s_per_m, true),
             specific_energy: dev(|s| s.specific_energy_j_per_kg, true),
-            product_b: dev(|s| s.product_b, false),
+            b: dev(|s| s.product_b, false),
         }
     }
 
@@ -190,7 +191,7 @@ impl Scatter {
             separating_force: f64::NAN,
             throughput: f64::NAN,
             specific_energy: f64::NAN,
-            product_b: f64::NAN,
+            b: f64::NAN,
         }
     }
 }
@@ -480,7 +481,7 @@ mod tests {
             .max(sc.throughput)
             .max(sc.specific_energy);
         assert_eq!(worst, s.spread);
-        assert!(sc.throughput < 1e-9 && sc.product_b < 1e-12, "{sc:?}");
+        assert!(sc.throughput < 1e-9 && sc.b < 1e-12, "{sc:?}");
         assert!(
             sc.moment > 0.5 * s.drift && sc.moment < 1.5 * s.drift,
             "{sc:?}"
