@@ -470,7 +470,7 @@ fn marked_chart(
 
 /// The fields across the channel of several runs (one per mesh, say) overlaid: a row of
 /// panels per height of [`super::run::PROFILE_HEIGHTS`], a column per field (eps_v, the
-/// plastic shear strain, B), one line per run against x (mm).
+/// plastic shear strain, B), the elements of each run as points against x (mm).
 pub fn profiles_chart(path: &Path, runs: &[(String, Vec<Profile>)]) -> Result<(), String> {
     type Field = fn(&Profile) -> &[f64];
     let fields: [(&str, Field); 3] = [
@@ -537,14 +537,13 @@ pub fn profiles_chart(path: &Path, runs: &[(String, Vec<Profile>)]) -> Result<()
                 .map_err(|e| e.to_string())?;
             for (k, (label, pts)) in series.iter().enumerate() {
                 let c = palette[k % palette.len()];
+                // Points, not a line: where a row is slanted two elements of one column span
+                // the height, and a line through both would draw a zigzag between rows.
                 chart
-                    .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))
                     .map_err(|e| e.to_string())?
                     .label(label.as_str())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c));
-                chart
-                    .draw_series(pts.iter().map(|&p| Circle::new(p, 2, c.filled())))
-                    .map_err(|e| e.to_string())?;
+                    .legend(move |(x, y)| Circle::new((x + 8, y), 3, c.filled()));
             }
             chart
                 .configure_series_labels()
