@@ -155,12 +155,19 @@ pub struct Profile {
     pub b: Vec<f64>,
 }
 
+/// Element `e`'s logarithmic volumetric strain from the feed at `density` (kg/m³),
+/// compression positive: ln(ρ / ρ_feed) of its physical mass over its area.
+pub(crate) fn eps_v(s: &Solver<'_>, e: usize, density: f64) -> f64 {
+    (s.element_mass(e) / (density * s.element_area(e))).ln()
+}
+
 /// The profiles of the solver's state now at [`PROFILE_HEIGHTS`].
 fn profiles(s: &Solver<'_>, layout: Option<BreakageLayout>, density: f64) -> Vec<Profile> {
     PROFILE_HEIGHTS
         .iter()
         .map(|&y0| {
             let mut row: Vec<(f64, f64, f64, f64)> = (0..s.num_elements())
+                .filter(|&e| !s.frozen(e))
                 .filter(|&e| {
                     let ys = s.connectivity(e).map(|n| s.x[n][1]);
                     let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
@@ -172,7 +179,7 @@ fn profiles(s: &Solver<'_>, layout: Option<BreakageLayout>, density: f64) -> Vec
                     let pick = |i: Option<usize>| i.map_or(f64::NAN, |i| st[i]);
                     (
                         s.centroid(e)[0],
-                        (s.element_mass(e) / (density * s.element_area(e))).ln(),
+                        eps_v(s, e, density),
                         pick(layout.and_then(|l| l.shear)),
                         pick(layout.map(|l| l.b)),
                     )
@@ -249,9 +256,8 @@ fn banding(s: &Solver<'_>, layout: Option<BreakageLayout>, density: f64) -> Band
         .filter_map(|e| {
             let y = s.centroid(e)[1];
             (y > 0.0 && y < BANDING_HEIGHT).then(|| {
-                let eps_v = (s.element_mass(e) / (density * s.element_area(e))).ln();
                 let b = layout.map_or(f64::NAN, |l| s.state(e)[l.b]);
-                (y, eps_v, b)
+                (y, eps_v(s, e, density), b)
             })
         })
         .collect();

@@ -184,6 +184,15 @@ impl Scatter {
         }
     }
 
+    /// The largest relative scatter: of the moment, the force, the throughput and the
+    /// specific energy (NaN with no windows).
+    pub fn largest(&self) -> f64 {
+        self.moment
+            .max(self.separating_force)
+            .max(self.throughput)
+            .max(self.specific_energy)
+    }
+
     /// All NaN: no steady stretch.
     fn none() -> Scatter {
         Scatter {
@@ -197,32 +206,14 @@ impl Scatter {
 }
 
 /// Whether every one of `windows` agrees with their mean (each figure within the tolerance
-/// of the mean, B within the B tolerance), and the largest relative deviation.
-fn all_agree(windows: &[Stretch], spec: &SteadySpec) -> (bool, f64) {
-    let figures: [fn(&Stretch) -> f64; 4] = [
-        |s| s.moment_n_m_per_m,
-        |s| s.separating_force_n_per_m,
-        |s| s.throughput_kg_per_s_per_m,
-        |s| s.specific_energy_j_per_kg,
-    ];
-    let n = windows.len() as f64;
-    let mut worst = 0.0f64;
-    for f in figures {
-        let mean = windows.iter().map(f).sum::<f64>() / n;
-        let scale = mean.abs().max(f64::MIN_POSITIVE);
-        for w in windows {
-            worst = worst.max((f(w) - mean).abs() / scale);
-        }
-    }
-    let b_mean = windows.iter().map(|s| s.product_b).sum::<f64>() / n;
-    let b_ok = b_mean.is_nan()
-        || windows
-            .iter()
-            .all(|s| (s.product_b - b_mean).abs() <= spec.b_tolerance);
+/// of the mean, B within the B tolerance), and their scatter.
+fn all_agree(windows: &[Stretch], spec: &SteadySpec) -> (bool, Scatter) {
+    let sc = Scatter::of(windows);
+    let b_ok = sc.b.is_nan() || sc.b <= spec.b_tolerance;
     let moving = windows.iter().all(|s| s.moment_n_m_per_m > 0.0);
     (
-        windows.len() >= 2 && worst <= spec.tolerance && b_ok && moving,
-        worst,
+        windows.len() >= 2 && sc.largest() <= spec.tolerance && b_ok && moving,
+        sc,
     )
 }
 
@@ -292,7 +283,7 @@ pub fn detect(rows: &[Row], spec: &SteadySpec) -> SteadyState {
                     }
                     k += step;
                 }
-                let (holds, spread) = all_agree(&windows, spec);
+                let (holds, scatter) = all_agree(&windows, spec);
                 if holds {
                     let m1 = (m0 + span).min(total);
                     out.steady = stretch(rows, m0, m1);
@@ -300,8 +291,8 @@ pub fn detect(rows: &[Row], spec: &SteadySpec) -> SteadyState {
                     if let (Some(a), Some(b)) = (stretch(rows, m0, mid), stretch(rows, mid, m1)) {
                         out.drift = agree(&a, &b, spec).1;
                     }
-                    out.spread = spread;
-                    out.scatter = Scatter::of(&windows);
+                    out.spread = scatter.largest();
+                    out.scatter = scatter;
                     return out;
                 }
             }

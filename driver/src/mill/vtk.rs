@@ -74,8 +74,7 @@ pub fn frame(s: &Solver<'_>, statev: &[String], density: f64) -> Frame {
         let q = (1.5 * (dev[0] * dev[0] + dev[1] * dev[1] + dev[2] * dev[2]) + 3.0 * st[3] * st[3])
             .sqrt();
         let mass = s.element_mass(e);
-        // Logarithmic volumetric strain from the feed state, compression positive.
-        let eps_v = (mass / (density * s.element_area(e))).ln();
+        let eps_v = super::run::eps_v(s, e, density);
         let fixed = [
             p,
             q,
