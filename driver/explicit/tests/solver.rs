@@ -697,6 +697,34 @@ fn a_column_fed_at_its_top_runs_through_a_sink() {
     let active = (0..s.num_elements()).find(|&e| !s.frozen(e)).unwrap();
     let err = s.rebirth(&[], &[(active, [0, 1, 5, 4])]);
     assert!(matches!(err, Err(SolveError::Invalid(_))), "{err:?}");
+    // A frozen element that would be born inverted is refused, and nothing changes: the
+    // frozen element under the active column, its bottom nodes placed above its top ones
+    // (clockwise), keeps its state and stays frozen, and no node moves.
+    let held: Vec<usize> = (0..s.num_elements())
+        .filter(|&e| !s.frozen(e))
+        .flat_map(|e| s.connectivity(e))
+        .collect();
+    let frozen = (0..s.num_elements())
+        .find(|&e| {
+            let c = s.connectivity(e);
+            s.frozen(e)
+                && !held.contains(&c[0])
+                && !held.contains(&c[1])
+                && held.contains(&c[2])
+                && held.contains(&c[3])
+        })
+        .expect("a frozen element under the active column");
+    let c = s.connectivity(frozen);
+    let state = s.state(frozen).to_vec();
+    assert!(!state.is_empty());
+    let x_before = s.x.clone();
+    let above = |n: usize| [s.x[n][0], s.x[n][1] + 1e-4];
+    let placed = [(c[0], above(c[3]), [0.0; 2]), (c[1], above(c[2]), [0.0; 2])];
+    let err = s.rebirth(&placed, &[(frozen, c)]);
+    assert!(matches!(err, Err(SolveError::Inverted { .. })), "{err:?}");
+    assert_eq!(s.state(frozen), &state[..]);
+    assert!(s.frozen(frozen));
+    assert_eq!(s.x, x_before);
 }
 
 /// The threads share the element and nodal passes; any number of them gives the same run,
