@@ -705,6 +705,30 @@ fn the_default_scene_feeds_continuously_to_steady_state() {
         assert!(p.plastic_shear.iter().all(|&g| g >= 0.0), "{p:?}");
         assert!(p.eps_v.iter().all(|e| e.abs() < 1.0), "{p:?}");
     }
+    // Against the last field snapshot (the end state, from the nodes and the elements' B as
+    // the B picture draws them): the elements whose nodes span each height carry the
+    // profile's B values, no more and no fewer.
+    let last = r.snapshots.last().expect("a snapshot at the end");
+    assert_eq!(last.time, r.rows.last().unwrap().time);
+    for p in &s.profiles {
+        let y0 = p.height_m;
+        let mut expected: Vec<f64> = last
+            .connectivity
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| {
+                let ys = c.map(|n| last.x[n][1]);
+                let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                lo <= y0 && y0 < hi
+            })
+            .map(|(e, _)| last.b[e])
+            .collect();
+        let mut got = p.b.clone();
+        expected.sort_by(f64::total_cmp);
+        got.sort_by(f64::total_cmp);
+        assert_eq!(got, expected, "y = {y0}");
+    }
 }
 
 /// With the rollers at rest (`mill.speed = 0`) the moment work vanishes: the energy account's
