@@ -220,7 +220,7 @@ fn main() {
         let h = [w[2].across, w[1].across, w[0].across].map(|n| 1.0 / n as f64);
         let _ = writeln!(
             table,
-            "\nThree meshes {}, {}, {} (ratios {:.3}, {:.3}): per figure the finest value, the observed order, the extrapolated value and the fine-grid GCI (Celik et al. 2008; with a star where the grids are not asymptotic, oscillating or of an order outside 0.5-4: then Roache's conservative band, order 1 and safety factor 3)\n\n\
+            "\nThree meshes {}, {}, {} (ratios {:.3}, {:.3}): per figure the finest value, the observed order, the extrapolated value and the fine-grid GCI (Celik et al. 2008; with a star where the grids are not asymptotic: oscillating, diverging (the finest pair differing more than the coarser) or of an order outside 0.5-4: then Roache's conservative band, order 1 and safety factor 3)\n\n\
              | figure | {} | {} | {} | order | extrapolated | GCI fine | asymptotic ratio | converging |\n|---|---|---|---|---|---|---|---|---|",
             w[0].label(), w[1].label(), w[2].label(), h[1] / h[0], h[2] / h[1],
             w[2].label(), w[1].label(), w[0].label()
@@ -240,6 +240,8 @@ fn main() {
                     g.asymptotic_ratio,
                     if g.oscillatory {
                         "oscillating"
+                    } else if g.diverging {
+                        "diverging"
                     } else {
                         "monotone"
                     }

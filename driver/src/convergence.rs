@@ -9,7 +9,10 @@
 //! `p = |ln|ε32/ε21| + q(p)| / ln r21`, `q(p) = ln((r21^p - s) / (r32^p - s))` (by fixed-point
 //! iteration), the extrapolated value is `φext = (r21^p φ1 - φ2) / (r21^p - 1)` and the
 //! fine-grid index `GCI21 = 1.25 |(φ1 - φ2)/φ1| / (r21^p - 1)`. `s < 0` is oscillatory
-//! convergence: the procedure still gives numbers, but they are not an error band.
+//! convergence: the procedure still gives numbers, but they are not an error band. Nor are
+//! they where the differences are monotone but do not shrink: the absolute value in `p`
+//! turns a finest pair that differs more (per unit of ln r) than the coarser pair into a
+//! positive order, though the grids diverge; that case is flagged `diverging`.
 
 /// What three grids say of one figure.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -26,10 +29,14 @@ pub struct ThreeGrids {
     pub asymptotic_ratio: f64,
     /// The differences change sign between the pairs (oscillatory convergence).
     pub oscillatory: bool,
+    /// Monotone, but the finest pair differs no less than the coarser one, per unit of the
+    /// logarithm of its ratio (`|ε21| / ln r21 >= |ε32| / ln r32`): the figure is not
+    /// converging, whatever order the formula gives.
+    pub diverging: bool,
     /// Relative change of the finest pair, |φ1 - φ2| / |φ1|.
     pub finest_change: f64,
-    /// Whether the grids look asymptotic: monotone convergence with an observed order in
-    /// [`ORDER_RANGE`]. Otherwise `gci_fine` is no error band.
+    /// Whether the grids look asymptotic: monotone convergence (not diverging) with an
+    /// observed order in [`ORDER_RANGE`]. Otherwise `gci_fine` is no error band.
     pub asymptotic: bool,
     /// The band Roache gives where the order cannot be trusted: the finest pair's change
     /// with order 1 and safety factor 3, `3 |(φ1 - φ2)/φ1| / (r21 - 1)`.
@@ -80,6 +87,7 @@ pub fn three_grids(h: [f64; 3], phi: [f64; 3]) -> Option<ThreeGrids> {
     let extrapolated = (a21 * phi[0] - phi[1]) / (a21 - 1.0);
     let gci_fine = SAFETY * (e21 / phi[0]).abs() / (a21 - 1.0);
     let gci_coarse = SAFETY * (e32 / phi[1]).abs() / (a32 - 1.0);
+    let diverging = s > 0.0 && e21.abs() / r21.ln() >= e32.abs() / r32.ln();
     Some(ThreeGrids {
         order: p,
         extrapolated,
@@ -87,8 +95,9 @@ pub fn three_grids(h: [f64; 3], phi: [f64; 3]) -> Option<ThreeGrids> {
         gci_coarse,
         asymptotic_ratio: gci_coarse / (a21 * gci_fine),
         oscillatory: s < 0.0,
+        diverging,
         finest_change: (e21 / phi[0]).abs(),
-        asymptotic: s > 0.0 && (ORDER_RANGE[0]..=ORDER_RANGE[1]).contains(&p),
+        asymptotic: s > 0.0 && !diverging && (ORDER_RANGE[0]..=ORDER_RANGE[1]).contains(&p),
         conservative_gci: 3.0 * (e21 / phi[0]).abs() / (r21 - 1.0),
     })
 }
@@ -105,7 +114,7 @@ mod tests {
         let g = three_grids(h, h.map(f)).unwrap();
         assert!((g.order - 1.7).abs() < 1e-9, "{g:?}");
         assert!((g.extrapolated - 2.0).abs() < 1e-12, "{g:?}");
-        assert!(!g.oscillatory && g.asymptotic);
+        assert!(!g.oscillatory && !g.diverging && g.asymptotic);
         // The fine-grid GCI is 1.25 times the true relative error of φ1 (here small, the
         // error relative to φ1 and to the limit nearly the same).
         let true_rel = (f(h[0]) - 2.0) / f(h[0]);
@@ -135,8 +144,30 @@ mod tests {
         let g = three_grids([1.0, 2.0, 4.0], [1.0, 1.1, 0.9]).unwrap();
         assert!(g.oscillatory && !g.asymptotic);
         assert!((g.conservative_gci - 0.3).abs() < 1e-12);
+        assert!(!g.diverging);
         assert!(three_grids([1.0, 2.0, 4.0], [1.0, 1.0, 1.2]).is_none());
         assert!(three_grids([1.0, 2.0, 4.0], [f64::NAN, 1.0, 1.2]).is_none());
         assert!(three_grids([2.0, 1.0, 4.0], [1.0, 1.1, 1.3]).is_none());
+    }
+
+    #[test]
+    fn differences_that_grow_towards_the_fine_grid_are_diverging() {
+        // The plain fully integrated element's moment on 9 x 72, 12 x 96, 16 x 128 (N m/m):
+        // 847, 839, 813. Celik's |ln| gives an order near 4 and a GCI of 2 %, but the finest
+        // pair moved three times as far as the coarser one.
+        let h = [1.0 / 16.0, 1.0 / 12.0, 1.0 / 9.0];
+        let g = three_grids(h, [813.0, 839.0, 847.0]).unwrap();
+        assert!(g.diverging && !g.oscillatory && !g.asymptotic, "{g:?}");
+        assert!(
+            g.gci_fine < 0.03,
+            "the formula's own number is small: {g:?}"
+        );
+        // A power law that converges on the same grids is not.
+        let f = |h: f64| 800.0 + 2000.0 * h * h;
+        let g = three_grids(h, h.map(f)).unwrap();
+        assert!(!g.diverging && g.asymptotic, "{g:?}");
+        // Equal differences at a constant ratio: not converging either (order 0 is no
+        // positive order: no estimate at all).
+        assert!(three_grids([1.0, 2.0, 4.0], [1.0, 1.1, 1.2]).is_none_or(|g| g.diverging));
     }
 }
