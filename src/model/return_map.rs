@@ -671,15 +671,18 @@ impl<'a> Local<'a> {
                 let Some(guess) = self.bracketed() else {
                     return Err(first);
                 };
-                let (xs, _, it) = self.newton(guess, settings).map_err(|e| match e {
-                    IntegrationError::NotConverged { residual, .. } => {
-                        IntegrationError::NotConverged {
-                            iterations: 2 * fast.max_iter + settings.max_iter,
-                            residual,
+                let floor = ROUNDING_FLOOR * settings.tol;
+                let (xs, _, it) = self
+                    .newton_to(guess, settings, floor)
+                    .map_err(|e| match e {
+                        IntegrationError::NotConverged { residual, .. } => {
+                            IntegrationError::NotConverged {
+                                iterations: 2 * fast.max_iter + settings.max_iter,
+                                residual,
+                            }
                         }
-                    }
-                    e => e,
-                })?;
+                        e => e,
+                    })?;
                 Ok((xs, 2 * fast.max_iter + it))
             }
         }
@@ -807,8 +810,20 @@ impl<'a> Local<'a> {
     /// `B < 1`, then backtracked on the residual merit (Armijo).
     fn newton(
         &self,
+        xs: Vector4<f64>,
+        settings: &Settings,
+    ) -> Result<(Vector4<f64>, Matrix4<f64>, usize), IntegrationError> {
+        self.newton_to(xs, settings, settings.tol)
+    }
+
+    /// [`Local::newton`], which iterates to `settings.tol` but, where it ends without
+    /// reaching it (its iterations spent, or no step lowering the merit: rounding), accepts
+    /// an admissible state whose scaled residual is at most `floor`.
+    fn newton_to(
+        &self,
         mut xs: Vector4<f64>,
         settings: &Settings,
+        floor: f64,
     ) -> Result<(Vector4<f64>, Matrix4<f64>, usize), IntegrationError> {
         let (mut r, mut j) = self.eval(&xs);
         let mut res = self.scaled_norm(&xs, &r);
@@ -862,7 +877,7 @@ impl<'a> Local<'a> {
                 break;
             }
         }
-        if res <= settings.tol && accept(&xs) {
+        if res <= settings.tol.max(floor) && accept(&xs) {
             return Ok((xs, j, settings.max_iter));
         }
         Err(IntegrationError::NotConverged {
@@ -930,6 +945,14 @@ impl<'a> Local<'a> {
         Some(Vector4::new(x, z, b, l))
     }
 }
+
+/// Where the last resort of [`Local::fallback`] (the bracketed solve polished by Newton)
+/// ends short of the tolerance, it accepts a scaled residual of up to this many times it:
+/// 1e-8 at the default 1e-11, far inside the accuracy the schemes ask (5e-3 in stress).
+/// Measured on the mill with the plain fully integrated element: some 100 of 400 M point
+/// updates ended their polish at 1.2e-11 to 1.5e-10, where rounding in the residuals of
+/// states deep in compaction stops Newton, and kept their stress and state for it.
+pub const ROUNDING_FLOOR: f64 = 1e3;
 
 /// The settings of the fast path: at most [`FAST_PATH_ITERATIONS`] iterations.
 fn fast_settings(settings: &Settings) -> Settings {
@@ -1369,5 +1392,41 @@ mod tests {
             solved >= 12,
             "the reduced Newton solved only {solved} cases"
         );
+    }
+
+    /// A Newton that cannot reach its tolerance (here one below rounding) fails, unless the
+    /// floor it is given admits where it ended; what it then accepts is the converged state.
+    #[test]
+    fn newton_accepts_up_to_its_floor_where_rounding_stops_it() {
+        let par = Params::quartz_sand();
+        let settings = Settings::backward_euler();
+        let unreachable = Settings {
+            tol: 1e-30,
+            max_iter: 30,
+            ..settings
+        };
+        let mut checked = 0;
+        for c in cases(&par) {
+            let start = Vector4::new(c.x_tr, c.z_tr, c.b_n, 0.0);
+            let Ok((good, _, _)) = c.newton(start, &settings) else {
+                continue;
+            };
+            assert!(matches!(
+                c.newton(start, &unreachable),
+                Err(IntegrationError::NotConverged { .. })
+            ));
+            let (xs, _, it) = c
+                .newton_to(start, &unreachable, ROUNDING_FLOOR * settings.tol)
+                .expect("accepted at the floor");
+            assert_eq!(it, unreachable.max_iter);
+            let (r, _) = c.eval(&xs);
+            assert!(c.scaled_norm(&xs, &r) <= ROUNDING_FLOOR * settings.tol);
+            for k in 0..4 {
+                let s = good[k].abs().max(c.scale * 1e-3);
+                assert!((xs[k] - good[k]).abs() <= 1e-8 * s, "{k}: {xs:?} {good:?}");
+            }
+            checked += 1;
+        }
+        assert!(checked >= 12, "{checked} cases");
     }
 }
