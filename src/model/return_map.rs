@@ -946,8 +946,8 @@ impl<'a> Local<'a> {
     }
 }
 
-/// Where the last resort of [`Local::fallback`] (the bracketed solve polished by Newton)
-/// ends short of the tolerance, it accepts a scaled residual of up to this many times it:
+/// Where the return mapping's last resort (the bracketed solve polished by Newton) ends
+/// short of the tolerance, it accepts a scaled residual of up to this many times it:
 /// 1e-8 at the default 1e-11, far inside the accuracy the schemes ask (5e-3 in stress).
 /// Measured on the mill with the plain fully integrated element: some 100 of 400 M point
 /// updates ended their polish at 1.2e-11 to 1.5e-10, where rounding in the residuals of
