@@ -342,6 +342,43 @@ fn default_scene_is_the_documented_one() {
     assert!((s.props().unwrap()[5] - 0.871).abs() < 1e-3);
 }
 
+/// The mill's element is the plain fully integrated one wherever a scene does not name
+/// another, also when its `[solver]` table sets other keys; the keys it does set are its
+/// own, and a misspelt one is named.
+#[test]
+fn the_mill_defaults_to_the_plain_fully_integrated_element() {
+    use explicit_fe::Formulation;
+    assert_eq!(
+        MillScene::builtin_default().solver.element,
+        Formulation::FullPlain
+    );
+    let s = MillScene::from_toml("").unwrap();
+    assert_eq!(s.solver.element, Formulation::FullPlain);
+    let s = MillScene::from_toml("[solver]\nsafety = 0.8\n").unwrap();
+    assert_eq!(
+        (s.solver.element, s.solver.safety),
+        (Formulation::FullPlain, 0.8)
+    );
+    // Every other setting is the solver's own default.
+    let generic = explicit_fe::SolverParams::default();
+    assert_eq!(s.solver.hourglass_stiffness, generic.hourglass_stiffness);
+    assert_eq!(s.solver.block, generic.block);
+    let s = MillScene::from_toml("[solver]\nelement = \"reduced\"\n").unwrap();
+    assert_eq!(s.solver.element, Formulation::Reduced);
+    let e = MillScene::from_toml("[solver]\nelemnt = \"reduced\"\n").unwrap_err();
+    assert!(e.contains("[solver]") && e.contains("elemnt"), "{e}");
+    let e = MillScene::from_toml("[solver]\nelement = \"fool\"\n").unwrap_err();
+    assert!(e.contains("fool"), "{e}");
+    // The examples measured with the one-point element keep it.
+    for name in [
+        "mill_column.toml",
+        "mill_speed.toml",
+        "mill_johnson_cook.toml",
+    ] {
+        assert_eq!(example(name).solver.element, Formulation::Reduced, "{name}");
+    }
+}
+
 #[test]
 fn gap_sweep_runs_in_parallel_and_marks_the_optimum() {
     let dir = out_dir("sweep_cmd");
@@ -463,7 +500,8 @@ fn every_vumat_entry_gives_the_same_run() {
 /// a C VUMAT that forwards to this build's `vumat_` and counts what passes) is transparent and
 /// counts every material call: through `--vumat` the run's mechanics are the direct run's bit
 /// for bit (the breakage columns aside, which a foreign VUMAT does not get), and its point
-/// updates are the solver's element updates less the first pass, which calls no material.
+/// updates are four a solver's element update (the mill's fully integrated element) less the
+/// first pass, which calls no material.
 #[test]
 fn the_recording_vumat_counts_every_update_and_changes_nothing() {
     let lib = c_library(
@@ -516,8 +554,14 @@ fn the_recording_vumat_counts_every_update_and_changes_nothing() {
         .unwrap_or_else(|| panic!("no counts on stderr:\n{stderr}"));
     let points: u64 = counts.0.parse().unwrap();
     let crushing: u64 = counts.1.split(' ').next().unwrap().parse().unwrap();
+    // The mill's element has four material points (the report says so); the first pass
+    // updates the elements without calling the material.
+    assert!(
+        l_direct.contains("material point updates, 4 an element"),
+        "{l_direct}"
+    );
     let first_pass = 4 * 32;
-    assert_eq!(points, updates(&l_direct) - first_pass);
+    assert_eq!(points, 4 * (updates(&l_direct) - first_pass));
     assert!(crushing > 0 && crushing < points, "{crushing} of {points}");
     // The mechanical columns of mill.csv (not B_passed and the breakage shares).
     let mechanics = |d: &str| -> Vec<String> {

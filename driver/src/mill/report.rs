@@ -840,8 +840,17 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
     let _ = writeln!(o);
     let _ = writeln!(
         o,
-        "Run: {} steps, dt {:.3e} -> {:.3e} s, {} element updates in {:.2} s wall = {:.3e} element updates/s",
-        s.steps, r.dt_first, r.dt_last, s.element_updates, s.wall_s, s.element_updates_per_s
+        "Run: {} steps, dt {:.3e} -> {:.3e} s, {} element updates{} in {:.2} s wall = {:.3e} element updates/s",
+        s.steps,
+        r.dt_first,
+        r.dt_last,
+        s.element_updates,
+        match r.scene.solver.element.points() {
+            1 => String::new(),
+            n => format!(" ({} material point updates, {n} an element)", n as u64 * s.element_updates),
+        },
+        s.wall_s,
+        s.element_updates_per_s
     );
     let t = [
         r.timers.element_pass,

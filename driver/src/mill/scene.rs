@@ -2,8 +2,8 @@
 
 use breakage::gsd::{Fractal, Grading, SieveTable};
 use breakage::model::Params;
-use explicit_fe::SolverParams;
-use serde::{Deserialize, Serialize};
+use explicit_fe::{Formulation, SolverParams};
+use serde::{Deserialize, Deserializer, Serialize};
 
 /// The built-in default scene (also `examples/mill_default.toml`).
 pub const DEFAULT_SCENE: &str = include_str!("../../../examples/mill_default.toml");
@@ -177,8 +177,8 @@ pub struct MeshSpec {
 impl Default for MeshSpec {
     fn default() -> Self {
         MeshSpec {
-            across: 6,
-            along: 48,
+            across: 9,
+            along: 72,
             along_length: 6.0e-3,
         }
     }
@@ -260,8 +260,30 @@ impl Default for RunSpec {
     }
 }
 
+/// The mill's solver settings where a scene leaves them out: the solver's own defaults but
+/// for the element, the plain fully integrated one (`"full-plain"`: no hourglass control and
+/// no coefficient; see the README's "Mesh refinement" for why).
+pub fn mill_solver_default() -> SolverParams {
+    SolverParams {
+        element: Formulation::FullPlain,
+        ..SolverParams::default()
+    }
+}
+
+/// A scene's `[solver]` table over [`mill_solver_default`]: the keys it gives replace the
+/// mill's defaults one by one, so a table that sets only `safety` keeps the mill's element.
+fn mill_solver<'de, D: Deserializer<'de>>(d: D) -> Result<SolverParams, D::Error> {
+    use serde::de::Error;
+    let given = toml::Table::deserialize(d)?;
+    let mut table = toml::Table::try_from(mill_solver_default()).map_err(D::Error::custom)?;
+    table.extend(given);
+    table
+        .try_into()
+        .map_err(|e: toml::de::Error| D::Error::custom(format!("[solver]: {}", e.message())))
+}
+
 /// A mill scene.
-#[derive(Debug, Clone, PartialEq, Deserialize, Serialize, Default)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MillScene {
     /// Title.
@@ -278,10 +300,27 @@ pub struct MillScene {
     pub mesh: MeshSpec,
     /// Mass scaling.
     pub mass_scaling: MassScalingSpec,
-    /// Solver.
+    /// Solver (the mill's defaults: [`mill_solver_default`]).
+    #[serde(deserialize_with = "mill_solver")]
     pub solver: SolverParams,
     /// Run.
     pub run: RunSpec,
+}
+
+impl Default for MillScene {
+    fn default() -> Self {
+        MillScene {
+            title: String::new(),
+            mill: MillSpec::default(),
+            feed: FeedSpec::default(),
+            material: MaterialSpec::default(),
+            gsd: GsdSpec::default(),
+            mesh: MeshSpec::default(),
+            mass_scaling: MassScalingSpec::default(),
+            solver: mill_solver_default(),
+            run: RunSpec::default(),
+        }
+    }
 }
 
 fn check(ok: bool, msg: impl FnOnce() -> String) -> Result<(), String> {
