@@ -949,9 +949,10 @@ impl<'a> Local<'a> {
 /// Where the return mapping's last resort (the bracketed solve polished by Newton) ends
 /// short of the tolerance, it accepts a scaled residual of up to this many times it:
 /// 1e-8 at the default 1e-11, far inside the accuracy the schemes ask (5e-3 in stress).
-/// Measured on the mill with the plain fully integrated element: some 100 of 400 M point
-/// updates ended their polish at 1.2e-11 to 1.5e-10, where rounding in the residuals of
-/// states deep in compaction stops Newton, and kept their stress and state for it.
+/// Measured on the mill with the plain fully integrated element (9 x 72): in 101 of its VUMAT
+/// calls (1.6 G point updates) a point ended its polish at 1.2e-11 to 1.5e-10, where rounding
+/// in the residuals of states deep in compaction stops Newton, and kept its stress and state
+/// for it.
 pub const ROUNDING_FLOOR: f64 = 1e3;
 
 /// The settings of the fast path: at most [`FAST_PATH_ITERATIONS`] iterations.
