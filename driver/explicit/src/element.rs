@@ -10,6 +10,7 @@ pub const H: [f64; 4] = [1.0, -1.0, 1.0, -1.0];
 
 /// Mean gradients `∂N_I/∂x` (rows x, y) of the shape functions of a quadrilateral at its
 /// centre, and its area (m²).
+#[inline]
 pub fn gradients(x: &[[f64; 2]; 4]) -> ([[f64; 4]; 2], f64) {
     let [p1, p2, p3, p4] = *x;
     let a = 0.5 * ((p3[0] - p1[0]) * (p4[1] - p2[1]) + (p2[0] - p4[0]) * (p3[1] - p1[1]));
@@ -35,6 +36,7 @@ pub fn gradients(x: &[[f64; 2]; 4]) -> ([[f64; 4]; 2], f64) {
 
 /// F = Σ x_I ⊗ ∂N_I/∂X, as [F11, F12, F21, F22]; with velocities and current gradients,
 /// the velocity gradient L = Σ v_I ⊗ ∂N_I/∂x.
+#[inline]
 pub fn defgrad(x: &[[f64; 2]; 4], b0: &[[f64; 4]; 2]) -> [f64; 4] {
     let mut f = [0.0; 4];
     for i in 0..4 {
@@ -94,6 +96,7 @@ pub const GAUSS: [[f64; 2]; 4] = {
 };
 
 /// Bilinear shape functions N_I at natural coordinates (ξ, η).
+#[inline]
 pub fn shape(xi: f64, eta: f64) -> [f64; 4] {
     std::array::from_fn(|i| 0.25 * (1.0 + NODES[i][0] * xi) * (1.0 + NODES[i][1] * eta))
 }
@@ -101,6 +104,7 @@ pub fn shape(xi: f64, eta: f64) -> [f64; 4] {
 /// Gradients `∂N_I/∂x` (rows x, y) of the bilinear shape functions at natural coordinates
 /// (ξ, η) of a quadrilateral at `x`, and det J (m²: with Gauss weight 1, the area the point
 /// stands for; the four 2 x 2 points' sum to the area exactly).
+#[inline]
 pub fn point_gradients(x: &[[f64; 2]; 4], xi: f64, eta: f64) -> ([[f64; 4]; 2], f64) {
     let dxi: [f64; 4] = std::array::from_fn(|i| 0.25 * NODES[i][0] * (1.0 + NODES[i][1] * eta));
     let deta: [f64; 4] = std::array::from_fn(|i| 0.25 * NODES[i][1] * (1.0 + NODES[i][0] * xi));

@@ -34,17 +34,19 @@ fn f_bar(f: [f64; 4], jbar: f64) -> ([f64; 4], (f64, f64)) {
     (fb, polar(&fb))
 }
 
-/// The kinematics of element `e` and its four points' VUMAT inputs at slots `4 j ..
-/// 4 j + 3`, with the mean dilatation or not (`bar`); `Err(area)` for an element (or a
-/// point) inverted.
+/// The kinematics of element `e` into `kin` and its four points' VUMAT inputs at slots
+/// `4 j .. 4 j + 3`, with the mean dilatation or not (`bar`); `Err(area)` for an element (or
+/// a point) inverted. Written in place: the records are too large to move by value per
+/// element.
 fn kinematics(
     e: &Elem,
     j: usize,
     b: &mut VumatBlock,
     pk: &mut [PointKin],
+    kin: &mut Kin,
     c: &Ctx<'_, '_>,
     bar: bool,
-) -> Result<Kin, f64> {
+) -> Result<(), f64> {
     let xo = e.n.map(|i| c.x_old[i]);
     let xn = e.n.map(|i| c.x[i]);
     let vh = e.n.map(|i| c.v[i]);
@@ -107,26 +109,25 @@ fn kinematics(
             state,
             pt.ener,
         );
-        pk[g] = PointKin {
-            rot,
-            b_new: bgn,
-            det_new,
-            det_mid,
-        };
+        let p = &mut pk[g];
+        p.rot = rot;
+        p.b_new = bgn;
+        p.det_new = det_new;
+        p.det_mid = det_mid;
     }
-    Ok(Kin {
-        area_mid: am,
-        area_new: an,
-        b_new: bn,
-        div: div_bar,
-        len: char_length(&xn, an),
-        centroid: [
-            0.25 * (xn[0][0] + xn[1][0] + xn[2][0] + xn[3][0]),
-            0.25 * (xn[0][1] + xn[1][1] + xn[2][1] + xn[3][1]),
-        ],
-        x_new: xn,
-        ..Kin::default()
-    })
+    // The fields the force pass reads; the one-point element's own (hourglass, corotation)
+    // keep their defaults, as the scratch is made for one formulation.
+    kin.area_mid = am;
+    kin.area_new = an;
+    kin.b_new = bn;
+    kin.div = div_bar;
+    kin.len = char_length(&xn, an);
+    kin.centroid = [
+        0.25 * (xn[0][0] + xn[1][0] + xn[2][0] + xn[3][0]),
+        0.25 * (xn[0][1] + xn[1][1] + xn[2][1] + xn[3][1]),
+    ];
+    kin.x_new = xn;
+    Ok(())
 }
 
 /// Updates one block of fully integrated elements: kinematics, the VUMAT call (four points
@@ -146,9 +147,8 @@ pub(crate) fn element_block(
     s.block.set_len(NP * nb);
     for (j, &k) in s.idx.iter().enumerate() {
         let pk = &mut s.pkin[NP * j..NP * (j + 1)];
-        match kinematics(&elems[k], j, &mut s.block, pk, c, bar) {
-            Ok(kin) => s.kin[j] = kin,
-            Err(area) => st.inverted(first + k, area),
+        if let Err(area) = kinematics(&elems[k], j, &mut s.block, pk, &mut s.kin[j], c, bar) {
+            st.inverted(first + k, area);
         }
     }
     if st.error.is_some() || !call_material(s, c, &mut st) {
