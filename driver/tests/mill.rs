@@ -366,7 +366,7 @@ fn the_mill_defaults_to_the_plain_fully_integrated_element() {
     let s = MillScene::from_toml("[solver]\nelement = \"reduced\"\n").unwrap();
     assert_eq!(s.solver.element, Formulation::Reduced);
     let e = MillScene::from_toml("[solver]\nelemnt = \"reduced\"\n").unwrap_err();
-    assert!(e.contains("[solver]") && e.contains("elemnt"), "{e}");
+    assert!(e.contains("line 2") && e.contains("elemnt"), "{e}");
     let e = MillScene::from_toml("[solver]\nelement = \"fool\"\n").unwrap_err();
     assert!(e.contains("fool"), "{e}");
     // The examples measured with the one-point element keep it.

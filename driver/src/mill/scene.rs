@@ -3,7 +3,7 @@
 use breakage::gsd::{Fractal, Grading, SieveTable};
 use breakage::model::Params;
 use explicit_fe::{Formulation, SolverParams};
-use serde::{Deserialize, Deserializer, Serialize};
+use serde::{Deserialize, Serialize};
 
 /// The built-in default scene (also `examples/mill_default.toml`).
 pub const DEFAULT_SCENE: &str = include_str!("../../../examples/mill_default.toml");
@@ -270,18 +270,6 @@ pub fn mill_solver_default() -> SolverParams {
     }
 }
 
-/// A scene's `[solver]` table over [`mill_solver_default`]: the keys it gives replace the
-/// mill's defaults one by one, so a table that sets only `safety` keeps the mill's element.
-fn mill_solver<'de, D: Deserializer<'de>>(d: D) -> Result<SolverParams, D::Error> {
-    use serde::de::Error;
-    let given = toml::Table::deserialize(d)?;
-    let mut table = toml::Table::try_from(mill_solver_default()).map_err(D::Error::custom)?;
-    table.extend(given);
-    table
-        .try_into()
-        .map_err(|e: toml::de::Error| D::Error::custom(format!("[solver]: {}", e.message())))
-}
-
 /// A mill scene.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
@@ -300,8 +288,7 @@ pub struct MillScene {
     pub mesh: MeshSpec,
     /// Mass scaling.
     pub mass_scaling: MassScalingSpec,
-    /// Solver (the mill's defaults: [`mill_solver_default`]).
-    #[serde(deserialize_with = "mill_solver")]
+    /// Solver (the mill's defaults: [`mill_solver_default`]; see [`MillScene::from_toml`]).
     pub solver: SolverParams,
     /// Run.
     pub run: RunSpec,
@@ -345,8 +332,18 @@ impl MillScene {
 
     /// Parses and validates a scene; errors name the line (syntax, unknown keys, types) or
     /// the key.
+    ///
+    /// A scene without a `[solver]` table gets [`mill_solver_default`]; one whose table
+    /// leaves `element` out keeps the mill's element too (serde fills a present table from
+    /// the solver's own defaults, whose element is the one-point one), every other key
+    /// there at the solver's default. The document is deserialised as written, so that its
+    /// errors keep their line.
     pub fn from_toml(text: &str) -> Result<MillScene, String> {
-        let s: MillScene = toml::from_str(text).map_err(|e| e.to_string())?;
+        let mut s: MillScene = toml::from_str(text).map_err(|e| e.to_string())?;
+        let doc: toml::Table = text.parse().map_err(|e: toml::de::Error| e.to_string())?;
+        if doc.get("solver").and_then(|t| t.get("element")).is_none() {
+            s.solver.element = mill_solver_default().element;
+        }
         s.validate()?;
         Ok(s)
     }
