@@ -157,7 +157,7 @@ pub(crate) fn element_block(
     let nsv = s.block.shape().nstatev;
     let b = &s.block;
     'elements: for (j, &k) in s.idx.iter().enumerate() {
-        let kin = s.kin[j];
+        let kin = &s.kin[j];
         let e = &mut elems[k];
         // Every point's stress first: an element with one failed point keeps all four.
         for g in 0..NP {
@@ -178,7 +178,7 @@ pub(crate) fn element_block(
         e.state.iter_mut().for_each(|v| *v = 0.0);
         for g in 0..NP {
             let slot = NP * j + g;
-            let pk = s.pkin[slot];
+            let pk = &s.pkin[slot];
             let pt = &mut e.pts[g];
             let mut sig = [0.0; NCOMP];
             let mut dsig = [0.0; NCOMP];
@@ -233,7 +233,7 @@ pub(crate) fn element_block(
         e.ener = mean_ener;
         e.global_stress = mean_global;
         e.force = force;
-        let (_, _, sbv) = element_rates(e, &kin, c, &mut st, first + k);
+        let (_, _, sbv) = element_rates(e, kin, c, &mut st, first + k);
         for i in 0..4 {
             e.force_bv[2 * i] = -an * sbv * kin.b_new[0][i];
             e.force_bv[2 * i + 1] = -an * sbv * kin.b_new[1][i];

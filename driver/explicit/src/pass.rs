@@ -232,6 +232,7 @@ pub(crate) struct Corotated {
 /// with the point's stress and state; density (kg/m³), coordinates (m) and characteristic
 /// length (m) as given.
 #[allow(clippy::too_many_arguments)]
+#[inline]
 pub(crate) fn point_inputs(
     b: &mut VumatBlock,
     j: usize,
@@ -493,7 +494,7 @@ pub(crate) fn element_block(
     let nsv = s.block.shape().nstatev;
     let b = &s.block;
     for (j, &k) in s.idx.iter().enumerate() {
-        let kin = s.kin[j];
+        let kin = &s.kin[j];
         let e = &mut elems[k];
         let mut sig = [0.0; NCOMP];
         let mut dsig = [0.0; NCOMP];
@@ -533,7 +534,7 @@ pub(crate) fn element_block(
         let g22 = sr * sr * sig[0] + 2.0 * cr * sr * sig[3] + cr * cr * sig[1];
         let g12 = cr * sr * (sig[0] - sig[1]) + (cr * cr - sr * sr) * sig[3];
         e.global_stress = [g11, g22, sig[2], g12];
-        let (rho, cw, sbv) = element_rates(e, &kin, c, &mut st, first + k);
+        let (rho, cw, sbv) = element_rates(e, kin, c, &mut st, first + k);
         let modulus = e.modulus.max(f64::MIN_POSITIVE);
         // Hourglass: stiffness part rotated with the element, plus viscosity.
         let inc = hourglass::Increment {
