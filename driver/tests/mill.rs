@@ -272,6 +272,10 @@ fn malformed_scenes_get_clear_errors() {
         ("[material]\nomega = 95.0\n", "omega"),
         ("[mesh]\nacross = 0\n", "mesh.across = 0"),
         ("[run]\nstop_fraction = 2.0\n", "run.stop_fraction"),
+        (
+            "[mass_scaling]\nvariable_dt = -1e-7\n",
+            "mass_scaling.variable_dt must be >= 0 (s)",
+        ),
         ("title = 3\n", "invalid type"),
     ];
     for (text, expect) in cases {

@@ -38,6 +38,9 @@ pub struct Energy {
     /// Kinetic energy brought in by material born at an inflow boundary
     /// (`Solver::rebirth`).
     pub kinetic_in: f64,
+    /// Kinetic energy of the mass that variable mass scaling added
+    /// ([`crate::Problem::variable_dt`]): it moves with its nodes.
+    pub kinetic_scaled: f64,
 }
 
 impl Energy {
@@ -58,6 +61,7 @@ impl Energy {
             - self.external_work
             - self.initial_kinetic
             - self.kinetic_in
+            - self.kinetic_scaled
     }
     /// The balance error relative to the largest energy in the account.
     pub fn balance_error(&self) -> f64 {

@@ -65,6 +65,6 @@ pub use material::{CallStatus, Material, Vumat, VumatEntry, MAX_INTEGRATED};
 pub use mesh::Mesh;
 pub use params::{Formulation, HourglassForm, SolverParams};
 pub use pass::IMPLAUSIBLE_STRESS;
-pub use problem::{Hooks, NoHooks, Problem, FREEZE_INTERVAL};
+pub use problem::{Hooks, NoHooks, Problem, FREEZE_INTERVAL, VARIABLE_CAP, VARIABLE_MARGIN};
 pub use solver::{Solver, Timers};
 pub use stable::MODULUS_CAP;

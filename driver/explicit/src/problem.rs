@@ -29,6 +29,16 @@ pub trait Hooks: Sync {
     }
 }
 
+/// Variable mass scaling raises an element's step to this many times
+/// [`Problem::variable_dt`], so that an element is not scaled again at every increment as it
+/// goes on compacting (the bulk viscosity's damping makes the step a little less than the
+/// mass alone would).
+pub const VARIABLE_MARGIN: f64 = 1.02;
+
+/// Variable mass scaling gives an element at most this many times the mass it was born
+/// with (a guard for an element whose step the mass cannot restore: one collapsing).
+pub const VARIABLE_CAP: f64 = 100.0;
+
 /// Steps between two calls of [`Hooks::freezes`].
 pub const FREEZE_INTERVAL: u64 = 50;
 
@@ -47,6 +57,12 @@ pub struct Problem<'a> {
     /// If positive, elements whose initial stable step is below it are mass scaled to it
     /// (s), on top of `mass_scaling`.
     pub target_dt: f64,
+    /// If positive, variable mass scaling (s): during the run, an element whose stable step
+    /// has fallen below it gets the mass that brings it to [`VARIABLE_MARGIN`] times it
+    /// (ABAQUS/Explicit's `*VARIABLE MASS SCALING, TYPE=BELOW MIN`, every increment), up
+    /// to [`VARIABLE_CAP`] times its mass at birth. The mass it adds keeps the velocity of
+    /// its nodes; its kinetic energy is booked as [`crate::Energy::kinetic_scaled`].
+    pub variable_dt: f64,
     /// Gravity (m/s²), acting on the physical mass.
     pub gravity: [f64; 2],
     /// Prescribed velocities: (node, direction 0 = x / 1 = y, velocity m/s).
@@ -81,6 +97,7 @@ impl<'a> Problem<'a> {
             material,
             mass_scaling: 1.0,
             target_dt: 0.0,
+            variable_dt: 0.0,
             gravity: [0.0, 0.0],
             prescribed: Vec::new(),
             pressure_edges: Vec::new(),
@@ -136,6 +153,7 @@ impl<'a> Problem<'a> {
             (p.hourglass_viscosity, "params.hourglass_viscosity"),
             (p.hourglass_scale, "params.hourglass_scale"),
             (self.target_dt, "target_dt"),
+            (self.variable_dt, "variable_dt"),
             (self.pressure_ramp, "pressure_ramp"),
         ] {
             if !non_negative(v) {

@@ -32,7 +32,7 @@ use crate::pass::{
     element_block, fresh_element, fresh_shape, packaging_call, Ctx, Elem, Kin, PassStats, PointKin,
     Scratch,
 };
-use crate::problem::{Problem, FREEZE_INTERVAL};
+use crate::problem::{Problem, FREEZE_INTERVAL, VARIABLE_CAP, VARIABLE_MARGIN};
 use crate::team::Team;
 use abaqus_host::{BlockShape, VumatBlock};
 
@@ -101,6 +101,12 @@ pub struct Solver<'a> {
     frozen_count: usize,
     /// Physical mass of the elements the hooks marked (kg/m).
     pub mass_marked: f64,
+    /// Mass that variable mass scaling added, over the run (kg/m; frozen elements' share
+    /// included).
+    pub mass_added: f64,
+    /// The largest density factor (scaled over physical mass) variable mass scaling gave an
+    /// element (-; 0 before it gave any).
+    pub variable_factor: f64,
     ke_node: Vec<f64>,
     touching_buf: Vec<bool>,
     /// Time (s).
@@ -243,6 +249,8 @@ impl<'a> Solver<'a> {
             node_sums: vec![(NodalWork::default(), 0.0); nn.div_ceil(NODE_BLOCK)],
             frozen_count: 0,
             mass_marked: 0.0,
+            mass_added: 0.0,
+            variable_factor: 0.0,
             ke_node: vec![0.0; nn],
             touching_buf: Vec::with_capacity(nn),
             time: 0.0,
@@ -582,6 +590,33 @@ impl<'a> Solver<'a> {
         e.roller_work += p.roller_work;
     }
 
+    /// Variable mass scaling ([`Problem::variable_dt`]), after the element pass: the step
+    /// it found stands (the larger masses only make it safer), and the nodal update and the
+    /// contact springs' step already use the new masses.
+    fn variable_mass_scaling(&mut self) {
+        let floor = self.problem.variable_dt;
+        let cap = VARIABLE_CAP * self.problem.mass_scaling;
+        let mut ke = 0.0;
+        for e in self.elems.iter_mut().filter(|e| !e.frozen && e.dt < floor) {
+            // The step goes with the square root of the mass.
+            let want = e.mass * (VARIABLE_MARGIN * floor / e.dt).powi(2);
+            let dm = want.min(cap * e.mass_phys) - e.mass;
+            if dm.is_nan() || dm <= 0.0 {
+                continue;
+            }
+            e.mass += dm;
+            self.variable_factor = self.variable_factor.max(e.mass / e.mass_phys);
+            for &i in &e.n {
+                let v2 = self.v[i][0].powi(2) + self.v[i][1].powi(2);
+                ke += 0.5 * 0.25 * dm * v2;
+                self.mass[i] += 0.25 * dm;
+            }
+            self.mass_added += dm;
+        }
+        self.energy.kinetic_scaled += ke;
+        self.energy.kinetic += ke;
+    }
+
     /// Positions at n+1; nodes no element holds any more are carried along by the hooks.
     fn update_positions(&mut self, dt: f64) {
         let carry = self.problem.hooks.carry_velocity(self.time);
@@ -624,6 +659,9 @@ impl<'a> Solver<'a> {
         self.steps += 1;
         self.timers.nodal_update += t0.elapsed().as_secs_f64();
         self.element_pass(false)?;
+        if self.problem.variable_dt > 0.0 {
+            self.variable_mass_scaling();
+        }
         self.contact_pass();
         self.external_forces();
         self.pending.roller_work = 0.5 * (p_old + self.roller_power) * dt;

@@ -411,7 +411,7 @@ fn invalid_problems_are_refused() {
     let v = linear_elastic();
     let mesh = Mesh::rectangle(0.0, 1e-3, 0.0, 1e-3, 2, 2);
     type Edit = fn(&mut Problem<'_>);
-    let cases: [(Edit, &str); 9] = [
+    let cases: [(Edit, &str); 10] = [
         (
             |p| p.params.contact_stiffness = 0.0,
             "params.contact_stiffness = 0",
@@ -420,6 +420,7 @@ fn invalid_problems_are_refused() {
         (|p| p.params.block = 0, "params.block"),
         (|p| p.params.threads = 5000, "params.threads = 5000"),
         (|p| p.mass_scaling = -1.0, "mass_scaling = -1"),
+        (|p| p.variable_dt = f64::NAN, "variable_dt = NaN"),
         (|p| p.prescribed.push((99, 0, 0.0)), "node 99"),
         (
             |p| p.initial_velocity = Some(vec![[0.0; 2]; 3]),
@@ -820,4 +821,99 @@ fn the_stable_step_holds_for_every_element_with_every_mode_excited() {
         }
         assert!(worst < 0.2, "{tech:?}: energy drift {worst:.2e}");
     }
+}
+
+/// Variable mass scaling: in a vibrating block with one column of elements a quarter as
+/// wide as the rest, the thin elements get the mass that brings their stable step to the
+/// others'. The step is then nearly the thick elements' (the run takes under half the
+/// steps), the mass added is what the nodes gained, and the energy stays conserved once
+/// the kinetic energy of the added mass (it moves with its nodes) is booked.
+#[test]
+fn variable_mass_scaling_lifts_the_thin_elements_step_and_books_its_energy() {
+    let v = linear_elastic();
+    let (w, h) = (4e-3, 0.5e-3);
+    let uniform = Mesh::rectangle(0.0, w, 0.0, h, 64, 8);
+    let mut thin = uniform.clone();
+    let dx = w / 64.0;
+    // Column 32 of elements (nodes i = 32 .. 33) a quarter as wide, where the mode moves most.
+    for j in 0..=thin.ny {
+        let n = thin.node(33, j);
+        thin.nodes[n][0] = 32.25 * dx;
+    }
+    let set_up = |mesh: &Mesh, variable_dt: f64| {
+        let mut p = problem(mesh.clone(), elastic(&v));
+        for j in 0..=mesh.ny {
+            for d in 0..2 {
+                p.prescribed.push((mesh.node(0, j), d, 0.0));
+                p.prescribed.push((mesh.node(mesh.nx, j), d, 0.0));
+            }
+        }
+        let vel = uniform
+            .nodes
+            .iter()
+            .map(|x| [0.2 * (std::f64::consts::PI * x[0] / w).sin(), 0.0])
+            .collect();
+        p.initial_velocity = Some(vel);
+        p.params.bulk_linear = 0.0;
+        p.params.bulk_quadratic = 0.0;
+        p.variable_dt = variable_dt;
+        with_element(
+            p,
+            (Formulation::FullPlain, HourglassForm::FlanaganBelytschko),
+        )
+    };
+    let dt_uniform = Solver::new(set_up(&uniform, 0.0)).unwrap().dt;
+    let c = ((K + 4.0 * G / 3.0) / RHO).sqrt();
+    let end = 6.0 * w / c;
+    let mut runs = Vec::new();
+    // Below the uniform elements' own step, which moves a little as they deform.
+    let floor = 0.9 * dt_uniform;
+    for floor in [0.0, floor] {
+        let mut s = Solver::new(set_up(&thin, floor)).unwrap();
+        let (e0, m0) = (s.energy.kinetic, s.mass.iter().sum::<f64>());
+        let mut worst = 0.0f64;
+        let mut dt_min = f64::INFINITY;
+        while s.time < end {
+            s.step().unwrap();
+            if s.steps > 1 {
+                dt_min = dt_min.min(s.dt);
+            }
+            let total = s.energy.kinetic + s.energy.internal + s.energy.artificial;
+            worst = worst.max((total - e0 - s.energy.kinetic_scaled).abs() / e0);
+        }
+        let m1 = s.mass.iter().sum::<f64>();
+        assert!(
+            ((m1 - m0) - s.mass_added).abs() <= 1e-12 * m1,
+            "floor {floor:e}: nodes gained {} kg/m, the solver says it added {}",
+            m1 - m0,
+            s.mass_added
+        );
+        assert!(worst < 1e-3, "floor {floor:e}: energy drift {worst:.2e}");
+        assert!(s.energy.balance_error() < 1e-3, "{:?}", s.energy);
+        runs.push((s.steps, dt_min, s.mass_added, s.energy.kinetic_scaled));
+    }
+    let [(steps_off, dt_off, added_off, ke_off), (steps_on, dt_on, added_on, ke_on)] = runs[..]
+    else {
+        unreachable!()
+    };
+    assert_eq!((added_off, ke_off), (0.0, 0.0));
+    // Without it the thin column sets a step about a quarter of the uniform mesh's.
+    assert!(dt_off < 0.4 * dt_uniform, "{dt_off:e} vs {dt_uniform:e}");
+    // With it every step after the first is at least the floor (less what an element's
+    // step loses in the one step before it is scaled).
+    assert!(dt_on >= 0.999 * floor, "{dt_on:e} vs floor {floor:e}");
+    assert!(
+        (steps_on as f64) < 0.45 * steps_off as f64,
+        "{steps_on} vs {steps_off} steps"
+    );
+    // The thin column's eight elements carry (margin x floor / dt_thin)² times their mass,
+    // dt_thin their own first step (the step goes with the square root of the mass).
+    let dt_thin = Solver::new(set_up(&thin, 0.0)).unwrap().dt;
+    let m_thin = RHO * 0.25 * dx * h;
+    let expect = ((explicit_fe::VARIABLE_MARGIN * floor / dt_thin).powi(2) - 1.0) * m_thin;
+    assert!(
+        (added_on - expect).abs() < 0.02 * expect,
+        "added {added_on:e} kg/m, expected {expect:e}"
+    );
+    assert!(ke_on > 0.0, "the added mass moved with its nodes");
 }

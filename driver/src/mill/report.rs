@@ -625,6 +625,11 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
         ("kinetic             ALLKE", e.kinetic),
         ("kinetic of product", e.kinetic_out),
         ("kinetic of the feed born", e.kinetic_in),
+    ]);
+    if r.scene.mass_scaling.variable_dt > 0.0 {
+        lines.push(("kinetic of mass scaled in", e.kinetic_scaled));
+    }
+    lines.extend([
         ("viscous             ALLVD", e.viscous),
         ("hourglass           ALLAE", e.artificial),
         ("roller friction     ALLFD", e.friction),
@@ -879,6 +884,19 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
         mm(c[0]),
         mm(c[1])
     );
+    if r.scene.mass_scaling.variable_dt > 0.0 {
+        let (added, factor) = r.variable_mass;
+        let _ = writeln!(
+            o,
+            "  variable mass scaling below dt {:.3e} s: {:.4e} kg/m of mass added (the feed's {:.4e} kg/m physical, {:.4e} scaled), largest density factor of an element {:.1} (the scene's {})",
+            r.scene.mass_scaling.variable_dt,
+            added,
+            s.feed_mass_kg_per_m,
+            s.feed_mass_kg_per_m * r.scene.mass_scaling.factor,
+            factor,
+            r.scene.mass_scaling.factor
+        );
+    }
     let _ = writeln!(
         o,
         "  largest contact penetration {:.2} % of the half gap",

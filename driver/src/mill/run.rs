@@ -98,6 +98,9 @@ pub struct MillRun {
     pub dt_first: f64,
     /// See `dt_first`.
     pub dt_last: f64,
+    /// Variable mass scaling (`mass_scaling.variable_dt`): the mass it added (kg/m) and the
+    /// largest density factor it gave an element (scaled over physical density).
+    pub variable_mass: (f64, f64),
     /// Wall time (s).
     pub wall: f64,
     /// Its split by stage of the step.
@@ -371,6 +374,7 @@ pub fn problem<'a>(
         },
         mass_scaling: scene.mass_scaling.factor,
         target_dt: scene.mass_scaling.target_dt,
+        variable_dt: scene.mass_scaling.variable_dt,
         gravity: [0.0, -f.gravity],
         prescribed,
         pressure: f.pressure,
@@ -649,6 +653,7 @@ pub fn run(
         element_updates: s.element_updates,
         dt_first: s.dt0,
         dt_last: s.dt,
+        variable_mass: (s.mass_added, s.variable_factor),
         wall: t0.elapsed().as_secs_f64(),
         timers: s.timers,
         vumat: vumat.origin.clone(),

@@ -193,6 +193,11 @@ pub struct MassScalingSpec {
     /// If positive, elements are further scaled so that their stable step is at least this
     /// (s).
     pub target_dt: f64,
+    /// If positive, variable mass scaling (s): during the run, every element whose stable
+    /// step falls below it gets the mass that brings it back above it (ABAQUS/Explicit's
+    /// variable mass scaling, type below min, every increment). In the mill these are the
+    /// elements compacted in the nip and the flake.
+    pub variable_dt: f64,
 }
 
 impl Default for MassScalingSpec {
@@ -200,6 +205,7 @@ impl Default for MassScalingSpec {
         MassScalingSpec {
             factor: 250.0,
             target_dt: 0.0,
+            variable_dt: 0.0,
         }
     }
 }
@@ -581,6 +587,10 @@ impl MillScene {
         check(
             self.mass_scaling.target_dt.is_finite() && self.mass_scaling.target_dt >= 0.0,
             || "mass_scaling.target_dt must be >= 0 (s)".into(),
+        )?;
+        check(
+            self.mass_scaling.variable_dt.is_finite() && self.mass_scaling.variable_dt >= 0.0,
+            || "mass_scaling.variable_dt must be >= 0 (s)".into(),
         )?;
         let s = &self.solver;
         check(s.safety > 0.0 && s.safety <= 1.0, || {
