@@ -347,8 +347,8 @@ fn default_scene_is_the_documented_one() {
 }
 
 /// The mill's element is the plain fully integrated one wherever a scene does not name
-/// another, also when its `[solver]` table sets other keys; the keys it does set are its
-/// own, and a misspelt one is named.
+/// another, also when its `[solver]` table sets other keys (its block likewise); the keys
+/// it does set are its own, and a misspelt one is named.
 #[test]
 fn the_mill_defaults_to_the_plain_fully_integrated_element() {
     use explicit_fe::Formulation;
@@ -363,10 +363,21 @@ fn the_mill_defaults_to_the_plain_fully_integrated_element() {
         (s.solver.element, s.solver.safety),
         (Formulation::FullPlain, 0.8)
     );
-    // Every other setting is the solver's own default.
+    // The block is the mill's too; every other setting is the solver's own default.
     let generic = explicit_fe::SolverParams::default();
     assert_eq!(s.solver.hourglass_stiffness, generic.hourglass_stiffness);
-    assert_eq!(s.solver.block, generic.block);
+    assert_eq!(s.solver.block, breakage_driver::mill::scene::MILL_BLOCK);
+    assert_ne!(generic.block, breakage_driver::mill::scene::MILL_BLOCK);
+    let s = MillScene::from_toml(
+        "[solver]
+block = 16
+",
+    )
+    .unwrap();
+    assert_eq!(
+        (s.solver.element, s.solver.block),
+        (Formulation::FullPlain, 16)
+    );
     let s = MillScene::from_toml("[solver]\nelement = \"reduced\"\n").unwrap();
     assert_eq!(s.solver.element, Formulation::Reduced);
     let e = MillScene::from_toml("[solver]\nelemnt = \"reduced\"\n").unwrap_err();

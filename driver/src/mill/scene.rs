@@ -266,12 +266,20 @@ impl Default for RunSpec {
     }
 }
 
+/// Elements per VUMAT call in the mill: 32 fully integrated elements are 128 material
+/// points, about ABAQUS/Explicit's 136. Against 64, the two threads of the element pass
+/// wait less for each other at its end (the team's spin 2.6 % of the samples instead of
+/// 3.6 % on the default scene); the output is the same bit for bit.
+pub const MILL_BLOCK: usize = 32;
+
 /// The mill's solver settings where a scene leaves them out: the solver's own defaults but
 /// for the element, the plain fully integrated one (`"full-plain"`: no hourglass control and
-/// no coefficient; see the README's "Mesh refinement" for why).
+/// no coefficient; see the README's "Mesh refinement" for why), and the block
+/// ([`MILL_BLOCK`]).
 pub fn mill_solver_default() -> SolverParams {
     SolverParams {
         element: Formulation::FullPlain,
+        block: MILL_BLOCK,
         ..SolverParams::default()
     }
 }
@@ -340,15 +348,19 @@ impl MillScene {
     /// the key.
     ///
     /// A scene without a `[solver]` table gets [`mill_solver_default`]; one whose table
-    /// leaves `element` out keeps the mill's element too (serde fills a present table from
-    /// the solver's own defaults, whose element is the one-point one), every other key
-    /// there at the solver's default. The document is deserialised as written, so that its
-    /// errors keep their line.
+    /// leaves `element` or `block` out keeps the mill's too (serde fills a present table
+    /// from the solver's own defaults, whose element is the one-point one and whose block
+    /// is 64), every other key there at the solver's default. The document is deserialised
+    /// as written, so that its errors keep their line.
     pub fn from_toml(text: &str) -> Result<MillScene, String> {
         let mut s: MillScene = toml::from_str(text).map_err(|e| e.to_string())?;
         let doc: toml::Table = text.parse().map_err(|e: toml::de::Error| e.to_string())?;
-        if doc.get("solver").and_then(|t| t.get("element")).is_none() {
+        let solver = doc.get("solver");
+        if solver.and_then(|t| t.get("element")).is_none() {
             s.solver.element = mill_solver_default().element;
+        }
+        if solver.and_then(|t| t.get("block")).is_none() {
+            s.solver.block = mill_solver_default().block;
         }
         s.validate()?;
         Ok(s)
