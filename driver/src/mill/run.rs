@@ -548,10 +548,12 @@ pub fn run(
                             >= scene.run.steady_mass * (1.0 - 1e-9)
                         {
                             return Ok(format!(
-                                "steady state from {:.2} g/m passed, held for run.steady_mass = {} g/m, at t = {:.4} s",
+                                "steady state from {:.2} g/m passed, held for run.steady_mass = {} g/m, at t = {:.4} s ({:.0} % of run.end_time = {} s)",
                                 1e3 * st.mass_passed_kg_per_m[0],
                                 1e3 * scene.run.steady_mass,
-                                s.time
+                                s.time,
+                                100.0 * s.time / scene.run.end_time,
+                                scene.run.end_time
                             ));
                         }
                     }
