@@ -215,6 +215,16 @@ fn elastic_wave(tech: (Formulation, HourglassForm)) {
 
 /// Free vibration of an elastic block without bulk or hourglass viscosity: total energy
 /// (kinetic + internal) is conserved to better than 0.1 % over many periods.
+/// Both ends of a structured mesh held in x and y.
+fn clamp_ends(p: &mut Problem<'_>, mesh: &Mesh) {
+    for j in 0..=mesh.ny {
+        for d in 0..2 {
+            p.prescribed.push((mesh.node(0, j), d, 0.0));
+            p.prescribed.push((mesh.node(mesh.nx, j), d, 0.0));
+        }
+    }
+}
+
 #[test]
 fn free_vibration_conserves_energy() {
     for tech in ELEMENTS {
@@ -230,12 +240,7 @@ fn free_vibration(tech: (Formulation, HourglassForm)) {
     let mesh = Mesh::rectangle(0.0, w, 0.0, h, 64, 8);
     let mut p = problem(mesh.clone(), elastic(&v));
     // Clamped at both ends, first longitudinal-like mode as initial velocity.
-    for j in 0..=mesh.ny {
-        for d in 0..2 {
-            p.prescribed.push((mesh.node(0, j), d, 0.0));
-            p.prescribed.push((mesh.node(mesh.nx, j), d, 0.0));
-        }
-    }
+    clamp_ends(&mut p, &mesh);
     let vel = mesh
         .nodes
         .iter()
@@ -842,12 +847,7 @@ fn variable_mass_scaling_lifts_the_thin_elements_step_and_books_its_energy() {
     }
     let set_up = |mesh: &Mesh, variable_dt: f64| {
         let mut p = problem(mesh.clone(), elastic(&v));
-        for j in 0..=mesh.ny {
-            for d in 0..2 {
-                p.prescribed.push((mesh.node(0, j), d, 0.0));
-                p.prescribed.push((mesh.node(mesh.nx, j), d, 0.0));
-            }
-        }
+        clamp_ends(&mut p, mesh);
         let vel = uniform
             .nodes
             .iter()
