@@ -35,8 +35,9 @@ pub trait Hooks: Sync {
 /// mass alone would).
 pub const VARIABLE_MARGIN: f64 = 1.02;
 
-/// Variable mass scaling gives an element at most this many times the mass it was born
-/// with (a guard for an element whose step the mass cannot restore: one collapsing).
+/// Variable mass scaling gives an element at most this many times its physical mass times
+/// [`Problem::mass_scaling`] (a guard for an element whose step the mass cannot restore:
+/// one collapsing).
 pub const VARIABLE_CAP: f64 = 100.0;
 
 /// Steps between two calls of [`Hooks::freezes`].
@@ -60,8 +61,9 @@ pub struct Problem<'a> {
     /// If positive, variable mass scaling (s): during the run, an element whose stable step
     /// has fallen below it gets the mass that brings it to [`VARIABLE_MARGIN`] times it
     /// (ABAQUS/Explicit's `*VARIABLE MASS SCALING, TYPE=BELOW MIN`, every increment), up
-    /// to [`VARIABLE_CAP`] times its mass at birth. The mass it adds keeps the velocity of
-    /// its nodes; its kinetic energy is booked as [`crate::Energy::kinetic_scaled`].
+    /// to [`VARIABLE_CAP`] times its physical mass scaled by `mass_scaling`. The mass it
+    /// adds keeps the velocity of its nodes; its kinetic energy is booked as
+    /// [`crate::Energy::kinetic_scaled`].
     pub variable_dt: f64,
     /// Gravity (m/s²), acting on the physical mass.
     pub gravity: [f64; 2],
