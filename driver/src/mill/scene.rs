@@ -348,19 +348,26 @@ impl MillScene {
     /// the key.
     ///
     /// A scene without a `[solver]` table gets [`mill_solver_default`]; one whose table
-    /// leaves `element` or `block` out keeps the mill's too (serde fills a present table
-    /// from the solver's own defaults, whose element is the one-point one and whose block
-    /// is 64), every other key there at the solver's default. The document is deserialised
-    /// as written, so that its errors keep their line.
+    /// leaves a key out gets the mill's default for it too (serde fills a present table from
+    /// the solver's own defaults, whose element is the one-point one and whose block is 64).
+    /// The document is deserialised as written, so that its errors keep their line; the
+    /// mill's defaults are laid under its `[solver]` keys afterwards.
     pub fn from_toml(text: &str) -> Result<MillScene, String> {
         let mut s: MillScene = toml::from_str(text).map_err(|e| e.to_string())?;
         let doc: toml::Table = text.parse().map_err(|e: toml::de::Error| e.to_string())?;
-        let solver = doc.get("solver");
-        if solver.and_then(|t| t.get("element")).is_none() {
-            s.solver.element = mill_solver_default().element;
-        }
-        if solver.and_then(|t| t.get("block")).is_none() {
-            s.solver.block = mill_solver_default().block;
+        if let Some(given) = doc.get("solver").and_then(|t| t.as_table()) {
+            let bug = |e: String| format!("the mill's solver defaults: {e}");
+            let mut solver = toml::Table::try_from(&s.solver).map_err(|e| bug(e.to_string()))?;
+            let mill =
+                toml::Table::try_from(mill_solver_default()).map_err(|e| bug(e.to_string()))?;
+            for (key, value) in mill {
+                if !given.contains_key(&key) {
+                    solver.insert(key, value);
+                }
+            }
+            s.solver = solver
+                .try_into()
+                .map_err(|e: toml::de::Error| bug(e.to_string()))?;
         }
         s.validate()?;
         Ok(s)
