@@ -897,7 +897,8 @@ fn variable_mass_scaling_lifts_the_thin_elements_step_and_books_its_energy() {
         unreachable!()
     };
     assert_eq!((added_off, ke_off), (0.0, 0.0));
-    // Without it the thin column sets a step about a quarter of the uniform mesh's.
+    // Without it the thin column sets a step about a third of the uniform mesh's (its
+    // characteristic length, area over the longer diagonal, is 0.34 of theirs).
     assert!(dt_off < 0.4 * dt_uniform, "{dt_off:e} vs {dt_uniform:e}");
     // With it every step after the first is at least the floor (less what an element's
     // step loses in the one step before it is scaled).
