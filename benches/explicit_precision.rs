@@ -71,7 +71,7 @@ fn run_vumat(par: &Params, ps: &[PathDef], h: f64) -> (Vec<Vec<(Sym, f64)>>, f64
         let st = start(par, &ps[point(i)]);
         let (mut s, mut v) = ([0.0; 6], [0.0; 9]);
         lay.from_model(&st.stress, &mut s);
-        layout::write_statev(&st, false, 0, &mut v);
+        layout::write_statev(&st, false, 0, 0.0, &mut v);
         for (c, &value) in s.iter().enumerate() {
             block.stress_old[i + c * nb] = value;
         }

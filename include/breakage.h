@@ -97,7 +97,9 @@ const char *breakage_statev_unit(int i);
  conventions (tension positive; order 11, 22, 33, 12, 13, 23 cut to NDI + NSHR
  components; engineering shear strains).
 
- - `props[nprops]`: K, G, Ec, M, omega, theta (nprops >= 6);
+ - `props[nprops]`: K, G, Ec, M, omega, theta (nprops >= 6), then the optional PROPS(7)
+   to PROPS(10) of the UMAT; a non-local material (PROPS(8) = R > 0) is refused here: use
+   `breakage_integrate_nonlocal`;
  - `stress[ndi + nshr]` and `statev[nstatv]` (nstatv >= 6): updated in place on success;
  - `dstrain[ndi + nshr]`: the strain increment;
  - `ddsdde`: NULL to skip the tangent, or room for (ndi + nshr)² values, column-major;
@@ -124,6 +126,32 @@ enum BreakageStatus breakage_integrate(const double *props,
                                        double *dissipation,
                                        char *message,
                                        size_t message_len);
+
+/*
+ `breakage_integrate` for a non-local material (PROPS(8) = R > 0, PROPS(9) = m; PROPS(10)
+ is not read): `eb_average` is the averaged breakage energy `E_B_bar` (J/m³) of the
+ point's neighbourhood for this increment, held fixed, which the host computes from the
+ points' STATEV(10) = EB (so nstatv >= 10). The tangent is consistent with the average
+ held fixed. A local material (PROPS(8) absent or 0) ignores `eb_average` and gives what
+ `breakage_integrate` gives.
+
+ # Safety
+ As for `breakage_integrate`.
+ */
+enum BreakageStatus breakage_integrate_nonlocal(const double *props,
+                                                int nprops,
+                                                int ndi,
+                                                int nshr,
+                                                double *stress,
+                                                double *statev,
+                                                int nstatv,
+                                                const double *dstrain,
+                                                double eb_average,
+                                                double *ddsdde,
+                                                double *free_energy,
+                                                double *dissipation,
+                                                char *message,
+                                                size_t message_len);
 
 /*
  Creates a grading from a sieve table (`sizes[n]` in m, increasing; `passing[n]`
@@ -232,8 +260,8 @@ void umat_(double *stress,
            const double *_dtime,
            const double *_temp,
            const double *_dtemp,
-           const double *_predef,
-           const double *_dpred,
+           const double *predef,
+           const double *dpred,
            const char *_cmname,
            const int *ndi,
            const int *nshr,
@@ -282,8 +310,8 @@ enum BreakageStatus breakage_umat(double *stress,
                                   const double *_dtime,
                                   const double *_temp,
                                   const double *_dtemp,
-                                  const double *_predef,
-                                  const double *_dpred,
+                                  const double *predef,
+                                  const double *dpred,
                                   const char *_cmname,
                                   const int *ndi,
                                   const int *nshr,
@@ -326,7 +354,7 @@ void vumat_(const int *nblock,
             const int *ndir,
             const int *nshr,
             const int *nstatev,
-            const int *_nfieldv,
+            const int *nfieldv,
             const int *nprops,
             const int *lanneal,
             const double *step_time,
@@ -350,7 +378,7 @@ void vumat_(const int *nblock,
             const double *_temp_new,
             const double *_stretch_new,
             const double *_defgrad_new,
-            const double *_field_new,
+            const double *field_new,
             double *stress_new,
             double *state_new,
             double *ener_intern_new,
@@ -371,7 +399,7 @@ enum BreakageStatus breakage_vumat_f64(const int *nblock,
                                        const int *ndir,
                                        const int *nshr,
                                        const int *nstatev,
-                                       const int *_nfieldv,
+                                       const int *nfieldv,
                                        const int *nprops,
                                        const int *lanneal,
                                        const double *step_time,
@@ -395,7 +423,7 @@ enum BreakageStatus breakage_vumat_f64(const int *nblock,
                                        const double *_temp_new,
                                        const double *_stretch_new,
                                        const double *_defgrad_new,
-                                       const double *_field_new,
+                                       const double *field_new,
                                        double *stress_new,
                                        double *state_new,
                                        double *ener_intern_new,
@@ -414,7 +442,7 @@ enum BreakageStatus breakage_vumat_f32(const int *nblock,
                                        const int *ndir,
                                        const int *nshr,
                                        const int *nstatev,
-                                       const int *_nfieldv,
+                                       const int *nfieldv,
                                        const int *nprops,
                                        const int *lanneal,
                                        const float *step_time,
@@ -438,7 +466,7 @@ enum BreakageStatus breakage_vumat_f32(const int *nblock,
                                        const float *_temp_new,
                                        const float *_stretch_new,
                                        const float *_defgrad_new,
-                                       const float *_field_new,
+                                       const float *field_new,
                                        float *stress_new,
                                        float *state_new,
                                        float *ener_intern_new,

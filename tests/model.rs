@@ -1,7 +1,7 @@
 //! The model against independent checks: closed forms, finite-difference tangents,
 //! energy balance, objectivity, admissibility, and every bad-input case.
 
-use breakage::abaqus::standard::{standard_update, Failure, StandardResult, Where};
+use breakage::abaqus::standard::{standard_update, Failure, Fields, StandardResult, Where};
 use breakage::abaqus::Hypothesis;
 use breakage::model::tensor::{self, Sym};
 use breakage::model::{
@@ -170,6 +170,7 @@ impl Host {
             &self.stress,
             &self.statev,
             d,
+            Fields::None,
             set,
             true,
             Where::default(),
@@ -676,6 +677,7 @@ fn call(
         &vec![0.0; h.ntens()],
         statev,
         d,
+        Fields::None,
         &Settings::default(),
         true,
         at,
@@ -746,6 +748,7 @@ fn each_bad_input_is_fatal_and_named() {
         &[0.0, f64::INFINITY, 0.0, 0.0],
         &[0.0; 6],
         &[0.0; 4],
+        Fields::None,
         &Settings::default(),
         true,
         at,
@@ -777,6 +780,7 @@ fn absurd_finite_stress_is_a_prompt_cut_back() {
         &stress,
         &statev,
         &d,
+        Fields::None,
         &Settings::default(),
         true,
         Where::default(),
@@ -806,6 +810,7 @@ fn failed_increments_ask_for_a_cut_back() {
         &[0.0; 6],
         &[0.0; 6],
         &[-0.1, -0.1, -0.1, 0.0, 0.0, 0.0],
+        Fields::None,
         &tight,
         true,
         Where::default(),
@@ -854,6 +859,7 @@ fn props7_selects_the_scheme_and_its_accuracy() {
             &[0.0; 6],
             &[0.0; 9],
             &[-0.06, -0.06, -0.06, 0.0, 0.0, 0.0],
+            Fields::None,
             &base,
             true,
             at,

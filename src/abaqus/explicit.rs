@@ -8,11 +8,11 @@
 //! heap allocation happens unless a message is formatted.
 
 use super::convert::ExplicitLayout;
-use super::layout::{self, NPROPS_REQUIRED, NSTATV_REQUIRED};
+use super::layout::{self, NonLocal, NPROPS_REQUIRED, NSTATV_REQUIRED};
 use super::standard::{self, Failure};
 use crate::model::return_map::{StepBatch, BATCH};
 use crate::model::{
-    self, elastic_tangent, integrate_split, ElasticStep, IntegrationError, Params, Scheme,
+    self, elastic_tangent, integrate_split, Drive, ElasticStep, IntegrationError, Params, Scheme,
     Settings, State, Sym,
 };
 
@@ -68,6 +68,11 @@ pub struct Block<'a, R: Real> {
     pub nstatev: usize,
     /// PROPS (at least 6).
     pub props: &'a [R],
+    /// fieldNew (nblock, nfieldv): the field variables at the end of the increment, where a
+    /// non-local material reads its averaged breakage energy (empty: nfieldv = 0).
+    pub field_new: &'a [R],
+    /// nfieldv.
+    pub nfieldv: usize,
     /// The packaging call (stepTime = totalTime = 0), or annealing: elastic, state kept.
     pub packaging: bool,
     /// Density per point (kg/m³).
@@ -217,11 +222,12 @@ pub fn explicit_update<R: Real>(
     settings: &Settings,
 ) -> Result<BlockReport, Failure> {
     let n = b.nblock;
-    let mut props = [0.0; NPROPS_REQUIRED];
+    let mut props = [0.0; NPROPS_NONLOCAL];
     for (p, v) in props.iter_mut().zip(b.props) {
         *p = v.get();
     }
-    let par = Params::from_slice(&props).map_err(|e| {
+    let props = &props[..b.props.len().min(NPROPS_NONLOCAL)];
+    let par = Params::from_slice(props).map_err(|e| {
         Failure::Fatal(format!(
             "breakage VUMAT: props({}) = {e}",
             layout::props_index(e.param) + 1
@@ -238,6 +244,9 @@ pub fn explicit_update<R: Real>(
     // point (for the message naming the first bad one) only when something is wrong.
     if !block_inputs_valid(b) {
         report_bad_input(b)?;
+    }
+    if let Some(nl) = nonlocal(b, props)? {
+        return Ok(nonlocal_update(b, &par, nl, settings));
     }
 
     let c0 = elastic_tangent(&par, 0.0);
@@ -285,10 +294,88 @@ pub fn explicit_update<R: Real>(
                 &mut report,
             )
         };
-        finish_point(b, i, &input, &d, result, &mut report);
+        finish_point(b, i, &input, &d, result, &par, &mut report);
     }
     solve_kept(b, &mut batch, &kept, &par, settings, &mut report);
     Ok(report)
+}
+
+/// PROPS the VUMAT reads: the six of the model, the accuracy (PROPS(7), ignored: explicit
+/// increments take plain backward Euler) and PROPS(8) to PROPS(10) of non-local breakage.
+const NPROPS_NONLOCAL: usize = 10;
+
+/// The non-local settings of the block's PROPS, checked against its sizes: `None` for a
+/// local material. Fatal: PROPS(8) to PROPS(10) out of range, nstatev below 10, or the
+/// field variable PROPS(10) missing (nfieldv too small).
+fn nonlocal<R: Real>(b: &Block<'_, R>, props: &[f64]) -> Result<Option<NonLocal>, Failure> {
+    let fatal = |m: String| Err(Failure::Fatal(format!("breakage VUMAT: {m}")));
+    let nl = match layout::nonlocal_from_props(props) {
+        Ok(None) => return Ok(None),
+        Ok(Some(nl)) => nl,
+        Err(m) => return fatal(m),
+    };
+    if b.nstatev < layout::NSTATV_NONLOCAL {
+        return fatal(format!(
+            "nstatev = {} is too small for a non-local material (props(8) = R = {} m): it \
+             writes its breakage energy EB to stateNew(:, {}) for the host to average \
+             (*DEPVAR, {})",
+            b.nstatev,
+            nl.radius,
+            layout::NSTATV_NONLOCAL,
+            layout::NSTATV_NONLOCAL
+        ));
+    }
+    if nl.field >= b.nfieldv || b.field_new.len() < b.nblock * (nl.field + 1) {
+        return fatal(format!(
+            "the material is non-local (props(8) = R = {} m) and reads the averaged breakage \
+             energy from fieldNew(:, {}) (props(10)), but nfieldv = {}: define the field (our \
+             solver: the scene's non-local averaging; ABAQUS: a field set by the user's \
+             subroutines), or set props(8) = 0 for the local material",
+            nl.radius,
+            nl.field + 1,
+            b.nfieldv
+        ));
+    }
+    Ok(Some(nl))
+}
+
+/// The block of a non-local material: point by point (no elastic sweep, no batch: each
+/// point's yield function reads its own field value), each with the drive of its
+/// `fieldNew(i, PROPS(10))`. A point whose field value is not a finite, non-negative energy
+/// keeps its old stress and state, as a point that could not be integrated does.
+fn nonlocal_update<R: Real>(
+    b: &mut Block<'_, R>,
+    par: &Params,
+    nl: NonLocal,
+    settings: &Settings,
+) -> BlockReport {
+    let c0 = elastic_tangent(par, 0.0);
+    let mut report = BlockReport::default();
+    let n = b.nblock;
+    for i in 0..n {
+        let input = PointInput::read(b, i);
+        let mut d = input.d;
+        let average = b.field_new[i + nl.field * n].get();
+        let result = if b.packaging {
+            let mut s = input.state;
+            s.stress = input.sig_old + c0 * d;
+            Ok((s, false, 0))
+        } else {
+            match Drive::new(nl.m, average) {
+                Ok(drive) => point_update(
+                    &par.with_drive(Some(drive)),
+                    &input.state,
+                    &mut d,
+                    b.plane_stress,
+                    settings,
+                    &mut report,
+                ),
+                Err(_) => Err(IntegrationError::NonFiniteField(average)),
+            }
+        };
+        finish_point(b, i, &input, &d, result, par, &mut report);
+    }
+    report
 }
 
 /// What the update of one point reads from the block, in the model's convention.
@@ -343,7 +430,7 @@ fn solve_kept<R: Real>(
             Ok((state, outcome, it)) => Ok((state, outcome == model::Outcome::Open, it)),
             Err(_) => point_update(par, &input.state, &mut d, false, settings, report),
         };
-        finish_point(b, i, &input, &d, result, report);
+        finish_point(b, i, &input, &d, result, par, report);
     });
 }
 
@@ -357,6 +444,7 @@ fn finish_point<R: Real>(
     input: &PointInput,
     d: &Sym,
     result: Result<(State, bool, usize), IntegrationError>,
+    par: &Params,
     report: &mut BlockReport,
 ) {
     let (n, nc, ns) = (b.nblock, b.layout.ncomp(), b.nstatev);
@@ -369,8 +457,13 @@ fn finish_point<R: Real>(
         if b.plane_stress {
             b.layout.from_model(d, &mut eps[..nc]);
         }
-        let mut sv = [0.0; 9];
-        layout::write_statev(&new, open, iters, &mut sv);
+        let mut sv = [0.0; NSTATV_WRITTEN];
+        let eb = if ns > layout::STATEV_EB {
+            model::breakage_energy(par, &new.stress, new.b)
+        } else {
+            0.0
+        };
+        layout::write_statev(&new, open, iters, eb, &mut sv);
         let work = if b.packaging {
             0.0
         } else {
@@ -379,7 +472,11 @@ fn finish_point<R: Real>(
         let ei = b.ener_intern_old[i].get() + work / rho;
         let ed = b.ener_inelas_old[i].get() + (new.dissipation() - state.dissipation()) / rho;
         let fits = |v: &f64| v.abs() <= R::LARGEST;
-        let svn = if b.packaging { 0 } else { ns.min(9) };
+        let svn = if b.packaging {
+            0
+        } else {
+            ns.min(NSTATV_WRITTEN)
+        };
         let ok = sig[..nc].iter().all(fits)
             && (!b.plane_stress || fits(&eps[2]))
             && sv[..svn].iter().all(fits)
@@ -426,6 +523,9 @@ fn finish_point<R: Real>(
         }
     }
 }
+
+/// The state variables the material writes ([`layout::STATEV`]).
+const NSTATV_WRITTEN: usize = layout::STATEV.len();
 
 /// Points per elastic sweep. Its buffers live on the stack and are zeroed whole for every
 /// sweep, so a sweep longer than the blocks hosts pass pays for points it does not have
@@ -476,6 +576,7 @@ fn elastic_sweep<R: Real>(b: &mut Block<'_, R>, es: &ElasticStep, first: usize, 
     // Failures as integer masks, which vectorise (`bool`s do not).
     let mut unfit = [0u64; SWEEP];
     let mut shear2 = [0.0f64; SWEEP];
+    let mut eb = [0.0f64; SWEEP];
     for sk in s.iter().take(nc) {
         for j in 0..m {
             unfit[j] |= u64::from(!fits(sk[j]));
@@ -494,10 +595,14 @@ fn elastic_sweep<R: Real>(b: &mut Block<'_, R>, es: &ElasticStep, first: usize, 
         let mean = (s[0][j] + s[1][j] + s[2][j]) / 3.0;
         let dev2 = (s[0][j] - mean).powi(2) + (s[1][j] - mean).powi(2) + (s[2][j] - mean).powi(2);
         let ei = eo[j].get() + work[j] / rho[j].get();
-        done[j] = es.admits(bcol[j].get(), -mean, 1.5 * (dev2 + 2.0 * shear2[j]))
-            & (unfit[j] == 0)
-            & fits(ei);
+        let q2 = 1.5 * (dev2 + 2.0 * shear2[j]);
+        done[j] = es.admits(bcol[j].get(), -mean, q2) & (unfit[j] == 0) & fits(ei);
         b.ener_intern_new[first + j] = R::put(ei);
+        if ns > layout::STATEV_EB {
+            // E_B = ϑ Ψ / (1-ϑB), Ψ = (p²/K' + q²/(3G')) / 2 with the degraded moduli.
+            let psi = 0.5 * (mean * mean / wk[j] + q2 / (3.0 * wg[j]));
+            eb[j] = es.breakage_energy(bcol[j].get(), psi);
+        }
     }
     if !done.contains(&true) {
         return; // All crushing or opening: nothing to write.
@@ -512,6 +617,10 @@ fn elastic_sweep<R: Real>(b: &mut Block<'_, R>, es: &ElasticStep, first: usize, 
         if (7..9).contains(&v) {
             // The opening flag and the iteration count of write_statev.
             b.state_new[c].iter_mut().for_each(|x| *x = R::put(0.0));
+        } else if v == layout::STATEV_EB {
+            for (out, e) in b.state_new[c].iter_mut().zip(&eb) {
+                *out = R::put(*e);
+            }
         } else {
             b.state_new[c.clone()].copy_from_slice(&b.state_old[c]);
         }

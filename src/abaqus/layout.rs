@@ -1,6 +1,6 @@
 //! PROPS and STATEV layout of the user material (see the README tables).
 
-use crate::model::{ParamId, State};
+use crate::model::{Drive, ParamId, State};
 use std::ffi::CStr;
 
 /// One entry of the PROPS or STATEV tables.
@@ -64,9 +64,90 @@ pub const PROPS: [Entry; 6] = [
     },
 ];
 
+/// The optional PROPS after the six of [`PROPS`], in order (PROPS(7) to PROPS(10)).
+pub const OPTIONAL_PROPS: [Entry; 4] = [
+    Entry {
+        name: c"accuracy",
+        unit: c"-",
+        meaning: "integration accuracy: absent or 0 the default, (0, 0.1] the accuracy, < 0 plain backward Euler",
+    },
+    Entry {
+        name: c"R",
+        unit: c"m",
+        meaning: "interaction radius of non-local breakage: absent or 0 local, > 0 non-local",
+    },
+    Entry {
+        name: c"m",
+        unit: c"-",
+        meaning: "over-non-local factor, 1 <= m <= 2 (absent or 0: 1)",
+    },
+    Entry {
+        name: c"field",
+        unit: c"-",
+        meaning: "index of the field variable carrying the averaged EB (absent or 0: 1)",
+    },
+];
+
+/// The state variable a non-local material needs written (0-based): [`STATEV`]'s `EB`.
+pub const STATEV_EB: usize = 9;
+
+/// The number of STATEV a non-local material needs.
+pub const NSTATV_NONLOCAL: usize = STATEV_EB + 1;
+
+/// The non-local settings of PROPS(8) to PROPS(10).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NonLocal {
+    /// The interaction radius R (m), for the host's averaging.
+    pub radius: f64,
+    /// The over-non-local factor m.
+    pub m: f64,
+    /// The field variable that carries `E_B_bar` (0-based: PROPS(10) - 1).
+    pub field: usize,
+}
+
+/// The non-local settings PROPS(8) to PROPS(10) ask for: `Ok(None)` for a local material
+/// (PROPS(8) absent or 0), `Err` naming the PROPS entry that is out of range.
+pub fn nonlocal_from_props(props: &[f64]) -> Result<Option<NonLocal>, String> {
+    let radius = props.get(7).copied().unwrap_or(0.0);
+    if radius == 0.0 {
+        return Ok(None);
+    }
+    if !(radius.is_finite() && radius > 0.0) {
+        return Err(format!(
+            "PROPS(8) = R (interaction radius) = {radius} m is out of range: valid is 0 (local) \
+             or > 0 (non-local)"
+        ));
+    }
+    let m = match props.get(8).copied().unwrap_or(0.0) {
+        0.0 => Drive::M_MIN,
+        m if (Drive::M_MIN..=Drive::M_MAX).contains(&m) => m,
+        m => {
+            return Err(format!(
+                "PROPS(9) = m (over-non-local factor) = {m} is out of range: valid is \
+                 1 <= m <= 2, or 0 for the default 1"
+            ))
+        }
+    };
+    let field = match props.get(9).copied().unwrap_or(0.0) {
+        0.0 => 1.0,
+        f => f,
+    };
+    if !((1.0..=1e6).contains(&field) && field.fract() == 0.0) {
+        return Err(format!(
+            "PROPS(10) = {field} (index of the field variable carrying the averaged EB) is out \
+             of range: valid is a whole number >= 1, or 0 for the default 1"
+        ));
+    }
+    Ok(Some(NonLocal {
+        radius,
+        m,
+        field: field as usize - 1,
+    }))
+}
+
 /// STATEV, in order. The first [`NSTATV_REQUIRED`] are required; the others are written
 /// when NSTATV is large enough, and any beyond these are left untouched.
-pub const STATEV: [Entry; 9] = [
+pub const STATEV: [Entry; 10] = [
     Entry {
         name: c"B",
         unit: c"-",
@@ -112,6 +193,12 @@ pub const STATEV: [Entry; 9] = [
         unit: c"-",
         meaning: "Newton iterations of the last increment, summed over its sub-steps",
     },
+    Entry {
+        name: c"EB",
+        unit: c"J/m^3",
+        meaning:
+            "local breakage energy at the end of the increment (what a non-local host averages)",
+    },
 ];
 
 /// Position of the material parameter `id` in PROPS (0-based).
@@ -134,8 +221,9 @@ pub fn state_from_statev(statev: &[f64], stress: crate::model::Sym) -> State {
     }
 }
 
-/// Writes the state (and the optional diagnostics) into STATEV, as far as it reaches.
-pub fn write_statev(state: &State, open: bool, iterations: usize, statev: &mut [f64]) {
+/// Writes the state (and the optional diagnostics, and the local breakage energy `eb`) into
+/// STATEV, as far as it reaches.
+pub fn write_statev(state: &State, open: bool, iterations: usize, eb: f64, statev: &mut [f64]) {
     let values = [
         state.b,
         state.plastic_vol,
@@ -146,6 +234,7 @@ pub fn write_statev(state: &State, open: bool, iterations: usize, statev: &mut [
         state.diss_opening,
         if open { 1.0 } else { 0.0 },
         iterations as f64,
+        eb,
     ];
     for (dst, v) in statev.iter_mut().zip(values) {
         *dst = v;

@@ -8,8 +8,8 @@
 use super::convert::{self, Hypothesis};
 use super::layout::{self, NPROPS_REQUIRED, NSTATV_REQUIRED};
 use crate::model::{
-    self, elastic_tangent, integrate, ElasticStep, IntegrationError, Outcome, ParamId, Params,
-    Scheme, Settings, State, Sym, Tangent, Update,
+    self, elastic_tangent, integrate, Drive, ElasticStep, IntegrationError, Outcome, ParamId,
+    Params, Scheme, Settings, State, Sym, Tangent, Update,
 };
 use std::fmt;
 
@@ -163,6 +163,90 @@ pub fn settings_from_props(props: &[f64], base: &Settings, at: Where) -> Result<
     }
 }
 
+/// The field variables a call is given, where a non-local material reads its averaged
+/// breakage energy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Fields<'a> {
+    /// The host passes none (NPRED = 0, or the arrays are NULL).
+    None,
+    /// ABAQUS/Standard: the values at the start of the increment and their increments
+    /// (PREDEF and DPRED), as many as the host passes; the material reads the end value
+    /// `PREDEF(k) + DPRED(k)`.
+    Standard {
+        /// PREDEF.
+        predef: &'a [f64],
+        /// DPRED.
+        dpred: &'a [f64],
+    },
+    /// The averaged breakage energy itself (J/m³): the C API's hosts, which pass no field
+    /// variables.
+    Average(f64),
+}
+
+impl Fields<'_> {
+    /// The end value of field variable `k` (0-based), or how many the host passes.
+    fn value(&self, k: usize) -> Result<f64, usize> {
+        match *self {
+            Fields::None => Err(0),
+            Fields::Standard { predef, dpred } => match (predef.get(k), dpred.get(k)) {
+                (Some(a), Some(d)) => Ok(a + d),
+                _ => Err(predef.len().min(dpred.len())),
+            },
+            Fields::Average(v) => Ok(v),
+        }
+    }
+}
+
+/// The non-local driving force of a call: `None` for a local material (PROPS(8) absent or
+/// 0); for a non-local one, PROPS(9)'s `m` and the averaged breakage energy of the field
+/// variable PROPS(10) at the end of the increment ([`Fields`]). Fatal: PROPS(8) to
+/// PROPS(10) out of range, NSTATV below [`layout::NSTATV_NONLOCAL`] (the material writes its
+/// `EB` there for the host to average), no such field variable, or a field value that is not
+/// a finite, non-negative energy. `who` names the routine in the message.
+pub fn drive_from_field(
+    props: &[f64],
+    nstatv: usize,
+    fields: Fields<'_>,
+    who: &str,
+    at: Where,
+) -> Result<Option<Drive>, Failure> {
+    let fatal = |m: String| Err(Failure::Fatal(format!("breakage {who}: {m} ({at})")));
+    let nl = match layout::nonlocal_from_props(props) {
+        Ok(None) => return Ok(None),
+        Ok(Some(nl)) => nl,
+        Err(m) => return fatal(m),
+    };
+    if nstatv < layout::NSTATV_NONLOCAL {
+        return fatal(format!(
+            "NSTATV = {nstatv} is too small for a non-local material (PROPS(8) = R = {} m): it \
+             writes its breakage energy EB to STATEV({}) for the host to average, so it needs \
+             *DEPVAR, {}",
+            nl.radius,
+            layout::NSTATV_NONLOCAL,
+            layout::NSTATV_NONLOCAL
+        ));
+    }
+    let average = match fields.value(nl.field) {
+        Ok(v) => v,
+        Err(count) => {
+            return fatal(format!(
+                "the material is non-local (PROPS(8) = R = {} m) and reads the averaged breakage \
+             energy from field variable {} (PROPS(10)), but the host passes {} field \
+             variable(s): define the field (our solvers: the scene's non-local averaging; \
+             ABAQUS: a predefined field set by the user's subroutines), or set PROPS(8) = 0 \
+             for the local material",
+                nl.radius,
+                nl.field + 1,
+                count
+            ))
+        }
+    };
+    match Drive::new(nl.m, average) {
+        Ok(d) => Ok(Some(d)),
+        Err(m) => fatal(format!("field variable {} (PROPS(10)): {m}", nl.field + 1)),
+    }
+}
+
 /// The result of one UMAT update, in the host's conventions.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StandardResult {
@@ -180,12 +264,14 @@ pub struct StandardResult {
     pub sse: f64,
     /// SPD: total dissipation per unit volume at the end (J/m³).
     pub spd: f64,
+    /// The local breakage energy `E_B` at the end (J/m³), STATEV(10).
+    pub eb: f64,
 }
 
 impl StandardResult {
     /// Writes STATEV as far as `statev` reaches.
     pub fn write_statev(&self, statev: &mut [f64]) {
-        layout::write_statev(&self.state, self.open, self.iterations, statev);
+        layout::write_statev(&self.state, self.open, self.iterations, self.eb, statev);
     }
 }
 
@@ -204,6 +290,8 @@ pub struct HostElastic {
     pub sse: f64,
     /// SPD: total dissipation per unit volume (J/m³), unchanged by the step.
     pub spd: f64,
+    /// The local breakage energy `E_B` at the end (J/m³), STATEV(10).
+    pub eb: f64,
 }
 
 /// Checks everything a UMAT call's arrays must satisfy before a step is taken: PROPS
@@ -285,7 +373,8 @@ pub fn elastic_step(
     statev: &[f64],
     dstran: &[f64],
 ) -> Option<HostElastic> {
-    if h == Hypothesis::PlaneStress {
+    // A non-local material's yield function reads the field: the full step decides.
+    if h == Hypothesis::PlaneStress || props.get(7).is_some_and(|&r| r != 0.0) {
         return None;
     }
     // PROPS passed check_inputs: not checked twice.
@@ -310,12 +399,15 @@ pub fn elastic_step(
     let sse = 0.5 * (mean * mean / k + q2 / (3.0 * g));
     let spd = statev[3] + statev[4] + statev[5] + statev.get(6).copied().unwrap_or(0.0);
     let finite = out[..n].iter().all(|v| v.is_finite()) && sse.is_finite() && spd.is_finite();
+    // E_B = ϑ Ψ / (1-ϑB), Ψ = sse.
+    let eb = es.breakage_energy(b, sse);
     finite.then_some(HostElastic {
         stress: out,
         k,
         g,
         sse,
         spd,
+        eb,
     })
 }
 
@@ -330,11 +422,13 @@ pub fn standard_update(
     stress: &[f64],
     statev: &[f64],
     dstran: &[f64],
+    fields: Fields<'_>,
     settings: &Settings,
     want_tangent: bool,
     at: Where,
 ) -> Result<StandardResult, Failure> {
     let settings = &check_inputs(h, props, stress, statev, dstran, settings, at)?;
+    let drive = drive_from_field(props, statev.len(), fields, "UMAT", at)?;
     // The elastic fast path: every scheme gives the elastic step where the trial state
     // stays inside the yield surface.
     if let Some(e) = elastic_step(h, props, settings, stress, statev, dstran) {
@@ -346,17 +440,29 @@ pub fn standard_update(
             ddsdde: [0.0; 36],
             sse: e.sse,
             spd: e.spd,
+            eb: e.eb,
         };
         if want_tangent {
             convert::isotropic_to_host(h, e.k, e.g, &mut out.ddsdde);
         }
         return Ok(out);
     }
-    stepped_update(h, props, stress, statev, dstran, settings, want_tangent, at)
+    stepped_update(
+        h,
+        props,
+        stress,
+        statev,
+        dstran,
+        drive,
+        settings,
+        want_tangent,
+        at,
+    )
 }
 
 /// The update of a call whose inputs passed [`check_inputs`] and whose step is not elastic
-/// (or is plane stress): the integration with its tangent.
+/// (or is plane stress, or non-local): the integration with its tangent (for a non-local
+/// material, `drive` from [`drive_from_field`], the tangent with the field held fixed).
 #[allow(clippy::too_many_arguments)]
 pub fn stepped_update(
     h: Hypothesis,
@@ -364,11 +470,12 @@ pub fn stepped_update(
     stress: &[f64],
     statev: &[f64],
     dstran: &[f64],
+    drive: Option<Drive>,
     settings: &Settings,
     want_tangent: bool,
     at: Where,
 ) -> Result<StandardResult, Failure> {
-    let par = params_from_props(props, at)?;
+    let par = params_from_props(props, at)?.with_drive(drive);
     let state = layout::state_from_statev(statev, convert::stress_from_host(h, stress));
     let dstrain = convert::strain_from_host(h, dstran);
     let cut = |e: IntegrationError| {
@@ -396,6 +503,7 @@ pub fn stepped_update(
         ddsdde: [0.0; 36],
         sse: model::free_energy(&par, &new.stress, new.b),
         spd: new.dissipation(),
+        eb: model::breakage_energy(&par, &new.stress, new.b),
     };
     convert::stress_to_host(h, &new.stress, &mut out.stress);
     if want_tangent {

@@ -6,7 +6,7 @@
 
 use super::boundary::{guard, slice, slice_mut, write_message, BreakageStatus};
 use crate::abaqus::layout::{Entry, NPROPS_REQUIRED, NSTATV_REQUIRED, PROPS, STATEV};
-use crate::abaqus::standard::{self, check_sizes, Failure, Where};
+use crate::abaqus::standard::{self, check_sizes, Failure, Fields, Where};
 use crate::gsd::{Fractal, Grading, SieveTable};
 use crate::model::Settings;
 use std::ffi::{c_char, c_int, CStr};
@@ -81,7 +81,9 @@ pub extern "C" fn breakage_statev_unit(i: c_int) -> *const c_char {
 /// conventions (tension positive; order 11, 22, 33, 12, 13, 23 cut to NDI + NSHR
 /// components; engineering shear strains).
 ///
-/// - `props[nprops]`: K, G, Ec, M, omega, theta (nprops >= 6);
+/// - `props[nprops]`: K, G, Ec, M, omega, theta (nprops >= 6), then the optional PROPS(7)
+///   to PROPS(10) of the UMAT; a non-local material (PROPS(8) = R > 0) is refused here: use
+///   `breakage_integrate_nonlocal`;
 /// - `stress[ndi + nshr]` and `statev[nstatv]` (nstatv >= 6): updated in place on success;
 /// - `dstrain[ndi + nshr]`: the strain increment;
 /// - `ddsdde`: NULL to skip the tangent, or room for (ndi + nshr)² values, column-major;
@@ -111,38 +113,144 @@ pub unsafe extern "C" fn breakage_integrate(
     message: *mut c_char,
     message_len: usize,
 ) -> BreakageStatus {
+    let point = Point {
+        props,
+        nprops,
+        ndi,
+        nshr,
+        stress,
+        statev,
+        nstatv,
+        dstrain,
+        ddsdde,
+        free_energy,
+        dissipation,
+    };
+    integrate_point(
+        &point,
+        Fields::None,
+        "breakage_integrate",
+        message,
+        message_len,
+    )
+}
+
+/// `breakage_integrate` for a non-local material (PROPS(8) = R > 0, PROPS(9) = m; PROPS(10)
+/// is not read): `eb_average` is the averaged breakage energy `E_B_bar` (J/m³) of the
+/// point's neighbourhood for this increment, held fixed, which the host computes from the
+/// points' STATEV(10) = EB (so nstatv >= 10). The tangent is consistent with the average
+/// held fixed. A local material (PROPS(8) absent or 0) ignores `eb_average` and gives what
+/// `breakage_integrate` gives.
+///
+/// # Safety
+/// As for `breakage_integrate`.
+#[no_mangle]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn breakage_integrate_nonlocal(
+    props: *const f64,
+    nprops: c_int,
+    ndi: c_int,
+    nshr: c_int,
+    stress: *mut f64,
+    statev: *mut f64,
+    nstatv: c_int,
+    dstrain: *const f64,
+    eb_average: f64,
+    ddsdde: *mut f64,
+    free_energy: *mut f64,
+    dissipation: *mut f64,
+    message: *mut c_char,
+    message_len: usize,
+) -> BreakageStatus {
+    let point = Point {
+        props,
+        nprops,
+        ndi,
+        nshr,
+        stress,
+        statev,
+        nstatv,
+        dstrain,
+        ddsdde,
+        free_energy,
+        dissipation,
+    };
+    let fields = Fields::Average(eb_average);
+    integrate_point(
+        &point,
+        fields,
+        "breakage_integrate_nonlocal",
+        message,
+        message_len,
+    )
+}
+
+/// The pointers of one point's integration through the C API.
+struct Point {
+    props: *const f64,
+    nprops: c_int,
+    ndi: c_int,
+    nshr: c_int,
+    stress: *mut f64,
+    statev: *mut f64,
+    nstatv: c_int,
+    dstrain: *const f64,
+    ddsdde: *mut f64,
+    free_energy: *mut f64,
+    dissipation: *mut f64,
+}
+
+/// The integration of `breakage_integrate` and `breakage_integrate_nonlocal` (named `who`).
+///
+/// # Safety
+/// As for `breakage_integrate`.
+unsafe fn integrate_point(
+    a: &Point,
+    fields: Fields<'_>,
+    who: &str,
+    message: *mut c_char,
+    message_len: usize,
+) -> BreakageStatus {
     let run = || -> Result<(), Failure> {
-        let bad = |m: String| Failure::Fatal(format!("breakage_integrate: {m}"));
-        let ntens = ndi.saturating_add(nshr);
-        let h = check_sizes(ndi, nshr, ntens, nstatv, nprops, Where::default())?;
+        let bad = |m: String| Failure::Fatal(format!("{who}: {m}"));
+        let ntens = a.ndi.saturating_add(a.nshr);
+        let h = check_sizes(a.ndi, a.nshr, ntens, a.nstatv, a.nprops, Where::default())?;
         let n = h.ntens() as c_int;
-        let props = slice(props, nprops, "props").map_err(bad)?;
-        let stress_in = slice(stress, n, "stress").map_err(bad)?;
-        let statev_in = slice(statev, nstatv, "statev").map_err(bad)?;
-        let dstrain = slice(dstrain, n, "dstrain").map_err(bad)?;
+        let props = slice(a.props, a.nprops, "props").map_err(bad)?;
+        if matches!(fields, Fields::None) && props.get(7).is_some_and(|&r| r != 0.0) {
+            return Err(bad(format!(
+                "props[7] = R = {} makes the material non-local: call \
+                 breakage_integrate_nonlocal with the averaged breakage energy",
+                props[7]
+            )));
+        }
+        let stress_in = slice(a.stress, n, "stress").map_err(bad)?;
+        let statev_in = slice(a.statev, a.nstatv, "statev").map_err(bad)?;
+        let dstrain = slice(a.dstrain, n, "dstrain").map_err(bad)?;
         let r = standard::standard_update(
             h,
             props,
             stress_in,
             statev_in,
             dstrain,
+            fields,
             &Settings::default(),
-            !ddsdde.is_null(),
+            !a.ddsdde.is_null(),
             Where::default(),
         )?;
         let n = n as usize;
-        slice_mut(stress, n as c_int, "stress")
+        slice_mut(a.stress, n as c_int, "stress")
             .map_err(bad)?
             .copy_from_slice(&r.stress[..n]);
-        r.write_statev(slice_mut(statev, nstatv, "statev").map_err(bad)?);
-        if !ddsdde.is_null() {
-            std::slice::from_raw_parts_mut(ddsdde, n * n).copy_from_slice(&r.ddsdde[..n * n]);
+        r.write_statev(slice_mut(a.statev, a.nstatv, "statev").map_err(bad)?);
+        if !a.ddsdde.is_null() {
+            std::slice::from_raw_parts_mut(a.ddsdde, n * n).copy_from_slice(&r.ddsdde[..n * n]);
         }
-        if !free_energy.is_null() {
-            *free_energy = r.sse;
+        if !a.free_energy.is_null() {
+            *a.free_energy = r.sse;
         }
-        if !dissipation.is_null() {
-            *dissipation = r.spd;
+        if !a.dissipation.is_null() {
+            *a.dissipation = r.spd;
         }
         Ok(())
     };

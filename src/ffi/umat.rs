@@ -2,8 +2,8 @@
 //! the Fortran shim, with a status and a message).
 
 use super::boundary::{guard, read_int, slice, slice_mut, write_message, BreakageStatus};
-use crate::abaqus::convert;
 use crate::abaqus::standard::{self, check_sizes, lowered_pnewdt, Failure, Where};
+use crate::abaqus::{convert, layout};
 use crate::model::Settings;
 use std::ffi::{c_char, c_int};
 
@@ -24,6 +24,8 @@ struct UmatArgs {
     pnewdt: *mut f64,
     noel: *const c_int,
     npt: *const c_int,
+    predef: *const f64,
+    dpred: *const f64,
 }
 
 /// The whole UMAT call on raw pointers. Outputs are written only on success; on a cut-back
@@ -62,6 +64,19 @@ unsafe fn umat_call(a: &UmatArgs) -> Result<(), Failure> {
         at,
     )
     .map_err(|f| cut_back(a, f))?;
+    // PREDEF and DPRED: the UMAT is not told NPRED, so a non-local material reads the
+    // PROPS(10) entries it was told to (NULL arrays are no field at all).
+    let fields = match layout::nonlocal_from_props(props) {
+        Ok(Some(nl)) if !a.predef.is_null() && !a.dpred.is_null() => {
+            let n = nl.field as c_int + 1;
+            standard::Fields::Standard {
+                predef: slice(a.predef, n, "PREDEF").map_err(fatal)?,
+                dpred: slice(a.dpred, n, "DPRED").map_err(fatal)?,
+            }
+        }
+        _ => standard::Fields::None,
+    };
+    let drive = standard::drive_from_field(props, statev_in.len(), fields, "UMAT", at)?;
     let n = h.ntens();
     if let Some(e) = standard::elastic_step(h, props, &settings, stress_in, statev_in, dstran) {
         // Elastic: straight into the host's arrays (STATEV changes only in its diagnostics).
@@ -70,14 +85,19 @@ unsafe fn umat_call(a: &UmatArgs) -> Result<(), Failure> {
         stress.iter_mut().zip(e.stress).for_each(|(o, v)| *o = v);
         let statev = slice_mut(a.statev, nstatv, "STATEV").map_err(fatal)?;
         statev.iter_mut().take(9).skip(7).for_each(|v| *v = 0.0);
+        if let Some(v) = statev.get_mut(layout::STATEV_EB) {
+            *v = e.eb;
+        }
         let ddsdde = slice_mut(a.ddsdde, ntens * ntens, "DDSDDE").map_err(fatal)?;
         convert::isotropic_to_host(h, e.k, e.g, ddsdde);
         *a.sse = e.sse;
         *a.spd = e.spd;
         return Ok(());
     }
-    let r = standard::stepped_update(h, props, stress_in, statev_in, dstran, &settings, true, at)
-        .map_err(|f| cut_back(a, f))?;
+    let r = standard::stepped_update(
+        h, props, stress_in, statev_in, dstran, drive, &settings, true, at,
+    )
+    .map_err(|f| cut_back(a, f))?;
     slice_mut(a.stress, ntens, "STRESS")
         .map_err(fatal)?
         .copy_from_slice(&r.stress[..n]);
@@ -142,8 +162,8 @@ pub unsafe extern "C" fn umat_(
     _dtime: *const f64,
     _temp: *const f64,
     _dtemp: *const f64,
-    _predef: *const f64,
-    _dpred: *const f64,
+    predef: *const f64,
+    dpred: *const f64,
     _cmname: *const c_char,
     ndi: *const c_int,
     nshr: *const c_int,
@@ -167,7 +187,7 @@ pub unsafe extern "C" fn umat_(
 ) {
     let args = umat_args!(
         stress, statev, ddsdde, sse, spd, dstran, ndi, nshr, ntens, nstatv, props, nprops, pnewdt,
-        noel, npt
+        noel, npt, predef, dpred
     );
     match guard(|| umat_call(&args)) {
         Ok(Ok(())) | Ok(Err(Failure::CutBack(_))) => {}
@@ -213,8 +233,8 @@ pub unsafe extern "C" fn breakage_umat(
     _dtime: *const f64,
     _temp: *const f64,
     _dtemp: *const f64,
-    _predef: *const f64,
-    _dpred: *const f64,
+    predef: *const f64,
+    dpred: *const f64,
     _cmname: *const c_char,
     ndi: *const c_int,
     nshr: *const c_int,
@@ -239,7 +259,7 @@ pub unsafe extern "C" fn breakage_umat(
 ) -> BreakageStatus {
     let args = umat_args!(
         stress, statev, ddsdde, sse, spd, dstran, ndi, nshr, ntens, nstatv, props, nprops, pnewdt,
-        noel, npt
+        noel, npt, predef, dpred
     );
     let (status, text) = match guard(|| umat_call(&args)) {
         Ok(Ok(())) => (BreakageStatus::BreakageOk, String::new()),

@@ -14,6 +14,7 @@ struct VumatArgs<R> {
     ndir: *const c_int,
     nshr: *const c_int,
     nstatev: *const c_int,
+    nfieldv: *const c_int,
     nprops: *const c_int,
     lanneal: *const c_int,
     step_time: *const R,
@@ -22,6 +23,7 @@ struct VumatArgs<R> {
     props: *const R,
     density: *const R,
     strain_inc: *mut R,
+    field_new: *const R,
     stress_old: *const R,
     state_old: *const R,
     ener_intern_old: *const R,
@@ -61,6 +63,11 @@ unsafe fn vumat_call<R: Real>(a: &VumatArgs<R>) -> Result<BlockReport, Failure> 
     let nshr = read_int(a.nshr, "nshr").map_err(fatal)?;
     let nstatev = read_int(a.nstatev, "nstatev").map_err(fatal)?;
     let nprops = read_int(a.nprops, "nprops").map_err(fatal)?;
+    // nfieldv: NULL is no field variable (a host that passes none).
+    let nfieldv = if a.nfieldv.is_null() { 0 } else { *a.nfieldv };
+    if !(0..=MAX_LEN).contains(&nfieldv) {
+        return Err(fatal(format!("nfieldv = {nfieldv} is not plausible")));
+    }
     let layout = explicit::check_sizes(ndir, nshr, nstatev, nprops)?;
     if !(0..=MAX_LEN).contains(&nblock) {
         return Err(fatal(format!("nblock = {nblock} is not plausible")));
@@ -115,6 +122,18 @@ unsafe fn vumat_call<R: Real>(a: &VumatArgs<R>) -> Result<BlockReport, Failure> 
         plane_stress,
         nstatev: nstatev as usize,
         props: slice(a.props, nprops, "props").map_err(fatal)?,
+        // Read only by a non-local material (which checks nfieldv): NULL with nfieldv = 0
+        // is the host that passes none.
+        field_new: if nfieldv == 0 || a.field_new.is_null() {
+            &[]
+        } else {
+            slice(a.field_new, len(nfieldv), "fieldNew").map_err(fatal)?
+        },
+        nfieldv: if a.field_new.is_null() {
+            0
+        } else {
+            nfieldv as usize
+        },
         packaging,
         density: slice(a.density, nblock, "density").map_err(fatal)?,
         strain_inc: slice_mut(a.strain_inc, len(nc), "strainInc").map_err(fatal)?,
@@ -187,7 +206,7 @@ pub unsafe extern "C" fn vumat_(
     ndir: *const c_int,
     nshr: *const c_int,
     nstatev: *const c_int,
-    _nfieldv: *const c_int,
+    nfieldv: *const c_int,
     nprops: *const c_int,
     lanneal: *const c_int,
     step_time: *const f64,
@@ -211,7 +230,7 @@ pub unsafe extern "C" fn vumat_(
     _temp_new: *const f64,
     _stretch_new: *const f64,
     _defgrad_new: *const f64,
-    _field_new: *const f64,
+    field_new: *const f64,
     stress_new: *mut f64,
     state_new: *mut f64,
     ener_intern_new: *mut f64,
@@ -223,6 +242,7 @@ pub unsafe extern "C" fn vumat_(
         ndir,
         nshr,
         nstatev,
+        nfieldv,
         nprops,
         lanneal,
         step_time,
@@ -231,6 +251,7 @@ pub unsafe extern "C" fn vumat_(
         props,
         density,
         strain_inc,
+        field_new,
         stress_old,
         state_old,
         ener_intern_old,
@@ -269,7 +290,7 @@ pub unsafe extern "C" fn breakage_vumat_f64(
     ndir: *const c_int,
     nshr: *const c_int,
     nstatev: *const c_int,
-    _nfieldv: *const c_int,
+    nfieldv: *const c_int,
     nprops: *const c_int,
     lanneal: *const c_int,
     step_time: *const f64,
@@ -293,7 +314,7 @@ pub unsafe extern "C" fn breakage_vumat_f64(
     _temp_new: *const f64,
     _stretch_new: *const f64,
     _defgrad_new: *const f64,
-    _field_new: *const f64,
+    field_new: *const f64,
     stress_new: *mut f64,
     state_new: *mut f64,
     ener_intern_new: *mut f64,
@@ -306,6 +327,7 @@ pub unsafe extern "C" fn breakage_vumat_f64(
         ndir,
         nshr,
         nstatev,
+        nfieldv,
         nprops,
         lanneal,
         step_time,
@@ -314,6 +336,7 @@ pub unsafe extern "C" fn breakage_vumat_f64(
         props,
         density,
         strain_inc,
+        field_new,
         stress_old,
         state_old,
         ener_intern_old,
@@ -338,7 +361,7 @@ pub unsafe extern "C" fn breakage_vumat_f32(
     ndir: *const c_int,
     nshr: *const c_int,
     nstatev: *const c_int,
-    _nfieldv: *const c_int,
+    nfieldv: *const c_int,
     nprops: *const c_int,
     lanneal: *const c_int,
     step_time: *const f32,
@@ -362,7 +385,7 @@ pub unsafe extern "C" fn breakage_vumat_f32(
     _temp_new: *const f32,
     _stretch_new: *const f32,
     _defgrad_new: *const f32,
-    _field_new: *const f32,
+    field_new: *const f32,
     stress_new: *mut f32,
     state_new: *mut f32,
     ener_intern_new: *mut f32,
@@ -375,6 +398,7 @@ pub unsafe extern "C" fn breakage_vumat_f32(
         ndir,
         nshr,
         nstatev,
+        nfieldv,
         nprops,
         lanneal,
         step_time,
@@ -383,6 +407,7 @@ pub unsafe extern "C" fn breakage_vumat_f32(
         props,
         density,
         strain_inc,
+        field_new,
         stress_old,
         state_old,
         ener_intern_old,

@@ -40,6 +40,17 @@
 //! Each step dissipates `D = E_B ΔB + p Δε_vp + q Δε_sp = 2 E_c λ (y + 1) = 2 E_c λ`,
 //! reported as breakage, compaction and friction parts.
 //!
+//! # Non-local breakage
+//!
+//! A non-local material ([`Params::drive`], [`Drive`]) is given the neighbourhood's average
+//! `E_B_bar` of the breakage energy for the increment, held fixed, and reads the driving
+//! force `E_B* = max(0, (1 - m) E_B + m E_B_bar)` in place of `E_B` in the yield function
+//! and in `dε_vp` (so in `P_v` and `P_y` below, with `∂E_B*/∂E_B = 1 - m`). Stress, free
+//! energy, `E_B` and the three dissipations stay local; a step then dissipates
+//! `E_B ΔB + p Δε_vp + q Δε_sp`, which differs from `2 E_c λ` where `E_B* ≠ E_B`. Its crushing
+//! steps take the full Newton of the polynomial system (the reduced, interleaved one is
+//! the local material's).
+//!
 //! Where the elastic trial mean stress is not positive, the point opens: the stress is zero,
 //! `B` is kept, and the elastic (deviatoric) energy stored at the moment the elastic trial
 //! path crosses `p = 0` is released as a fourth, separately reported dissipation.
@@ -58,7 +69,7 @@ pub mod scheme;
 pub mod state;
 pub mod tensor;
 
-pub use params::{ParamError, ParamId, Params};
+pub use params::{Drive, ParamError, ParamId, Params};
 pub use return_map::{backward_euler, elastic_compliance, elastic_tangent, ElasticStep};
 pub use scheme::{integrate, integrate_split};
 pub use state::{
@@ -87,12 +98,13 @@ pub fn elastic_moduli(par: &Params, b: f64) -> (f64, f64) {
 
 /// Yield function `y` (dimensionless; `y ≤ 0` is admissible) of a stress state with `p > 0`.
 /// Returns `+∞` for `p ≤ 0` with `q > 0` (outside the cone) and `-1` at the stress-free apex.
+/// A non-local material ([`Params::drive`]) reads its driving force `E_B*` in place of `E_B`.
 pub fn yield_value(par: &Params, sig: &Sym, b: f64) -> f64 {
     let (p, q) = tensor::stress_invariants(sig);
     if p <= 0.0 {
         return if q > 0.0 { f64::INFINITY } else { -1.0 };
     }
-    let eb = breakage_energy(par, sig, b);
+    let eb = par.driving(breakage_energy(par, sig, b)).0;
     (1.0 - b).powi(2) * eb / par.ec + (q / (par.m * p)).powi(2) - 1.0
 }
 

@@ -115,6 +115,46 @@ pub struct Params {
     pub cos2: f64,
     /// `sin²ω`.
     pub sin2: f64,
+    /// The non-local driving force of breakage of this point's increment, if the material
+    /// is non-local ([`Drive`]); `None`: local, `E_B* = E_B`.
+    pub drive: Option<Drive>,
+}
+
+/// The non-local driving force of breakage at one point over one increment:
+/// `E_B* = max(0, (1 - m) E_B + m E_B_bar)`, with the neighbourhood's average `E_B_bar` held
+/// fixed (the host computed it from the last increment's `E_B`). `E_B*` replaces `E_B` in
+/// the yield function and the volumetric flow rule; the stress, the free energy, `E_B`
+/// itself and the reported dissipations stay local.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Drive {
+    /// The over-non-local factor `m`, in [[`Drive::M_MIN`], [`Drive::M_MAX`]].
+    pub m: f64,
+    /// The neighbourhood's average breakage energy `E_B_bar` (J/m³).
+    pub average: f64,
+}
+
+impl Drive {
+    /// Smallest over-non-local factor (plain averaging).
+    pub const M_MIN: f64 = 1.0;
+    /// Largest over-non-local factor.
+    pub const M_MAX: f64 = 2.0;
+
+    /// The drive with factor `m` and average `average`; `Err` with what is wrong where `m`
+    /// is outside [1, 2] or the average is not a finite, non-negative energy.
+    pub fn new(m: f64, average: f64) -> Result<Drive, String> {
+        if !(Self::M_MIN..=Self::M_MAX).contains(&m) {
+            return Err(format!(
+                "m (over-non-local factor) = {m} is out of range: valid is 1 <= m <= 2"
+            ));
+        }
+        if !(average.is_finite() && average >= 0.0) {
+            return Err(format!(
+                "the averaged breakage energy E_B_bar = {average} J/m^3 must be finite and \
+                 non-negative"
+            ));
+        }
+        Ok(Drive { m, average })
+    }
 }
 
 impl Params {
@@ -147,7 +187,31 @@ impl Params {
             theta: get(ParamId::Theta),
             cos2: omega.cos().powi(2),
             sin2: omega.sin().powi(2),
+            drive: None,
         })
+    }
+
+    /// These parameters with the non-local driving force `drive` (`None`: local).
+    pub fn with_drive(self, drive: Option<Drive>) -> Params {
+        Params { drive, ..self }
+    }
+
+    /// The driving force of breakage `E_B*` at a point whose local breakage energy is `eb`,
+    /// and its derivative `dE_B*/dE_B`: `(eb, 1)` for a local material; for a non-local one
+    /// `max(0, (1 - m) eb + m E_B_bar)` and `1 - m` (0 where the bound holds).
+    #[inline(always)]
+    pub fn driving(&self, eb: f64) -> (f64, f64) {
+        match self.drive {
+            None => (eb, 1.0),
+            Some(d) => {
+                let v = (1.0 - d.m) * eb + d.m * d.average;
+                if v > 0.0 {
+                    (v, 1.0 - d.m)
+                } else {
+                    (0.0, 0.0)
+                }
+            }
+        }
     }
 
     /// Checks parameters given in canonical order, as [`Params::from_slice`] does, without

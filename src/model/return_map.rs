@@ -230,6 +230,9 @@ impl<'a> StepBatch<'a> {
     /// itself (with [`step`], which gives it cheaply). Room must be left ([`Self::is_full`]).
     pub fn push(&mut self, tag: usize, state: &State, dstrain: &Sym) -> bool {
         assert!(self.len < BATCH, "StepBatch::push on a full batch");
+        if self.par.drive.is_some() {
+            return false; // The reduced, interleaved Newton is the local material's.
+        }
         let Ok(t) = Trial::new(self.par, state, dstrain) else {
             return false;
         };
@@ -484,6 +487,13 @@ impl ElasticStep {
         (p > APEX_STRAIN * w * self.k) & (y <= 0.0) & y.is_finite()
     }
 
+    /// The local breakage energy `E_B = ϑ Ψ / (1-ϑB)` (J/m³) at breakage `b` of a state
+    /// whose free energy is `psi`.
+    #[inline]
+    pub fn breakage_energy(&self, b: f64, psi: f64) -> f64 {
+        self.theta * psi / (1.0 - self.theta * b)
+    }
+
     /// The degraded moduli `((1-ϑB) K, (1-ϑB) G)` of the elastic step at breakage `b`.
     #[inline]
     pub fn moduli(&self, b: f64) -> (f64, f64) {
@@ -540,7 +550,9 @@ fn opens(par: &Params, x_tr: f64, z_tr: f64, b: f64, settings: &Settings) -> boo
 
 fn yield_of_strains(par: &Params, x: f64, z: f64, b: f64) -> f64 {
     let a = (1.0 - b).powi(2);
-    let e = par.theta * (0.5 * par.k * x * x + 1.5 * par.g * z * z);
+    let e = par
+        .driving(par.theta * (0.5 * par.k * x * x + 1.5 * par.g * z * z))
+        .0;
     let kq = 3.0 * par.g / (par.m * par.k * x);
     a * e / par.ec + (kq * z).powi(2) - 1.0
 }
@@ -596,6 +608,14 @@ impl<'a> Local<'a> {
         let w = 1.0 - th * b;
         let e = th * (0.5 * p.k * x * x + 1.5 * p.g * z * z);
         let (e_x, e_z) = (th * p.k * x, 3.0 * th * p.g * z);
+        // The driving force E_B* (E_B itself for a local material).
+        let (e, e_x, e_z) = match p.drive {
+            None => (e, e_x, e_z),
+            Some(_) => {
+                let (v, dv) = p.driving(e);
+                (v, dv * e_x, dv * e_z)
+            }
+        };
         let kz = 3.0 * p.g / (p.m * p.k); // (3G/(MK))
         let cv = 2.0 * s2 / p.k; // P_v flow factor without a/w
         let cs = 6.0 * p.ec * p.g / (p.m * p.m * p.k * p.k); // P_s flow factor without 1/w
@@ -653,6 +673,9 @@ impl<'a> Local<'a> {
     /// increments), the bracketed solve of [`Local::bracketed`], polished by Newton. All
     /// three stop on the same scaled residuals.
     fn solve(&self, settings: &Settings) -> Result<(Vector4<f64>, usize), IntegrationError> {
+        if self.par.drive.is_some() {
+            return self.fallback(settings);
+        }
         match self.reduced_newton(&fast_settings(settings)) {
             Some(ok) => Ok(ok),
             None => self.fallback(settings),
@@ -909,10 +932,29 @@ impl<'a> Local<'a> {
                 return -self.x_tr;
             }
             let z = z_of(x);
-            x - self.x_tr + cv * p.theta * (0.5 * p.k * x * x + 1.5 * p.g * z * z) / x
+            x - self.x_tr
+                + cv * p
+                    .driving(p.theta * (0.5 * p.k * x * x + 1.5 * p.g * z * z))
+                    .0
+                    / x
         };
-        let x = brent(g, 0.0, self.x_tr, 1e-15 * self.x_tr)?;
-        Some((x, z_of(x), b))
+        if p.drive.is_none() {
+            let x = brent(g, 0.0, self.x_tr, 1e-15 * self.x_tr)?;
+            return Some((x, z_of(x), b));
+        }
+        // Non-local: g → +∞ as x → 0 where the average drives (E_B* > 0 at x = 0), so the
+        // root wanted is the one nearest x_tr (g(x_tr) ≥ 0), bracketed by halving x; none
+        // where λ is too large for any.
+        let mut hi = self.x_tr;
+        for _ in 0..64 {
+            let lo = 0.5 * hi;
+            if g(lo) < 0.0 {
+                let x = brent(g, lo, hi, 1e-15 * self.x_tr)?;
+                return Some((x, z_of(x), b));
+            }
+            hi = lo;
+        }
+        None
     }
 
     /// Bracketed solve of the yield condition `y(λ) = 0` along [`Local::state_at`]:

@@ -127,6 +127,9 @@ pub enum IntegrationError {
     BreakageOutOfRange(f64),
     /// The update overflowed (absurd but finite input): the host's state is kept.
     Overflow,
+    /// A non-local material's averaged breakage energy (J/m³) is not a finite, non-negative
+    /// energy.
+    NonFiniteField(f64),
     /// The return mapping did not converge.
     NotConverged {
         /// Iterations made.
@@ -144,6 +147,11 @@ impl fmt::Display for IntegrationError {
             }
             IntegrationError::NonFiniteStress => write!(f, "the incoming stress is not finite"),
             IntegrationError::Overflow => write!(f, "the update overflowed"),
+            IntegrationError::NonFiniteField(v) => write!(
+                f,
+                "the averaged breakage energy {v} J/m^3 of the field variable is not a finite, \
+                 non-negative energy"
+            ),
             IntegrationError::BreakageOutOfRange(b) => {
                 write!(f, "the incoming breakage B = {b} is outside [0, 1)")
             }

@@ -84,7 +84,7 @@ pub fn rows(stdout: &[u8]) -> Vec<Vec<f64>> {
 /// The hosts' oedometric path through the safe Rust API: per increment STRESS(6),
 /// STATEV(9), DDSDDE(36), SSE, SPD.
 pub fn rust_path() -> Vec<Vec<f64>> {
-    use breakage::abaqus::standard::{standard_update, Where};
+    use breakage::abaqus::standard::{standard_update, Fields, Where};
     use breakage::abaqus::Hypothesis;
     use breakage::model::Settings;
     let mut stress = [0.0; 6];
@@ -97,6 +97,7 @@ pub fn rust_path() -> Vec<Vec<f64>> {
             &stress,
             &statev,
             &INCREMENT,
+            Fields::None,
             &Settings::default(),
             true,
             Where::default(),
