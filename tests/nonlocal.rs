@@ -46,39 +46,31 @@ fn call(
 ) -> (BreakageStatus, String) {
     let mut msg = [0 as c_char; 512];
     let (np, ns) = (props.len() as i32, pt.statev.len() as i32);
+    // The two entries' arguments, the average (if any) after the strain increment.
+    macro_rules! integrate {
+        ($f:ident $(, $avg:expr)?) => {
+            $f(
+                props.as_ptr(),
+                np,
+                3,
+                3,
+                pt.stress.as_mut_ptr(),
+                pt.statev.as_mut_ptr(),
+                ns,
+                d.as_ptr(),
+                $($avg,)?
+                pt.ddsdde.as_mut_ptr(),
+                &mut pt.psi,
+                &mut pt.diss,
+                msg.as_mut_ptr(),
+                msg.len(),
+            )
+        };
+    }
     let status = unsafe {
         match average {
-            Some(a) => breakage_integrate_nonlocal(
-                props.as_ptr(),
-                np,
-                3,
-                3,
-                pt.stress.as_mut_ptr(),
-                pt.statev.as_mut_ptr(),
-                ns,
-                d.as_ptr(),
-                a,
-                pt.ddsdde.as_mut_ptr(),
-                &mut pt.psi,
-                &mut pt.diss,
-                msg.as_mut_ptr(),
-                msg.len(),
-            ),
-            None => breakage_integrate(
-                props.as_ptr(),
-                np,
-                3,
-                3,
-                pt.stress.as_mut_ptr(),
-                pt.statev.as_mut_ptr(),
-                ns,
-                d.as_ptr(),
-                pt.ddsdde.as_mut_ptr(),
-                &mut pt.psi,
-                &mut pt.diss,
-                msg.as_mut_ptr(),
-                msg.len(),
-            ),
+            Some(a) => integrate!(breakage_integrate_nonlocal, a),
+            None => integrate!(breakage_integrate),
         }
     };
     let text = unsafe { std::ffi::CStr::from_ptr(msg.as_ptr()) };

@@ -77,6 +77,10 @@ pub extern "C" fn breakage_statev_unit(i: c_int) -> *const c_char {
     table_field(&STATEV, i, |e| e.unit)
 }
 
+macro_rules! point {
+    ($($name:ident),*) => { Point { $($name),* } };
+}
+
 /// Integrates one material point over one strain increment, in the ABAQUS/Standard
 /// conventions (tension positive; order 11, 22, 33, 12, 13, 23 cut to NDI + NSHR
 /// components; engineering shear strains).
@@ -113,7 +117,7 @@ pub unsafe extern "C" fn breakage_integrate(
     message: *mut c_char,
     message_len: usize,
 ) -> BreakageStatus {
-    let point = Point {
+    let point = point!(
         props,
         nprops,
         ndi,
@@ -124,8 +128,8 @@ pub unsafe extern "C" fn breakage_integrate(
         dstrain,
         ddsdde,
         free_energy,
-        dissipation,
-    };
+        dissipation
+    );
     integrate_point(
         &point,
         Fields::None,
@@ -162,7 +166,7 @@ pub unsafe extern "C" fn breakage_integrate_nonlocal(
     message: *mut c_char,
     message_len: usize,
 ) -> BreakageStatus {
-    let point = Point {
+    let point = point!(
         props,
         nprops,
         ndi,
@@ -173,8 +177,8 @@ pub unsafe extern "C" fn breakage_integrate_nonlocal(
         dstrain,
         ddsdde,
         free_energy,
-        dissipation,
-    };
+        dissipation
+    );
     let fields = Fields::Average(eb_average);
     integrate_point(
         &point,

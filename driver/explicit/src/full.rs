@@ -18,8 +18,8 @@
 
 use crate::element::{char_length, defgrad, gradients, point_gradients, polar, shape, GAUSS};
 use crate::pass::{
-    active, call_material, element_rates, point_inputs, shown_modulus, Ctx, Elem, Kin, PassStats,
-    PointKin, PointMotion, Scratch, IMPLAUSIBLE_STRESS, NCOMP,
+    active, call_material, element_rates, point_inputs, shown_modulus, write_fields, Ctx, Elem,
+    Kin, PassStats, PointKin, PointMotion, Scratch, IMPLAUSIBLE_STRESS, NCOMP,
 };
 use abaqus_host::VumatBlock;
 
@@ -150,6 +150,9 @@ pub(crate) fn element_block(
         if let Err(area) = kinematics(&elems[k], j, &mut s.block, pk, &mut s.kin[j], c, bar) {
             st.inverted(first + k, area);
         }
+    }
+    if let Some(f) = c.field {
+        write_fields(&mut s.block, elems, &s.idx, NP, f);
     }
     if st.error.is_some() || !call_material(s, c, &mut st) {
         return st;

@@ -29,6 +29,7 @@
 //! | [`stable`] | the stable step and the material's effective modulus that sets it |
 //! | `pass` | the element pass: kinematics, the VUMAT call, forces, per block in parallel |
 //! | `nodal` | nodal forces by kind and their work |
+//! | [`nonlocal`] | a state variable averaged over a radius into a field variable |
 //! | [`material`] | the material: a [`VumatEntry`], PROPS, state, name |
 //! | [`contact`] | rigid roller and wall |
 //! | [`energy`] | the energy account |
@@ -50,6 +51,7 @@ pub mod inflow;
 pub mod material;
 pub mod mesh;
 mod nodal;
+pub mod nonlocal;
 pub mod params;
 mod pass;
 pub mod problem;
@@ -63,6 +65,7 @@ pub use error::SolveError;
 pub use inflow::ColumnInflow;
 pub use material::{CallStatus, Material, Vumat, VumatEntry, MAX_INTEGRATED};
 pub use mesh::Mesh;
+pub use nonlocal::Averaging;
 pub use params::{Formulation, HourglassForm, SolverParams};
 pub use pass::IMPLAUSIBLE_STRESS;
 pub use problem::{Hooks, NoHooks, Problem, FREEZE_INTERVAL, VARIABLE_CAP, VARIABLE_MARGIN};

@@ -58,6 +58,11 @@ pub(crate) struct Elem {
     /// The deformation gradient and its polar rotation (cos, sin) at the end of the last
     /// increment, which start the next one (`None` before the first).
     pub(crate) f_old: Option<([f64; 4], (f64, f64))>,
+    /// The non-local average at each point (the one-point element's at 0), passed as
+    /// fieldNew, and the one before it, passed as fieldOld ([`crate::nonlocal`]).
+    pub(crate) field: [f64; 4],
+    /// See `field`.
+    pub(crate) field_old: [f64; 4],
 }
 
 /// A material point of a fully integrated element.
@@ -137,6 +142,27 @@ pub(crate) struct Ctx<'s, 'a> {
     pub(crate) bending: f64,
     /// Zero increment at time 0 with the stress kept: the forces of the initial state.
     pub(crate) initial: bool,
+    /// The field variable that carries the non-local average (0-based), if any.
+    pub(crate) field: Option<usize>,
+}
+
+/// Writes the non-local averages of the block's elements (`idx`, `points` each) into
+/// fieldOld and fieldNew(:, field + 1).
+pub(crate) fn write_fields(
+    b: &mut VumatBlock,
+    elems: &[Elem],
+    idx: &[usize],
+    points: usize,
+    field: usize,
+) {
+    for (j, &k) in idx.iter().enumerate() {
+        let e = &elems[k];
+        for g in 0..points {
+            let at = b.at(points * j + g, field);
+            b.field_old[at] = e.field_old[g];
+            b.field_new[at] = e.field[g];
+        }
+    }
 }
 
 #[derive(Clone, Copy)]
@@ -487,6 +513,9 @@ pub(crate) fn element_block(
             Err(area) => st.inverted(first + k, area),
         }
     }
+    if let Some(f) = c.field {
+        write_fields(&mut s.block, elems, &s.idx, 1, f);
+    }
     if st.error.is_some() || !call_material(s, c, &mut st) {
         return st;
     }
@@ -669,6 +698,8 @@ pub(crate) fn fresh_element(
         global_stress: [0.0; NCOMP],
         area: a0,
         f_old: None,
+        field: [0.0; 4],
+        field_old: [0.0; 4],
     })
 }
 

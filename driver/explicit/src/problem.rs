@@ -84,6 +84,9 @@ pub struct Problem<'a> {
     pub contact_nodes: Vec<usize>,
     /// Initial velocities (m/s), if not at rest.
     pub initial_velocity: Option<Vec<[f64; 2]>>,
+    /// Non-local averaging of a state variable into a field variable, if the material
+    /// needs one ([`crate::nonlocal`]).
+    pub nonlocal: Option<crate::nonlocal::Averaging>,
     /// Numerical settings.
     pub params: SolverParams,
     /// What the application adds.
@@ -109,6 +112,7 @@ impl<'a> Problem<'a> {
             wall: None,
             contact_nodes: Vec::new(),
             initial_velocity: None,
+            nonlocal: None,
             params: SolverParams::default(),
             hooks: &NoHooks,
         }
@@ -183,6 +187,20 @@ impl<'a> Problem<'a> {
                 i + 1,
                 m.state0.len()
             ));
+        }
+        if let Some(a) = &self.nonlocal {
+            if !positive(a.radius) || a.interval == 0 || a.field > 63 {
+                return bad(format!(
+                    "nonlocal {a:?}: radius > 0, interval >= 1 step, field index at most 64"
+                ));
+            }
+            if a.state >= m.state0.len() {
+                return bad(format!(
+                    "nonlocal averages state variable {} of {}",
+                    a.state + 1,
+                    m.state0.len()
+                ));
+            }
         }
         if let Some(&(node, dir, _)) = self.prescribed.iter().find(|&&(i, d, _)| i >= n || d > 1) {
             return bad(format!(

@@ -27,6 +27,7 @@ use crate::full;
 use crate::hourglass;
 use crate::material::MAX_INTEGRATED;
 use crate::nodal::{NodalForces, NodalWork, NODE_BLOCK};
+use crate::nonlocal::Averager;
 use crate::params::Formulation;
 use crate::pass::{
     element_block, fresh_element, fresh_shape, packaging_call, Ctx, Elem, Kin, PassStats, PointKin,
@@ -45,6 +46,8 @@ pub struct Timers {
     pub contact: f64,
     /// Nodal update: velocities, positions, the account.
     pub nodal_update: f64,
+    /// Non-local averaging ([`crate::nonlocal`]).
+    pub averaging: f64,
 }
 /// What the last force evaluation found that the account books with the nodal work of the
 /// same displacement, at the next step.
@@ -140,6 +143,7 @@ pub struct Solver<'a> {
     pub material_failures: u64,
     /// See `material_failures`.
     pub material_message: Option<String>,
+    averager: Averager,
 }
 
 impl<'a> Solver<'a> {
@@ -162,7 +166,10 @@ impl<'a> Solver<'a> {
                 idx: Vec::with_capacity(block),
                 pkin: vec![PointKin::default(); if np > 1 { block * np } else { 0 }],
                 block: VumatBlock::new(
-                    BlockShape::two_d(block * np, nsv),
+                    BlockShape {
+                        nfieldv: problem.nonlocal.map_or(0, |a| a.field + 1),
+                        ..BlockShape::two_d(block * np, nsv)
+                    },
                     m.props.clone(),
                     &m.name,
                 ),
@@ -270,10 +277,12 @@ impl<'a> Solver<'a> {
             timers: Timers::default(),
             material_failures: 0,
             material_message: None,
+            averager: Averager::default(),
             problem,
         };
         s.build_incidence();
         s.element_pass(true)?;
+        s.average();
         s.contact_pass();
         s.external_forces();
         s.dt0 = s.dt;
@@ -308,6 +317,7 @@ impl<'a> Solver<'a> {
             modulus0: self.modulus0,
             bending: hourglass::plane_strain_modulus(self.moduli0) / self.modulus0,
             initial,
+            field: self.problem.nonlocal.map(|a| a.field),
         };
         self.team.for_chunks(
             &mut self.elems,
@@ -659,6 +669,13 @@ impl<'a> Solver<'a> {
         self.steps += 1;
         self.timers.nodal_update += t0.elapsed().as_secs_f64();
         self.element_pass(false)?;
+        if self
+            .problem
+            .nonlocal
+            .is_some_and(|a| self.steps.is_multiple_of(a.interval))
+        {
+            self.average();
+        }
         if self.problem.variable_dt > 0.0 {
             self.variable_mass_scaling();
         }
@@ -677,6 +694,29 @@ impl<'a> Solver<'a> {
             self.freeze();
         }
         Ok(())
+    }
+
+    /// The non-local averaging of the problem, if any, from the state and positions now.
+    fn average(&mut self) {
+        let Some(a) = self.problem.nonlocal else {
+            return;
+        };
+        let points = self.problem.params.element.points();
+        let nsv = self.problem.material.state0.len();
+        self.averager
+            .average(&a, &mut self.elems, &self.x, points, nsv, &mut self.team);
+        self.timers.averaging = self.averager.seconds;
+    }
+
+    /// Averagings done so far (0 without non-local averaging).
+    pub fn averagings(&self) -> u64 {
+        self.averager.count
+    }
+
+    /// The non-local averages at the points of element `e` (the one-point element's at 0):
+    /// the field the material gets as fieldNew at the next increment.
+    pub fn field(&self, e: usize) -> [f64; 4] {
+        self.elems[e].field
     }
 
     /// The element-node incidence of [`Solver::inc`] from the connectivity: a counting sort
@@ -894,6 +934,22 @@ impl<'a> Solver<'a> {
     /// Per element: state variables.
     pub fn state(&self, e: usize) -> &[f64] {
         &self.elems[e].state
+    }
+
+    /// Sets the state variables of element `e` (of each of its points) to `state`, as
+    /// ABAQUS's `*INITIAL CONDITIONS, TYPE=SOLUTION` does: for an imperfection, say. Meant
+    /// before the first step; the values must be as many as the material's.
+    ///
+    /// # Panics
+    /// If `state` has another length than the material's state variables.
+    pub fn set_state(&mut self, e: usize, state: &[f64]) {
+        let nsv = self.problem.material.state0.len();
+        assert_eq!(state.len(), nsv, "set_state: {nsv} state variables");
+        let el = &mut self.elems[e];
+        el.state.copy_from_slice(state);
+        for chunk in el.pts_state.chunks_mut(nsv) {
+            chunk.copy_from_slice(state);
+        }
     }
 
     /// Per element: the effective dilatational modulus of the stable step (Pa).

@@ -861,16 +861,38 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
         r.timers.element_pass,
         r.timers.contact,
         r.timers.nodal_update,
+        r.timers.averaging,
     ];
     let total = r.wall.max(1e-12);
     let _ = writeln!(
         o,
-        "  time: element pass (kinematics + VUMAT + forces) {:.1} %, contact {:.1} %, nodal update {:.1} %, rest (output, freezing) {:.1} %",
+        "  time: element pass (kinematics + VUMAT + forces) {:.1} %, contact {:.1} %, nodal update {:.1} %,{} rest (output, freezing) {:.1} %",
         100.0 * t[0] / total,
         100.0 * t[1] / total,
         100.0 * t[2] / total,
-        100.0 * (total - t[0] - t[1] - t[2]) / total
+        if r.scene.material.is_nonlocal() {
+            format!(" non-local averaging {:.1} %,", 100.0 * t[3] / total)
+        } else {
+            String::new()
+        },
+        100.0 * (total - t.iter().sum::<f64>()) / total
     );
+    let m = &r.scene.material;
+    if m.is_nonlocal() {
+        let d50 = r
+            .scene
+            .grading()
+            .ok()
+            .and_then(|g| g.characteristic_size(50.0, 0.0));
+        let _ = writeln!(
+            o,
+            "  non-local breakage: R = {:.3} mm{}, m = {}, EB averaged every {} step(s) (bell weight, current configuration)",
+            1e3 * m.nonlocal_radius,
+            d50.map_or(String::new(), |d| format!(" = {:.2} d50 of the feed", m.nonlocal_radius / d)),
+            m.nonlocal_m,
+            m.nonlocal_interval
+        );
+    }
     let _ = writeln!(
         o,
         "  stable step from the material's response: effective moduli at the end {:.3} / {:.3} / {:.3} x the first (smallest / median / largest); the contact springs of the nodes near the surfaces count",

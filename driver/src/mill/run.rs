@@ -5,7 +5,8 @@ use super::scene::MillScene;
 use super::vumat::Vumat;
 use crate::library::BreakageLayout;
 use explicit_fe::{
-    ColumnInflow, Energy, Hooks, Material, Mesh, Problem, Roller, SolveError, Solver, Wall,
+    Averaging, ColumnInflow, Energy, Hooks, Material, Mesh, Problem, Roller, SolveError, Solver,
+    Wall,
 };
 
 /// One row of the time series.
@@ -321,7 +322,7 @@ pub fn layout(scene: &MillScene, vumat: &Vumat) -> Option<BreakageLayout> {
     vumat
         .breakage
         .as_ref()
-        .and_then(|b| b.layout(scene.material.nstatev))
+        .and_then(|b| b.layout(scene.material.nstatev()))
 }
 
 /// The solver problem of a scene (half model, per unit depth).
@@ -358,14 +359,36 @@ pub fn problem<'a>(
         .filter(|&n| mesh.nodes[n][0] > 0.0)
         .collect();
     let m = &scene.material;
+    // Non-local breakage: the solver averages the material's EB into field variable 1.
+    let nonlocal = if m.is_nonlocal() {
+        let eb = vumat
+            .breakage
+            .as_ref()
+            .and_then(|b| b.index("EB"))
+            .filter(|&i| i < m.nstatev())
+            .ok_or_else(|| {
+                "material.nonlocal_radius > 0 needs the breakage material, which names its \
+                 state variable EB"
+                    .to_string()
+            })?;
+        Some(Averaging {
+            state: eb,
+            field: 0,
+            radius: m.nonlocal_radius,
+            interval: m.nonlocal_interval,
+        })
+    } else {
+        None
+    };
     Ok(Problem {
+        nonlocal,
         pressure_edges: mesh.top_edges(),
         mesh,
         material: Material {
             vumat: vumat.entry(),
             name: m.name.clone(),
             props,
-            state0: vec![0.0; m.nstatev],
+            state0: vec![0.0; m.nstatev()],
             density: f.density,
             moduli: (m.K, m.G),
             // In the order DB, DV, DQ, DT of `report::DissipationSplit`.
@@ -517,7 +540,7 @@ pub fn run(
     let vtk_every = scene.vtk_every();
     let statev = super::vtk::statev_names(
         vumat.breakage.as_ref().map(|b| b.statev.as_slice()),
-        scene.material.nstatev,
+        scene.material.nstatev(),
     );
     let mut frames = Vec::new();
     let mut next_frame = 0.0;

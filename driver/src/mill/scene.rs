@@ -109,6 +109,16 @@ pub struct MaterialSpec {
     pub theta: Option<f64>,
     /// Accuracy / scheme switch PROPS(7) (see the README); absent by default.
     pub accuracy: Option<f64>,
+    /// Interaction radius R of non-local breakage (m), PROPS(8): 0 (the default) is the
+    /// local material. The solver then averages the material's EB (STATEV 10) over R into
+    /// field variable 1, and NSTATEV is at least 10.
+    pub nonlocal_radius: f64,
+    /// Over-non-local factor m, PROPS(9): 1 <= m <= 2 (default 1, plain averaging).
+    pub nonlocal_m: f64,
+    /// Steps between two non-local averagings (default 25: 7 % of the default scene's wall
+    /// time at R = d50, against 67 % every step, with the figures within 0.4 % of every
+    /// step's; README, "Non-local breakage").
+    pub nonlocal_interval: u64,
 }
 
 impl Default for MaterialSpec {
@@ -124,6 +134,26 @@ impl Default for MaterialSpec {
             omega: 70.0,
             theta: None,
             accuracy: None,
+            nonlocal_radius: 0.0,
+            nonlocal_m: 1.0,
+            nonlocal_interval: 25,
+        }
+    }
+}
+
+impl MaterialSpec {
+    /// Whether the material is non-local (`nonlocal_radius > 0`).
+    pub fn is_nonlocal(&self) -> bool {
+        self.nonlocal_radius > 0.0
+    }
+
+    /// NSTATEV as the VUMAT gets it: `nstatev`, raised to 10 for a non-local material
+    /// (which writes its EB to STATEV 10).
+    pub fn nstatev(&self) -> usize {
+        if self.is_nonlocal() {
+            self.nstatev.max(breakage::abaqus::layout::NSTATV_NONLOCAL)
+        } else {
+            self.nstatev
         }
     }
 }
@@ -453,6 +483,12 @@ impl MillScene {
         if let Some(a) = m.accuracy {
             v.push(a);
         }
+        if m.is_nonlocal() {
+            // PROPS(7) (absent: 0, the default), R, m, the field variable 1.
+            v.resize(6, 0.0);
+            v.push(m.accuracy.unwrap_or(0.0));
+            v.extend([m.nonlocal_radius, m.nonlocal_m, 1.0]);
+        }
         Ok(v)
     }
 
@@ -573,6 +609,26 @@ impl MillScene {
         )?;
         check((1..=10_000).contains(&mat.nstatev), || {
             format!("material.nstatev = {} must be in 1..=10000", mat.nstatev)
+        })?;
+        check(
+            mat.nonlocal_radius.is_finite() && mat.nonlocal_radius >= 0.0,
+            || {
+                format!(
+                    "material.nonlocal_radius = {} m must be 0 (local) or positive",
+                    mat.nonlocal_radius
+                )
+            },
+        )?;
+        check((1.0..=2.0).contains(&mat.nonlocal_m), || {
+            format!("material.nonlocal_m = {} must be in [1, 2]", mat.nonlocal_m)
+        })?;
+        check(mat.nonlocal_interval >= 1, || {
+            "material.nonlocal_interval must be at least 1 step".into()
+        })?;
+        check(!mat.is_nonlocal() || mat.props.is_none(), || {
+            "material.nonlocal_radius is the breakage material's: another VUMAT's props are \
+             given as they are (material.props)"
+                .into()
         })?;
         check(
             !mat.name.trim().is_empty() && mat.name.len() <= 80 && mat.name.is_ascii(),

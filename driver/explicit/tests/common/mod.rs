@@ -81,19 +81,23 @@ unsafe fn work(
 
 macro_rules! vumat_fn {
     ($name:ident, |$i:ident, $n:ident, $nd:ident, $nc:ident, $props:ident, $de:ident, $so:ident, $st_old:ident, $st_new:ident, $nsv:ident| -> ($sn:ident, $diss:ident) $body:block) => {
-        unsafe extern "C" fn $name(
+        vumat_fn!($name, |$i, $n, $nd, $nc, $props, $de, $so, $st_old, $st_new, $nsv| [_coord_mp, _nfieldv, _field_old, _field_new] -> ($sn, $diss) $body);
+    };
+    // With coordMp, nfieldv, fieldOld and fieldNew named too.
+    ($name:ident, |$i:ident, $n:ident, $nd:ident, $nc:ident, $props:ident, $de:ident, $so:ident, $st_old:ident, $st_new:ident, $nsv:ident| [$coord:ident, $nf:ident, $fo:ident, $fnew:ident] -> ($sn:ident, $diss:ident) $body:block) => {
+        pub unsafe extern "C" fn $name(
             nblock: *const c_int,
             ndir: *const c_int,
             nshr: *const c_int,
             nstatev: *const c_int,
-            _nfieldv: *const c_int,
+            $nf: *const c_int,
             _nprops: *const c_int,
             _lanneal: *const c_int,
             _step_time: *const f64,
             _total_time: *const f64,
             _dt: *const f64,
             _cmname: *const c_char,
-            _coord_mp: *const f64,
+            $coord: *const f64,
             _char_length: *const f64,
             $props: *const f64,
             density: *const f64,
@@ -102,7 +106,7 @@ macro_rules! vumat_fn {
             _temp_old: *const f64,
             _stretch_old: *const f64,
             _defgrad_old: *const f64,
-            _field_old: *const f64,
+            $fo: *const f64,
             stress_old: *const f64,
             $st_old: *const f64,
             ener_intern_old: *const f64,
@@ -110,7 +114,7 @@ macro_rules! vumat_fn {
             _temp_new: *const f64,
             _stretch_new: *const f64,
             _defgrad_new: *const f64,
-            _field_new: *const f64,
+            $fnew: *const f64,
             stress_new: *mut f64,
             $st_new: *mut f64,
             ener_intern_new: *mut f64,
@@ -209,4 +213,36 @@ vumat_fn!(constant_vumat, |i,
  -> (sn, diss) {
     let _ = (nd, nc, de, so, st_old, st_new, nsv, i, n);
     ([*props; 6], 0.0)
+});
+
+/// The probe of the non-local tests: elastic (PROPS 1-4 are not K and G: the module's K and
+/// G are used), STATEV(1) a function of the point's position coordMp (see [`probe_value`]),
+/// and the fieldOld / fieldNew(:, 1) it is given kept in STATEV(2) and STATEV(3).
+pub fn probe() -> Vumat {
+    // SAFETY: as above.
+    unsafe { Vumat::new(probe_vumat) }
+}
+
+/// STATEV(1) of the probe at (x, y): PROPS(1) + PROPS(2) x + PROPS(3) y + PROPS(4)
+/// sin(x/h) cos(y/h), h = 0.1 mm.
+pub fn probe_value(props: &[f64], x: f64, y: f64) -> f64 {
+    let h = 1e-4;
+    props[0] + props[1] * x + props[2] * y + props[3] * (x / h).sin() * (y / h).cos()
+}
+
+vumat_fn!(probe_vumat, |i, n, nd, nc, props, de, so, st_old, st_new, nsv| [coord, nf, fo, fnew] -> (sn, diss) {
+    let _ = st_old;
+    let sn = trial(i, n, nd, nc, K, G, de, so);
+    let pr = std::slice::from_raw_parts(props, 4);
+    *st_new.add(i) = probe_value(pr, *coord.add(i), *coord.add(i + n));
+    if nsv >= 3 {
+        let (a, b) = if *nf > 0 {
+            (*fo.add(i), *fnew.add(i))
+        } else {
+            (f64::NAN, f64::NAN)
+        };
+        *st_new.add(i + n) = a;
+        *st_new.add(i + 2 * n) = b;
+    }
+    (sn, 0.0)
 });
