@@ -2,6 +2,7 @@
 //! and a single-material-point driver for any ABAQUS UMAT (the built-in breakage material
 //! by default), both driven by TOML scenes.
 
+pub mod band;
 pub mod convergence;
 pub mod energy_size;
 pub mod fit;

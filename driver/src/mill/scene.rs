@@ -115,9 +115,9 @@ pub struct MaterialSpec {
     pub nonlocal_radius: f64,
     /// Over-non-local factor m, PROPS(9): 1 <= m <= 2 (default 1, plain averaging).
     pub nonlocal_m: f64,
-    /// Steps between two non-local averagings (default 25: 7 % of the default scene's wall
-    /// time at R = d50, against 67 % every step, with the figures within 0.4 % of every
-    /// step's; README, "Non-local breakage").
+    /// Steps between two non-local averagings (default 1, every step: the band test's width
+    /// moves 27 % at 10 steps; 25 steps cost 7 % of the default scene's wall time at R = d50
+    /// against 67 % every step; README, "Non-local breakage").
     pub nonlocal_interval: u64,
 }
 
@@ -136,7 +136,7 @@ impl Default for MaterialSpec {
             accuracy: None,
             nonlocal_radius: 0.0,
             nonlocal_m: 1.0,
-            nonlocal_interval: 25,
+            nonlocal_interval: 1,
         }
     }
 }
