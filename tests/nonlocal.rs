@@ -169,49 +169,48 @@ fn statev_10_is_the_local_breakage_energy() {
 /// admissible return: README, "Non-local breakage".)
 #[test]
 fn an_average_equal_to_the_points_own_energy_gives_the_local_step() {
-    for m in [1.0] {
-        let (mut local, mut nl) = (Pt::new(), Pt::new());
-        for k in 0..400 {
-            let d = path(k / 10);
-            let start = nl.clone();
-            call(&props(0.0, 0.0), &mut local, &d, None);
-            // h(a) = E_B(end; a) - a decreases in a (more drive, more crushing, less
-            // stress): bisection for its root.
-            let h = |a: f64| {
-                let mut t = start.clone();
-                let (st, msg) = call(&props(1e-3, m), &mut t, &d, Some(a));
-                assert_eq!(st, BreakageStatus::BreakageOk, "m {m}, average {a}: {msg}");
-                (t.statev[9] - a, t)
-            };
-            let (mut lo, mut hi) = (0.95 * local.statev[9], 1.05 * local.statev[9] + 1e3);
-            assert!(h(lo).0 >= 0.0 && h(hi).0 < 0.0);
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                if h(mid).0 >= 0.0 {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
+    let m = 1.0;
+    let (mut local, mut nl) = (Pt::new(), Pt::new());
+    for k in 0..400 {
+        let d = path(k / 10);
+        let start = nl.clone();
+        call(&props(0.0, 0.0), &mut local, &d, None);
+        // h(a) = E_B(end; a) - a decreases in a (more drive, more crushing, less
+        // stress): bisection for its root.
+        let h = |a: f64| {
+            let mut t = start.clone();
+            let (st, msg) = call(&props(1e-3, m), &mut t, &d, Some(a));
+            assert_eq!(st, BreakageStatus::BreakageOk, "m {m}, average {a}: {msg}");
+            (t.statev[9] - a, t)
+        };
+        let (mut lo, mut hi) = (0.95 * local.statev[9], 1.05 * local.statev[9] + 1e3);
+        assert!(h(lo).0 >= 0.0 && h(hi).0 < 0.0);
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if h(mid).0 >= 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
             }
-            nl = h(lo).1;
-            assert!(
-                (nl.statev[9] - lo).abs() <= 1e-9 * lo.max(1.0),
-                "m {m}: not a fixed point"
-            );
-            let scale = local.stress.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            for c in 0..6 {
-                let e = (nl.stress[c] - local.stress[c]).abs();
-                assert!(e <= 1e-8 * scale, "m {m} step {k} stress {c}: {e:e}");
-            }
-            assert!(
-                (nl.statev[0] - local.statev[0]).abs() <= 1e-10,
-                "m {m} step {k}: B"
-            );
-            // Continue both from the local state so that they stay comparable.
-            nl = local.clone();
         }
-        assert!(local.statev[0] > 0.1);
+        nl = h(lo).1;
+        assert!(
+            (nl.statev[9] - lo).abs() <= 1e-9 * lo.max(1.0),
+            "m {m}: not a fixed point"
+        );
+        let scale = local.stress.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        for c in 0..6 {
+            let e = (nl.stress[c] - local.stress[c]).abs();
+            assert!(e <= 1e-8 * scale, "m {m} step {k} stress {c}: {e:e}");
+        }
+        assert!(
+            (nl.statev[0] - local.statev[0]).abs() <= 1e-10,
+            "m {m} step {k}: B"
+        );
+        // Continue both from the local state so that they stay comparable.
+        nl = local.clone();
     }
+    assert!(local.statev[0] > 0.1);
 }
 
 /// No neighbourhood energy and plain averaging: E_B* = 0, so the crushing cap is gone and

@@ -576,7 +576,6 @@ fn elastic_sweep<R: Real>(b: &mut Block<'_, R>, es: &ElasticStep, first: usize, 
     // Failures as integer masks, which vectorise (`bool`s do not).
     let mut unfit = [0u64; SWEEP];
     let mut shear2 = [0.0f64; SWEEP];
-    let mut eb = [0.0f64; SWEEP];
     for sk in s.iter().take(nc) {
         for j in 0..m {
             unfit[j] |= u64::from(!fits(sk[j]));
@@ -595,17 +594,27 @@ fn elastic_sweep<R: Real>(b: &mut Block<'_, R>, es: &ElasticStep, first: usize, 
         let mean = (s[0][j] + s[1][j] + s[2][j]) / 3.0;
         let dev2 = (s[0][j] - mean).powi(2) + (s[1][j] - mean).powi(2) + (s[2][j] - mean).powi(2);
         let ei = eo[j].get() + work[j] / rho[j].get();
-        let q2 = 1.5 * (dev2 + 2.0 * shear2[j]);
-        done[j] = es.admits(bcol[j].get(), -mean, q2) & (unfit[j] == 0) & fits(ei);
+        done[j] = es.admits(bcol[j].get(), -mean, 1.5 * (dev2 + 2.0 * shear2[j]))
+            & (unfit[j] == 0)
+            & fits(ei);
         b.ener_intern_new[first + j] = R::put(ei);
-        if ns > layout::STATEV_EB {
+    }
+    if !done.contains(&true) {
+        return; // All crushing or opening: nothing to write.
+    }
+    // EB for STATEV(10), in a loop of its own, only where NSTATEV has room: the admission loop
+    // above stays as it was, free of a branch and of the divisions EB needs.
+    let mut eb = [0.0f64; SWEEP];
+    if ns > layout::STATEV_EB {
+        for j in 0..m {
+            let mean = (s[0][j] + s[1][j] + s[2][j]) / 3.0;
+            let dev2 =
+                (s[0][j] - mean).powi(2) + (s[1][j] - mean).powi(2) + (s[2][j] - mean).powi(2);
+            let q2 = 1.5 * (dev2 + 2.0 * shear2[j]);
             // E_B = ϑ Ψ / (1-ϑB), Ψ = (p²/K' + q²/(3G')) / 2 with the degraded moduli.
             let psi = 0.5 * (mean * mean / wk[j] + q2 / (3.0 * wg[j]));
             eb[j] = es.breakage_energy(bcol[j].get(), psi);
         }
-    }
-    if !done.contains(&true) {
-        return; // All crushing or opening: nothing to write.
     }
     for (k, sk) in s.iter().enumerate().take(nc) {
         for (out, v) in b.stress_new[col(k)].iter_mut().zip(sk) {

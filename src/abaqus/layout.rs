@@ -105,13 +105,20 @@ pub struct NonLocal {
     pub field: usize,
 }
 
+/// Whether PROPS ask for the non-local material: PROPS(8) present and not 0 (a bad value
+/// included, which [`nonlocal_from_props`] then refuses). The one test every layer uses.
+#[inline(always)]
+pub fn asks_nonlocal(props: &[f64]) -> bool {
+    props.get(7).is_some_and(|&r| r != 0.0)
+}
+
 /// The non-local settings PROPS(8) to PROPS(10) ask for: `Ok(None)` for a local material
 /// (PROPS(8) absent or 0), `Err` naming the PROPS entry that is out of range.
 pub fn nonlocal_from_props(props: &[f64]) -> Result<Option<NonLocal>, String> {
-    let radius = props.get(7).copied().unwrap_or(0.0);
-    if radius == 0.0 {
+    if !asks_nonlocal(props) {
         return Ok(None);
     }
+    let radius = props[7];
     if !(radius.is_finite() && radius > 0.0) {
         return Err(format!(
             "PROPS(8) = R (interaction radius) = {radius} m is out of range: valid is 0 (local) \

@@ -374,7 +374,7 @@ pub fn elastic_step(
     dstran: &[f64],
 ) -> Option<HostElastic> {
     // A non-local material's yield function reads the field: the full step decides.
-    if h == Hypothesis::PlaneStress || props.get(7).is_some_and(|&r| r != 0.0) {
+    if h == Hypothesis::PlaneStress || layout::asks_nonlocal(props) {
         return None;
     }
     // PROPS passed check_inputs: not checked twice.

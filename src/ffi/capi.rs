@@ -5,7 +5,7 @@
 //! buffer (which may be NULL) when it fails.
 
 use super::boundary::{guard, slice, slice_mut, write_message, BreakageStatus};
-use crate::abaqus::layout::{Entry, NPROPS_REQUIRED, NSTATV_REQUIRED, PROPS, STATEV};
+use crate::abaqus::layout::{self, Entry, NPROPS_REQUIRED, NSTATV_REQUIRED, PROPS, STATEV};
 use crate::abaqus::standard::{self, check_sizes, Failure, Fields, Where};
 use crate::gsd::{Fractal, Grading, SieveTable};
 use crate::model::Settings;
@@ -221,7 +221,7 @@ unsafe fn integrate_point(
         let h = check_sizes(a.ndi, a.nshr, ntens, a.nstatv, a.nprops, Where::default())?;
         let n = h.ntens() as c_int;
         let props = slice(a.props, a.nprops, "props").map_err(bad)?;
-        if matches!(fields, Fields::None) && props.get(7).is_some_and(|&r| r != 0.0) {
+        if matches!(fields, Fields::None) && layout::asks_nonlocal(props) {
             return Err(bad(format!(
                 "props[7] = R = {} makes the material non-local: call \
                  breakage_integrate_nonlocal with the averaged breakage energy",
