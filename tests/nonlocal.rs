@@ -84,9 +84,7 @@ fn props(r: f64, m: f64) -> Vec<f64> {
 }
 
 /// A compressive path with shear (host strains, engineering shear) in increments of some
-/// 2e-4, as explicit steps are small: the return with a fixed average has no solution where
-/// one increment would need more breakage than the elastic strain can give for compaction
-/// (README, "Non-local breakage").
+/// 2e-4, as explicit steps are small.
 fn path(k: usize) -> [f64; 6] {
     big(k).map(|v| 0.1 * v)
 }
@@ -164,9 +162,7 @@ fn statev_10_is_the_local_breakage_energy() {
 
 /// The average the point itself would give: the fixed point `E_B_bar = E_B(end)`. Then
 /// `E_B* = E_B`, and the non-local step (the full Newton) must give the local step (the
-/// reduced Newton): two solvers of one system. (With m > 1 the bisection's averages below
-/// the fixed point make the cap recede at the onset of crushing, where the step has no
-/// admissible return: README, "Non-local breakage".)
+/// reduced Newton): two solvers of one system.
 #[test]
 fn an_average_equal_to_the_points_own_energy_gives_the_local_step() {
     let m = 1.0;
@@ -211,6 +207,58 @@ fn an_average_equal_to_the_points_own_energy_gives_the_local_step() {
         nl = local.clone();
     }
     assert!(local.statev[0] > 0.1);
+}
+
+/// A point beside crushed ones: its own energy is a fraction of the comminution energy, its
+/// neighbourhood's far above it. The drive crushes it in one increment, whatever the
+/// average and m, to an admissible state (the yield function with the same average at
+/// zero), dissipating a positive amount. (With the average in the volumetric flow rule too,
+/// these steps had no return: the crate's `model` documentation.)
+#[test]
+fn a_point_beside_crushed_ones_returns_to_the_cap() {
+    use breakage::model::{yield_value, Drive};
+    let par = Params::from_slice(&SAND).unwrap();
+    let ec = par.ec;
+    // Isotropic compression to about a third of the comminution pressure, then shear.
+    let mut start = Pt::new();
+    for _ in 0..4 {
+        call(
+            &SAND,
+            &mut start,
+            &[-1e-3, -1e-3, -1e-3, 0.0, 0.0, 0.0],
+            None,
+        );
+    }
+    let mut sheared = start.clone();
+    call(
+        &SAND,
+        &mut sheared,
+        &[-1e-4, 0.0, 1e-4, 4e-4, 0.0, 0.0],
+        None,
+    );
+    assert_eq!(start.statev[0], 0.0);
+    assert!(start.statev[9] < 0.2 * ec, "{}", start.statev[9]);
+    for (name, from) in [("isotropic", &start), ("sheared", &sheared)] {
+        for m in [1.0, 1.5, 2.0] {
+            for factor in [2.0, 10.0, 100.0, 1e4] {
+                let avg = factor * ec;
+                let mut p = from.clone();
+                let (st, msg) = call(&props(1e-3, m), &mut p, &path(0), Some(avg));
+                let case = format!("{name}, m {m}, average {factor} E_c");
+                assert_eq!(st, BreakageStatus::BreakageOk, "{case}: {msg}");
+                let drive = Drive { m, average: avg };
+                let nl = par.with_drive(Some(drive));
+                let b = p.statev[0];
+                let y = yield_value(&nl, &model_stress(&p.stress), b);
+                assert!(y <= 1e-8, "{case}: y = {y:e}");
+                // Crushed to the cap: on it (y = 0) wherever it crushed.
+                assert!(b > from.statev[0], "{case}: B {b}");
+                assert!(y.abs() <= 1e-8, "{case}: y = {y:e}");
+                assert!(p.diss > from.diss, "{case}: dissipation");
+                assert!(p.stress.iter().all(|v| v.is_finite()));
+            }
+        }
+    }
 }
 
 /// No neighbourhood energy and plain averaging: E_B* = 0, so the crushing cap is gone and

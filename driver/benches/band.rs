@@ -19,7 +19,8 @@
 //! the VUMAT calls with a failed point and the wall time; for every radius with three meshes
 //! or more, the three-grid study of l and of the dissipation on its finest three.
 //! Arguments: `--meshes 12,24,48` (elements across), `--radii 0,0.84e-3` (m), `--m 1`,
-//! `--interval 10` (steps between averagings), `--threads 1`.
+//! `--interval 10` (steps between averagings), `--threads 1`, `--out DIR` (default
+//! `target/band`).
 
 use breakage_driver::band::{oedometer, Averaged, W};
 use breakage_driver::convergence::three_grids;
@@ -29,6 +30,7 @@ struct Settings {
     meshes: Vec<usize>,
     radii: Vec<f64>,
     averaged: Averaged,
+    out: std::path::PathBuf,
 }
 
 fn parse() -> Settings {
@@ -40,6 +42,7 @@ fn parse() -> Settings {
             interval: 10,
             threads: 1,
         },
+        out: std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/band"),
     };
     let args: Vec<String> = std::env::args().skip(1).collect();
     let list =
@@ -53,6 +56,7 @@ fn parse() -> Settings {
             "--m" => set.averaged.m = value.parse().expect("m"),
             "--interval" => set.averaged.interval = value.parse().expect("interval"),
             "--threads" => set.averaged.threads = value.parse().expect("threads"),
+            "--out" => set.out = value.into(),
             // cargo bench passes --bench
             _ => {
                 k += 1;
@@ -136,7 +140,6 @@ fn main() {
     }
     let _ = writeln!(out, "\n{studies}");
     print!("\n{studies}");
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/band");
-    std::fs::create_dir_all(&dir).expect("target/band");
-    std::fs::write(dir.join("table.md"), out).expect("target/band/table.md");
+    std::fs::create_dir_all(&set.out).expect("the output directory");
+    std::fs::write(set.out.join("table.md"), out).expect("table.md");
 }

@@ -45,11 +45,15 @@
 //! A non-local material ([`Params::drive`], [`Drive`]) is given the neighbourhood's average
 //! `E_B_bar` of the breakage energy for the increment, held fixed, and reads the driving
 //! force `E_B* = max(0, (1 - m) E_B + m E_B_bar)` in place of `E_B` in the yield function
-//! and in `dε_vp` (so in `P_v` and `P_y` below, with `∂E_B*/∂E_B = 1 - m`). Stress, free
-//! energy, `E_B` and the three dissipations stay local; a step then dissipates
-//! `E_B ΔB + p Δε_vp + q Δε_sp`, which differs from `2 E_c λ` where `E_B* ≠ E_B`. Its crushing
-//! steps take the full Newton of the polynomial system (the reduced, interleaved one is
-//! the local material's).
+//! (so in `P_y` below, with `∂E_B*/∂E_B = 1 - m`). The flow rules, the stress, the free
+//! energy, `E_B` and the three dissipations stay local: a step dissipates
+//! `E_B ΔB + p Δε_vp + q Δε_sp = 2 λ ((1-B)² E_B + E_c (q/(Mp))²) ≥ 0`, which differs from
+//! `2 E_c λ` where `E_B* ≠ E_B`. (With `E_B*` in `dε_vp` as well, a point beside crushed
+//! ones has no return: `x (x_tr - x)` cannot exceed `x_tr²/4`, less than the compaction the
+//! neighbourhood's drive asks for; with the local `E_B` there, `y(λ)` falls from `y_tr > 0`
+//! to `-1` along the path of [`return_map`]'s bracketed solve, so a return always exists.)
+//! Its crushing steps take the full Newton of the polynomial system (the reduced,
+//! interleaved one is the local material's).
 //!
 //! Where the elastic trial mean stress is not positive, the point opens: the stress is zero,
 //! `B` is kept, and the elastic (deviatoric) energy stored at the moment the elastic trial

@@ -123,8 +123,9 @@ pub struct Params {
 /// The non-local driving force of breakage at one point over one increment:
 /// `E_B* = max(0, (1 - m) E_B + m E_B_bar)`, with the neighbourhood's average `E_B_bar` held
 /// fixed (the host computed it from the last increment's `E_B`). `E_B*` replaces `E_B` in
-/// the yield function and the volumetric flow rule; the stress, the free energy, `E_B`
-/// itself and the reported dissipations stay local.
+/// the yield function; the flow rules, the stress, the free energy, `E_B` itself and the
+/// reported dissipations stay local (see the module [`crate::model`] for why not in the
+/// volumetric flow rule too).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Drive {
     /// The over-non-local factor `m`, in [[`Drive::M_MIN`], [`Drive::M_MAX`]].

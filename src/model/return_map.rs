@@ -608,8 +608,9 @@ impl<'a> Local<'a> {
         let w = 1.0 - th * b;
         let e = th * (0.5 * p.k * x * x + 1.5 * p.g * z * z);
         let (e_x, e_z) = (th * p.k * x, 3.0 * th * p.g * z);
-        // The driving force E_B* (E_B itself for a local material).
-        let (e, e_x, e_z) = match p.drive {
+        // The driving force E_B* of the yield function (E_B itself for a local material);
+        // the volumetric flow rule reads the local E_B.
+        let (d, d_x, d_z) = match p.drive {
             None => (e, e_x, e_z),
             Some(_) => {
                 let (v, dv) = p.driving(e);
@@ -625,7 +626,7 @@ impl<'a> Local<'a> {
             x * (x - self.x_tr) + l * cv * a * e / w,
             x * x * (z - self.z_tr) + l * cs * z / w,
             b - self.b_n - 2.0 * l * a * c2,
-            x * x * (a * e / p.ec - 1.0) + (kz * z).powi(2),
+            x * x * (a * d / p.ec - 1.0) + (kz * z).powi(2),
         );
         let j = Matrix4::new(
             2.0 * x - self.x_tr + l * cv * a * e_x / w,
@@ -643,9 +644,9 @@ impl<'a> Local<'a> {
             1.0 + 4.0 * l * u * c2,
             -2.0 * a * c2,
             //
-            2.0 * x * (a * e / p.ec - 1.0) + x * x * a * e_x / p.ec,
-            x * x * a * e_z / p.ec + 2.0 * kz * kz * z,
-            -2.0 * x * x * u * e / p.ec,
+            2.0 * x * (a * d / p.ec - 1.0) + x * x * a * d_x / p.ec,
+            x * x * a * d_z / p.ec + 2.0 * kz * kz * z,
+            -2.0 * x * x * u * d / p.ec,
             0.0,
         );
         (r, j)
@@ -932,29 +933,10 @@ impl<'a> Local<'a> {
                 return -self.x_tr;
             }
             let z = z_of(x);
-            x - self.x_tr
-                + cv * p
-                    .driving(p.theta * (0.5 * p.k * x * x + 1.5 * p.g * z * z))
-                    .0
-                    / x
+            x - self.x_tr + cv * p.theta * (0.5 * p.k * x * x + 1.5 * p.g * z * z) / x
         };
-        if p.drive.is_none() {
-            let x = brent(g, 0.0, self.x_tr, 1e-15 * self.x_tr)?;
-            return Some((x, z_of(x), b));
-        }
-        // Non-local: g → +∞ as x → 0 where the average drives (E_B* > 0 at x = 0), so the
-        // root wanted is the one nearest x_tr (g(x_tr) ≥ 0), bracketed by halving x; none
-        // where λ is too large for any.
-        let mut hi = self.x_tr;
-        for _ in 0..64 {
-            let lo = 0.5 * hi;
-            if g(lo) < 0.0 {
-                let x = brent(g, lo, hi, 1e-15 * self.x_tr)?;
-                return Some((x, z_of(x), b));
-            }
-            hi = lo;
-        }
-        None
+        let x = brent(g, 0.0, self.x_tr, 1e-15 * self.x_tr)?;
+        Some((x, z_of(x), b))
     }
 
     /// Bracketed solve of the yield condition `y(λ) = 0` along [`Local::state_at`]:
