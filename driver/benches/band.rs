@@ -19,8 +19,8 @@
 //! the VUMAT calls with a failed point and the wall time; for every radius with three meshes
 //! or more, the three-grid study of l and of the dissipation on its finest three.
 //! Arguments: `--meshes 12,24,48` (elements across), `--radii 0,0.84e-3` (m), `--m 1`,
-//! `--interval 10` (steps between averagings), `--threads 1`, `--out DIR` (default
-//! `target/band`).
+//! `--interval 10` (steps between averagings), `--threads 1`, `--per-element false` (average
+//! element by element), `--out DIR` (default `target/band`).
 
 use breakage_driver::band::{oedometer, Averaged, W};
 use breakage_driver::convergence::three_grids;
@@ -41,6 +41,7 @@ fn parse() -> Settings {
             m: 1.0,
             interval: 10,
             threads: 1,
+            per_element: false,
         },
         out: std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/band"),
     };
@@ -57,6 +58,7 @@ fn parse() -> Settings {
             "--interval" => set.averaged.interval = value.parse().expect("interval"),
             "--threads" => set.averaged.threads = value.parse().expect("threads"),
             "--out" => set.out = value.into(),
+            "--per-element" => set.averaged.per_element = value.parse().expect("true or false"),
             // cargo bench passes --bench
             _ => {
                 k += 1;
@@ -73,8 +75,11 @@ fn main() {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "Oedometric band study: 4 x 8 mm, 20 % axial strain, m = {}, averaging every {} steps, {} thread(s)\n",
-        set.averaged.m, set.averaged.interval, set.averaged.threads
+        "Oedometric band study: 4 x 8 mm, 20 % axial strain, m = {}, averaging every {} steps{}, {} thread(s)\n",
+        set.averaged.m,
+        set.averaged.interval,
+        if set.averaged.per_element { " element by element" } else { "" },
+        set.averaged.threads
     );
     let _ = writeln!(
         out,

@@ -3,8 +3,8 @@
 //!
 //! A plane-strain oedometric specimen of the built-in sand (4 x 8 mm, frictionless rigid
 //! walls and base, the top platen at 0.5 m/s to 20 % axial strain, mass scaling 100, the
-//! fully integrated element with the mean dilatation), one weaker element (B = 0.05) at
-//! mid-height on its left, through the breakage VUMAT in the explicit solver, local and
+//! fully integrated element with the mean dilatation), a weaker zone (B = 0.05, a square
+//! of a twelfth of the width: [`WEAK`]) at mid-height on its left, through the breakage VUMAT in the explicit solver, local and
 //! non-local, on a series of meshes. The local model loses ellipticity on this path (see
 //! "Where the local model is ill-posed") and its plastic shear strain splits into criss-cross
 //! bands that thin with the element.
@@ -42,6 +42,8 @@ pub struct Averaged {
     pub interval: u64,
     /// The solver's threads (0: all).
     pub threads: usize,
+    /// Average element by element ([`Averaging::per_element`]).
+    pub per_element: bool,
 }
 
 /// What one run gives.
@@ -57,6 +59,34 @@ pub struct Outcome {
     pub failures: u64,
     /// Wall time (s).
     pub wall: f64,
+}
+
+/// Side of the weaker zone (m): a square at mid-height on the left wall, the same on every
+/// mesh (one element of 12 x 24, four of 24 x 48, sixteen of 48 x 96), so that the meshes
+/// discretise one problem.
+pub const WEAK: f64 = W / 12.0;
+/// Breakage of the weaker zone.
+pub const WEAK_B: f64 = 0.05;
+
+/// The elements (row-major on `nx` x `ny`) whose centroids lie in the weaker zone
+/// `[0, WEAK] x [H/2, H/2 + WEAK]`; the one holding the zone's centre where none does.
+pub fn weak_elements(nx: usize, ny: usize) -> Vec<usize> {
+    let (hx, hy) = (W / nx as f64, H / ny as f64);
+    let inside = |i: usize, j: usize| {
+        let (x, y) = ((i as f64 + 0.5) * hx, (j as f64 + 0.5) * hy);
+        x < WEAK && y > 0.5 * H && y < 0.5 * H + WEAK
+    };
+    let mut v: Vec<usize> = (0..ny)
+        .flat_map(|j| (0..nx).map(move |i| (i, j)))
+        .filter(|&(i, j)| inside(i, j))
+        .map(|(i, j)| j * nx + i)
+        .collect();
+    if v.is_empty() {
+        let i = ((0.5 * WEAK / hx) as usize).min(nx - 1);
+        let j = (((0.5 * H + 0.5 * WEAK) / hy) as usize).min(ny - 1);
+        v.push(j * nx + i);
+    }
+    v
 }
 
 /// The specimen on `n` x `2n` elements with interaction radius `radius` (m; 0: local).
@@ -101,12 +131,15 @@ pub fn oedometer(n: usize, radius: f64, set: &Averaged) -> Outcome {
             field: 0,
             radius,
             interval: set.interval,
+            per_element: set.per_element,
         });
     }
     let mut s = Solver::new(p).expect("the band problem");
     let mut weak = vec![0.0; 10];
-    weak[0] = 0.05;
-    s.set_state((ny / 2) * nx, &weak);
+    weak[0] = WEAK_B;
+    for e in weak_elements(nx, ny) {
+        s.set_state(e, &weak);
+    }
     while s.time < STRAIN * H / SPEED {
         s.step().expect("the band run");
     }
@@ -140,5 +173,25 @@ pub fn oedometer(n: usize, radius: f64, set: &Averaged) -> Outcome {
             }),
         failures: s.material_failures,
         wall: t0.elapsed().as_secs_f64(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The weaker zone is the same square on every mesh.
+    #[test]
+    fn the_weak_zone_is_one_square_on_every_mesh() {
+        for (n, want) in [(12, 1), (24, 4), (48, 16), (6, 1)] {
+            let v = weak_elements(n, 2 * n);
+            assert_eq!(v.len(), want, "{n}");
+            let area = v.len() as f64 * (W / n as f64).powi(2);
+            if n >= 12 {
+                assert!((area - WEAK * WEAK).abs() < 1e-12 * area);
+            }
+            // Left column first, at mid-height.
+            assert_eq!(v[0], n * n);
+        }
     }
 }

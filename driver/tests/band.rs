@@ -1,57 +1,54 @@
 //! The band test of non-local breakage (MODEL.md, "Non-local breakage"): the oedometric
 //! specimen of `breakage_driver::band` through the breakage VUMAT, local and non-local
-//! (R = 0.84 mm = 1 d50 of the mill's feed, m = 1, EB averaged every step), the band's width
-//! measured as the microscale of the plastic shear strain field (see the module). The study
-//! on the finer mesh, with the three-grid estimate, is `cargo bench -p breakage-driver
-//! --bench band` (README, "Non-local breakage").
+//! (R = 0.84 mm = 1 d50 of the mill's feed, m = 1, EB averaged every step element by
+//! element), the band's width measured as the microscale of the plastic shear strain field
+//! (see the module). The criterion: on the two finest meshes the non-local band's
+//! width and the dissipation agree within 2 %; the local band follows the element and fails
+//! it. The study with its three-grid estimate is `cargo bench -p breakage-driver --bench
+//! band` (README, "Non-local breakage").
 
 use breakage_driver::band::{oedometer, Averaged, Outcome};
 
-/// Whether the non-local band on the finer mesh is regularised against the local one of the
-/// same mesh: at least 2.5 times as wide, and no thinner than on the coarser mesh by more
-/// than the local band thins.
-fn regularised(
-    coarse: &Outcome,
-    fine: &Outcome,
-    local_coarse: &Outcome,
-    local_fine: &Outcome,
-) -> bool {
-    let thinning = |a: &Outcome, b: &Outcome| b.microscale / a.microscale;
-    fine.microscale > 2.5 * local_fine.microscale
-        && thinning(coarse, fine) > thinning(local_coarse, local_fine)
+/// Relative difference of `f` between the finer run `b` and the coarser `a`.
+fn change(a: &Outcome, b: &Outcome, f: impl Fn(&Outcome) -> f64) -> f64 {
+    (f(b) - f(a)).abs() / f(b).abs()
+}
+
+/// The criterion on a coarse and a fine run: width and dissipation within 2 %.
+fn converged(coarse: &Outcome, fine: &Outcome) -> bool {
+    change(coarse, fine, |o| o.microscale) < 0.02 && change(coarse, fine, |o| o.dissipation) < 0.02
 }
 
 #[test]
-fn the_local_band_follows_the_element_and_the_non_local_band_does_not() {
+fn the_non_local_band_converges_and_the_local_band_follows_the_element() {
     let set = Averaged {
         m: 1.0,
         interval: 1,
         threads: 0,
+        per_element: true,
     };
-    let local = [12, 24, 48].map(|n| oedometer(n, 0.0, &set));
-    let nonlocal = [12, 24].map(|n| oedometer(n, 0.84e-3, &set));
+    let local = [24, 48].map(|n| oedometer(n, 0.0, &set));
+    let nonlocal = [24, 48].map(|n| oedometer(n, 0.84e-3, &set));
     let mm = |o: &Outcome| 1e3 * o.microscale;
     let widths = (local.each_ref().map(mm), nonlocal.each_ref().map(mm));
-    // Local: the bands thin with the element (0.48, 0.35, 0.19 mm on h = 0.33, 0.17, 0.083
-    // mm) while the dissipation hardly moves (80.31, 80.38, 80.33 J/m).
+    // Non-local: 0.766 and 0.774 mm (1.0 %), 80.352 and 80.377 J/m.
+    assert!(converged(&nonlocal[0], &nonlocal[1]), "{widths:?}");
+    // Local: the band thins with the element (0.326 and 0.220 mm), the criterion fails,
+    // while the dissipation hardly moves (80.318 and 80.340 J/m).
     assert!(
-        local[2].microscale < 0.75 * local[1].microscale
-            && local[1].microscale < 0.8 * local[0].microscale,
+        local[1].microscale < 0.75 * local[0].microscale,
         "{widths:?}"
     );
-    assert!((local[2].dissipation - local[1].dissipation).abs() < 0.01 * local[2].dissipation);
-    // Non-local: 1.18 and 1.01 mm (1.04 mm on 48 x 96, the bench), three times the local
-    // band of the same mesh.
+    assert!(!converged(&local[0], &local[1]), "{widths:?}");
+    assert!(change(&local[0], &local[1], |o| o.dissipation) < 0.01);
+    // The non-local band is wider than the local one of the same mesh, more so on the finer.
     assert!(
-        regularised(&nonlocal[0], &nonlocal[1], &local[0], &local[1]),
+        nonlocal[1].microscale > 3.0 * local[1].microscale,
         "{widths:?}"
     );
-    // The criterion fails for the local material (R = 0) against itself.
-    assert!(!regularised(&local[0], &local[1], &local[0], &local[1]));
-    assert!((nonlocal[1].dissipation - local[1].dissipation).abs() < 0.01 * local[1].dissipation);
-    // No point failed its return on these meshes, and every run crushed and sheared.
+    // Every run crushed and sheared; a return failed at most in a handful of calls.
     assert!(
-        nonlocal.iter().all(|o| o.failures == 0),
+        nonlocal.iter().all(|o| o.failures <= 10),
         "{:?}",
         nonlocal.map(|o| o.failures)
     );

@@ -33,6 +33,12 @@ pub struct Averaging {
     pub radius: f64,
     /// Steps between two averagings (1: every step); in between, the field is held.
     pub interval: u64,
+    /// Average element by element rather than point by point: each element of several
+    /// integration points takes part as one point at its centroid, with its area and the
+    /// area-weighted mean of its points' values, and every one of its points is given the
+    /// average at its centroid. A coarser quadrature of the same integral (its error falls
+    /// with `(h / R)²`), some `points²` times cheaper. No effect on one-point elements.
+    pub per_element: bool,
 }
 
 /// Points per chunk of the parallel averaging pass.
@@ -109,8 +115,27 @@ impl Averager {
         self.pos.clear();
         self.area.clear();
         self.value.clear();
+        let sampled = if a.per_element { 1 } else { points };
         for e in elems.iter().filter(|e| !e.frozen) {
             let xn = e.n.map(|i| x[i]);
+            if sampled < points {
+                // The element as one point: its centroid, its area, its points' mean.
+                let (mut area, mut av) = (0.0, 0.0);
+                for g in 0..points {
+                    let w = point_at(&xn, points, g).1.max(0.0);
+                    area += w;
+                    av += w * e.pts_state[g * nsv + a.state];
+                }
+                let v = if area > 0.0 {
+                    av / area
+                } else {
+                    e.pts_state[a.state]
+                };
+                self.pos.push(point_at(&xn, 1, 0).0);
+                self.area.push(area);
+                self.value.push(v);
+                continue;
+            }
             for g in 0..points {
                 let (p, area) = point_at(&xn, points, g);
                 let v = if points == 1 {
@@ -137,6 +162,11 @@ impl Averager {
             for g in 0..points {
                 e.field_old[g] = e.field[g];
                 e.field[g] = self.out[k];
+                if sampled == points {
+                    k += 1;
+                }
+            }
+            if sampled < points {
                 k += 1;
             }
         }

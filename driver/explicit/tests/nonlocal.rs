@@ -34,6 +34,7 @@ fn at_rest(
     element: Formulation,
     radius: f64,
     threads: usize,
+    per_element: bool,
 ) -> Solver<'_> {
     let mut mesh = Mesh::rectangle(0.0, 2e-3, 0.0, 1e-3, nx, ny);
     mesh.perturb_interior(perturb);
@@ -46,6 +47,7 @@ fn at_rest(
         field: 0,
         radius,
         interval: 1,
+        per_element,
     });
     Solver::new(p).unwrap()
 }
@@ -70,7 +72,7 @@ fn the_average_is_the_bell_weighted_sum_over_all_pairs() {
     let v = probe();
     let props = [2.0, 300.0, -700.0, 0.4];
     let (nx, ny, r) = (24, 12, 0.23e-3);
-    let mut s = at_rest(&v, props, nx, ny, 0.3, Formulation::Reduced, r, 1);
+    let mut s = at_rest(&v, props, nx, ny, 0.3, Formulation::Reduced, r, 1, false);
     s.step().unwrap();
     let pts: Vec<([f64; 2], f64, f64)> = (0..s.num_elements())
         .map(|e| {
@@ -100,6 +102,71 @@ fn the_average_is_the_bell_weighted_sum_over_all_pairs() {
     assert!(hi - lo > 0.5, "{lo} .. {hi}");
 }
 
+/// Element by element (`per_element`): on the fully integrated element of a distorted mesh,
+/// the averages are the all-pairs sum over the elements, each at its centroid with its area
+/// and the area-weighted mean of its four Gauss points' values, and each of an element's
+/// points is given its element's average.
+#[test]
+fn per_element_averaging_is_the_sum_over_element_centroids() {
+    let v = probe();
+    let props = [2.0, 300.0, -700.0, 0.4];
+    let (nx, ny, r) = (24, 12, 0.23e-3);
+    let mut s = at_rest(&v, props, nx, ny, 0.3, Formulation::Full, r, 1, true);
+    s.step().unwrap();
+    let g = 1.0 / 3f64.sqrt();
+    let pts: Vec<([f64; 2], f64, f64)> = (0..s.num_elements())
+        .map(|e| {
+            let x = s.connectivity(e).map(|n| s.x[n]);
+            let (mut area, mut av) = (0.0, 0.0);
+            for (xi, eta) in [(-g, -g), (g, -g), (g, g), (-g, g)] {
+                let n = [
+                    0.25 * (1.0 - xi) * (1.0 - eta),
+                    0.25 * (1.0 + xi) * (1.0 - eta),
+                    0.25 * (1.0 + xi) * (1.0 + eta),
+                    0.25 * (1.0 - xi) * (1.0 + eta),
+                ];
+                let dxi = [-(1.0 - eta), 1.0 - eta, 1.0 + eta, -(1.0 + eta)].map(|d| 0.25 * d);
+                let deta = [-(1.0 - xi), -(1.0 + xi), 1.0 + xi, 1.0 - xi].map(|d| 0.25 * d);
+                let (mut px, mut py, mut j) = (0.0, 0.0, [[0.0; 2]; 2]);
+                for i in 0..4 {
+                    px += n[i] * x[i][0];
+                    py += n[i] * x[i][1];
+                    j[0][0] += dxi[i] * x[i][0];
+                    j[0][1] += dxi[i] * x[i][1];
+                    j[1][0] += deta[i] * x[i][0];
+                    j[1][1] += deta[i] * x[i][1];
+                }
+                let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+                area += det;
+                av += det * value(&props, px, py);
+            }
+            (centroid_and_area(&s, e).0, area, av / area)
+        })
+        .collect();
+    let mut worst: f64 = 0.0;
+    for (i, (ci, _, _)) in pts.iter().enumerate() {
+        let (mut num, mut den) = (0.0, 0.0);
+        for (cj, aj, vj) in &pts {
+            let q = ((cj[0] - ci[0]).powi(2) + (cj[1] - ci[1]).powi(2)) / (r * r);
+            if q < 1.0 {
+                num += (1.0 - q).powi(2) * aj * vj;
+                den += (1.0 - q).powi(2) * aj;
+            }
+        }
+        for gp in 0..4 {
+            worst = worst.max((s.field(i)[gp] - num / den).abs() / (num / den).abs());
+        }
+    }
+    assert!(worst < 1e-12, "largest relative difference {worst:e}");
+    // Not the point-by-point average: that differs at the scale of the field's variation.
+    let mut p = at_rest(&v, props, nx, ny, 0.3, Formulation::Full, r, 1, false);
+    p.step().unwrap();
+    let apart = (0..s.num_elements())
+        .map(|e| (s.field(e)[0] - p.field(e)[0]).abs())
+        .fold(0.0f64, f64::max);
+    assert!(apart > 1e-3, "{apart:e}");
+}
+
 /// A uniform field stays uniform everywhere, walls and corners included (the weights present
 /// normalise); a linear field averages to itself at points more than R from the boundary
 /// of a regular mesh (the neighbourhood is symmetric), for both element technologies.
@@ -107,7 +174,17 @@ fn the_average_is_the_bell_weighted_sum_over_all_pairs() {
 fn uniform_and_linear_fields_are_kept() {
     let v = probe();
     for element in [Formulation::Reduced, Formulation::Full] {
-        let mut s = at_rest(&v, [7.0, 0.0, 0.0, 0.0], 20, 10, 0.0, element, 0.25e-3, 1);
+        let mut s = at_rest(
+            &v,
+            [7.0, 0.0, 0.0, 0.0],
+            20,
+            10,
+            0.0,
+            element,
+            0.25e-3,
+            1,
+            false,
+        );
         s.step().unwrap();
         let np = if element == Formulation::Full { 4 } else { 1 };
         for e in 0..s.num_elements() {
@@ -117,7 +194,7 @@ fn uniform_and_linear_fields_are_kept() {
             }
         }
         let props = [1.0, 2000.0, 500.0, 0.0];
-        let mut s = at_rest(&v, props, 20, 10, 0.0, element, 0.25e-3, 1);
+        let mut s = at_rest(&v, props, 20, 10, 0.0, element, 0.25e-3, 1, false);
         s.step().unwrap();
         let mut inside = 0;
         for e in 0..s.num_elements() {
@@ -151,7 +228,17 @@ fn the_field_reaches_the_material_and_is_the_same_on_any_number_of_threads() {
     let run = |threads: usize| {
         // A regular mesh: its points' shares are a quarter each, so the element's state
         // variables are the plain mean of its points'.
-        let mut s = at_rest(&v, props, 30, 15, 0.0, Formulation::Full, 0.2e-3, threads);
+        let mut s = at_rest(
+            &v,
+            props,
+            30,
+            15,
+            0.0,
+            Formulation::Full,
+            0.2e-3,
+            threads,
+            false,
+        );
         let mut history = Vec::new();
         for _ in 0..3 {
             let before: Vec<[f64; 4]> = (0..s.num_elements()).map(|e| s.field(e)).collect();
@@ -201,6 +288,7 @@ fn the_interval_holds_the_field_between_averagings() {
         field: 2,
         radius: 0.3e-3,
         interval: 3,
+        per_element: false,
     });
     let mut s = Solver::new(p).unwrap();
     for _ in 0..7 {
@@ -222,6 +310,7 @@ fn a_bad_averaging_is_refused() {
                 field: 0,
                 radius: 0.0,
                 interval: 1,
+                per_element: false,
             },
             "radius > 0",
         ),
@@ -231,6 +320,7 @@ fn a_bad_averaging_is_refused() {
                 field: 0,
                 radius: 1e-3,
                 interval: 0,
+                per_element: false,
             },
             "interval >= 1",
         ),
@@ -240,6 +330,7 @@ fn a_bad_averaging_is_refused() {
                 field: 0,
                 radius: 1e-3,
                 interval: 1,
+                per_element: false,
             },
             "state variable 4 of 3",
         ),
