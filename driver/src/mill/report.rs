@@ -886,11 +886,12 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
             .and_then(|g| g.characteristic_size(50.0, 0.0));
         let _ = writeln!(
             o,
-            "  non-local breakage: R = {:.3} mm{}, m = {}, EB averaged every {} step(s) (bell weight, current configuration)",
+            "  non-local breakage: R = {:.3} mm{}, m = {}, EB averaged every {} step(s){} (bell weight, current configuration)",
             1e3 * m.nonlocal_radius,
             d50.map_or(String::new(), |d| format!(" = {:.2} d50 of the feed", m.nonlocal_radius / d)),
             m.nonlocal_m,
-            m.nonlocal_interval
+            m.nonlocal_interval,
+            if m.nonlocal_per_element { ", element by element" } else { "" }
         );
     }
     let _ = writeln!(

@@ -376,6 +376,7 @@ pub fn problem<'a>(
             field: 0,
             radius: m.nonlocal_radius,
             interval: m.nonlocal_interval,
+            per_element: m.nonlocal_per_element,
         })
     } else {
         None

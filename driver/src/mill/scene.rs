@@ -119,6 +119,11 @@ pub struct MaterialSpec {
     /// moves 27 % at 10 steps; 25 steps cost 7 % of the default scene's wall time at R = d50
     /// against 67 % every step; README, "Non-local breakage").
     pub nonlocal_interval: u64,
+    /// Average element by element (each element at its centroid, with its points' mean)
+    /// rather than point by point (default true: on the first 10 ms of the default scene at
+    /// R = d50 the figures agree within 0.07 % and the averaging's share of the wall time
+    /// falls from 66 % to 15 %; README, "Non-local breakage").
+    pub nonlocal_per_element: bool,
 }
 
 impl Default for MaterialSpec {
@@ -137,6 +142,7 @@ impl Default for MaterialSpec {
             nonlocal_radius: 0.0,
             nonlocal_m: 1.0,
             nonlocal_interval: 1,
+            nonlocal_per_element: true,
         }
     }
 }
