@@ -942,6 +942,44 @@ pub fn write(dir: &Path, f: &Fit, r: &Fitted) -> Result<(String, Vec<PathBuf>), 
     };
     put("fit.txt", &text)?;
     put("props.inp", &inp)?;
+    let nan_null = |v: f64| {
+        if v.is_finite() {
+            serde_json::json!(v)
+        } else {
+            serde_json::Value::Null
+        }
+    };
+    let parameters: serde_json::Map<String, serde_json::Value> = f
+        .free
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            (
+                p.name.to_string(),
+                serde_json::json!({
+                    "value": r.values[k],
+                    "std_error": nan_null(r.std_errors[k]),
+                    "start": p.start,
+                }),
+            )
+        })
+        .collect();
+    let summary = serde_json::json!({
+        "title": f.title,
+        "parameters": parameters,
+        "props": props,
+        "rms": r.rms,
+        "points": r.points,
+        "iterations": r.iterations,
+        "evaluations": r.evaluations,
+        "termination": r.termination,
+        "correlation": r.correlation.iter().map(|row| row.iter().map(|&v| nan_null(v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
+        "warnings": r.warnings,
+    });
+    put(
+        "summary.json",
+        &serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())?,
+    )?;
     let scene = format!(
         "# {}: the fitted material (breakage fit), with an oedometric stage to run it\n\
          title = \"{} (fitted)\"\n[material]\nprops = [{}]\nnstatv = {}\n\n\

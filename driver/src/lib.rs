@@ -31,7 +31,45 @@ pub struct PointOutput {
     pub stats: run::RunStats,
 }
 
-/// Runs `scene` through `umat` and writes `point.csv`, `report.txt` and the plots into
+/// `summary.json` of a point run: the title, the counts, and the last row of `point.csv`
+/// keyed by its column names (the same numbers, as the CSV prints them).
+fn point_summary(
+    scene: &scene::Scene,
+    rows: &[run::Row],
+    stats: &run::RunStats,
+    layout: Option<library::BreakageLayout>,
+    seconds: f64,
+) -> String {
+    let text = output::csv(scene, rows, layout);
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let last = lines.last().unwrap_or("");
+    let end: serde_json::Map<String, serde_json::Value> = header
+        .iter()
+        .zip(last.split(','))
+        .map(|(k, v)| {
+            let v = v
+                .trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .map_or(serde_json::Value::Null, |v| serde_json::json!(v));
+            (k.trim().to_string(), v)
+        })
+        .collect();
+    let summary = serde_json::json!({
+        "title": scene.title,
+        "rows": rows.len(),
+        "increments": stats.increments,
+        "cuts": stats.cuts,
+        "pnewdt_cuts": stats.pnewdt_cuts,
+        "end": end,
+        "wall_s": seconds,
+    });
+    serde_json::to_string_pretty(&summary).unwrap_or_default()
+}
+
+/// Runs `scene` through `umat` and writes `point.csv`, `report.txt`, `summary.json` and the plots into
 /// `dir`. Nothing is written unless the whole run succeeds; the CSV is written to a
 /// temporary name and renamed.
 pub fn run_point(
@@ -54,6 +92,11 @@ pub fn run_point(
     std::fs::rename(&tmp, &csv).map_err(|e| format!("cannot write {}: {e}", csv.display()))?;
     std::fs::write(dir.join("report.txt"), &report)
         .map_err(|e| format!("cannot write the report: {e}"))?;
+    std::fs::write(
+        dir.join("summary.json"),
+        point_summary(scene, &rows, &stats, layout, seconds),
+    )
+    .map_err(|e| format!("cannot write summary.json: {e}"))?;
     let plots = if plots {
         plots::write_all(dir, scene, &rows, layout)?
     } else {
