@@ -12,7 +12,7 @@ use breakage::gsd::{Fractal, Grading as RustGrading, SieveTable};
 use breakage::model::Settings;
 use breakage_driver::mill::{self, scene::MillScene};
 use breakage_driver::scene::Scene as PointScene;
-use numpy::ndarray::{Array1, Array2, Array3, ArrayView1, Axis};
+use numpy::ndarray::{Array1, Array2, Array3, ArrayView1, ArrayView2, Axis};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -145,7 +145,8 @@ impl Material {
     /// a non-local material. Returns a dict: `stress`, `statev` (the end values; a failed
     /// point keeps its start values), `tangent` (n, ntens, ntens: `tangent[k, i, j] =
     /// dstress_i / dstrain_j`, zero for a failed point; None with `tangent=False`),
-    /// `free_energy` and `dissipation` (n,: J/m³ at the end), `ok` (n,: False where the
+    /// `free_energy` and `dissipation` (n,: J/m³ at the end), `dissipations` (n, 4: its
+    /// breakage, compaction, friction and opening parts, STATEV 4-7), `ok` (n,: False where the
     /// local solve failed or the increment is not finite, which asks the host for a smaller
     /// increment as the UMAT's PNEWDT does) and `messages` (the reason per failed point,
     /// None elsewhere). Bad input the UMAT stops on (PROPS, sizes, non-finite stress or
@@ -219,16 +220,23 @@ impl Material {
             Where::default(),
         )
         .map_err(|f| PyValueError::new_err(f.message().to_string()))?;
-        let d = d.to_owned();
         let props = &self.props;
+        // The increments are read in place; the stress and state are copied once, into the
+        // arrays returned.
         let out = py.detach(|| run_points(h, props, &d, s0, v0, avg.as_ref(), tangent))?;
         let dict = PyDict::new(py);
         dict.set_item("stress", out.stress.into_pyarray(py))?;
-        dict.set_item("statev", out.statev.into_pyarray(py))?;
         match out.tangent {
             Some(t) => dict.set_item("tangent", t.into_pyarray(py))?,
             None => dict.set_item("tangent", py.None())?,
         }
+        // The split of the dissipation (STATEV 4-7: breakage, compaction, friction, opening).
+        let split = out
+            .statev
+            .slice(numpy::ndarray::s![.., 3..7.min(nstatv)])
+            .to_owned();
+        dict.set_item("dissipations", split.into_pyarray(py))?;
+        dict.set_item("statev", out.statev.into_pyarray(py))?;
         dict.set_item("free_energy", out.free_energy.into_pyarray(py))?;
         dict.set_item("dissipation", out.dissipation.into_pyarray(py))?;
         dict.set_item("ok", out.ok.into_pyarray(py))?;
@@ -253,7 +261,7 @@ struct Points {
 fn run_points(
     h: Hypothesis,
     props: &[f64],
-    d: &Array2<f64>,
+    d: &ArrayView2<'_, f64>,
     mut stress: Array2<f64>,
     mut statev: Array2<f64>,
     avg: Option<&Array1<f64>>,

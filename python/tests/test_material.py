@@ -9,13 +9,11 @@ The library is found at $BREAKAGE_LIB, or at target/release/libbreakage.so of th
 import ctypes
 import os
 import pathlib
-import threading
-import time
-
 import numpy as np
 import pytest
 
 import breakage
+from conftest import ticks_during
 
 SAND = dict(K=3.0e8, G=2.0e8, Ec=3.0e5, M=1.3, omega=70.0, theta=0.871)
 SAND_PROPS = [3.0e8, 2.0e8, 3.0e5, 1.3, 70.0, 0.871]
@@ -88,6 +86,7 @@ def test_the_python_integrator_is_the_c_api_bit_for_bit(lib, ntens):
             # tangent[k, i, j] = dstress_i / dstrain_j; DDSDDE is column-major.
             assert out["tangent"][k].T.ravel().tolist() == t
             assert out["free_energy"][k] == psi and out["dissipation"][k] == diss
+            assert out["dissipations"][k].sum() == pytest.approx(diss, rel=1e-12)
             c_state[k] = (s, v)
         stress, statev = out["stress"], out["statev"]
         crushed = int((statev[:, 0] > 0).sum())
@@ -171,27 +170,11 @@ def test_the_gil_is_released_while_points_integrate():
     sand = breakage.Material(**SAND)
     n = 200_000
     d = np.tile([-3e-3, -2e-3, -2.5e-3, 1e-3, 0.0, 0.0], (n, 1))
-    ticks = []
-    done = threading.Event()
-
-    def count():
-        while not done.is_set():
-            ticks.append(time.perf_counter())
-            time.sleep(0.001)
-
-    t = threading.Thread(target=count)
-    t.start()
-    time.sleep(0.01)
-    before = len(ticks)
-    start = time.perf_counter()
-    out = sand.integrate(d, tangent=False)
-    end = time.perf_counter()
-    done.set()
-    t.join()
-    during = [x for x in ticks if start < x < end]
+    out, seconds, during = ticks_during(lambda: sand.integrate(d, tangent=False))
     assert out["ok"].all() and out["tangent"] is None
-    assert end - start > 0.05, "the call is long enough to see the other thread"
-    assert len(ticks) > before and len(during) >= 5, (len(during), end - start)
+    assert seconds > 0.05, "the call is long enough to see the other thread"
+    # The other thread ticks through the call (every 2 ms when it is free).
+    assert len(during) > 0.3 * seconds / 0.002, (len(during), seconds)
 
 
 def test_grading_is_the_c_apis():

@@ -6,13 +6,12 @@ import json
 import os
 import pathlib
 import subprocess
-import threading
-import time
 
 import numpy as np
 import pytest
 
 import breakage
+from conftest import ticks_during
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLES = ROOT / "examples"
@@ -109,23 +108,8 @@ def test_bad_scenes_raise():
 
 
 def test_the_gil_is_released_during_a_mill_run(tmp_path):
-    ticks = []
-    done = threading.Event()
-
-    def count():
-        while not done.is_set():
-            ticks.append(time.perf_counter())
-            time.sleep(0.005)
-
-    t = threading.Thread(target=count)
-    t.start()
-    start = time.perf_counter()
-    r = breakage.mill(set=SHORT, out=tmp_path)
-    end = time.perf_counter()
-    done.set()
-    t.join()
-    during = [x for x in ticks if start < x < end]
-    # The other thread ticked through the run (some 200 times a second when it is free).
-    assert end - start > 0.5 and len(during) > 0.3 * (end - start) / 0.005, (len(during), end - start)
+    r, seconds, during = ticks_during(lambda: breakage.mill(set=SHORT, out=tmp_path))
+    # The other thread ticks through the run (every 2 ms when it is free).
+    assert seconds > 0.5 and len(during) > 0.3 * seconds / 0.002, (len(during), seconds)
     assert r.summary["steps"] > 0
     assert isinstance(r.columns["moment_N_m_per_m"], np.ndarray)

@@ -64,6 +64,24 @@ fn centroid_and_area(s: &Solver<'_>, e: usize) -> ([f64; 2], f64) {
     (c, a)
 }
 
+/// The bell-weighted averages over radius `r` of points `(position, area, value)`, summed
+/// over all pairs: the reference the cell grid must reproduce.
+fn all_pairs(pts: &[([f64; 2], f64, f64)], r: f64) -> Vec<f64> {
+    pts.iter()
+        .map(|(ci, _, _)| {
+            let (mut num, mut den) = (0.0, 0.0);
+            for (cj, aj, vj) in pts {
+                let q = ((cj[0] - ci[0]).powi(2) + (cj[1] - ci[1]).powi(2)) / (r * r);
+                if q < 1.0 {
+                    num += (1.0 - q).powi(2) * aj * vj;
+                    den += (1.0 - q).powi(2) * aj;
+                }
+            }
+            num / den
+        })
+        .collect()
+}
+
 /// The averages against the sum over all pairs, on a distorted mesh with a wavy field: the
 /// cell grid finds every neighbour within R, and the weights are the bell function times
 /// the areas, normalised by the weights present.
@@ -81,16 +99,8 @@ fn the_average_is_the_bell_weighted_sum_over_all_pairs() {
         })
         .collect();
     let mut worst: f64 = 0.0;
-    for (i, (ci, _, _)) in pts.iter().enumerate() {
-        let (mut num, mut den) = (0.0, 0.0);
-        for (cj, aj, vj) in &pts {
-            let q = ((cj[0] - ci[0]).powi(2) + (cj[1] - ci[1]).powi(2)) / (r * r);
-            if q < 1.0 {
-                num += (1.0 - q).powi(2) * aj * vj;
-                den += (1.0 - q).powi(2) * aj;
-            }
-        }
-        worst = worst.max((s.field(i)[0] - num / den).abs() / (num / den).abs());
+    for (i, want) in all_pairs(&pts, r).into_iter().enumerate() {
+        worst = worst.max((s.field(i)[0] - want).abs() / want.abs());
     }
     assert!(worst < 1e-13, "largest relative difference {worst:e}");
     // The field is not trivial: it varies by more than its mean over the block.
@@ -144,17 +154,9 @@ fn per_element_averaging_is_the_sum_over_element_centroids() {
         })
         .collect();
     let mut worst: f64 = 0.0;
-    for (i, (ci, _, _)) in pts.iter().enumerate() {
-        let (mut num, mut den) = (0.0, 0.0);
-        for (cj, aj, vj) in &pts {
-            let q = ((cj[0] - ci[0]).powi(2) + (cj[1] - ci[1]).powi(2)) / (r * r);
-            if q < 1.0 {
-                num += (1.0 - q).powi(2) * aj * vj;
-                den += (1.0 - q).powi(2) * aj;
-            }
-        }
+    for (i, want) in all_pairs(&pts, r).into_iter().enumerate() {
         for gp in 0..4 {
-            worst = worst.max((s.field(i)[gp] - num / den).abs() / (num / den).abs());
+            worst = worst.max((s.field(i)[gp] - want).abs() / want.abs());
         }
     }
     assert!(worst < 1e-12, "largest relative difference {worst:e}");
