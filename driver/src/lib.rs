@@ -43,7 +43,7 @@ fn point_summary(
     let text = output::csv(scene, rows, layout);
     let mut lines = text.lines().filter(|l| !l.starts_with('#'));
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let last = lines.last().unwrap_or("");
+    let last = lines.next_back().unwrap_or("");
     let end: serde_json::Map<String, serde_json::Value> = header
         .iter()
         .zip(last.split(','))
