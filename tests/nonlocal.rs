@@ -540,3 +540,78 @@ fn the_vumat_reads_its_field_and_refuses_a_missing_one() {
     assert_eq!(short.0, BreakageStatus::BreakageInvalidInput);
     assert!(short.1.contains("nstatev = 9 is too small"), "{}", short.1);
 }
+
+/// The VUMAT's non-local block (its elastic sweep reads each point's driving force) against
+/// the C API point by point (plain backward Euler, PROPS(7) < 0), over 70 points (two
+/// sweeps), each with its own field: the same states to rounding, with both elastic and
+/// crushing steps on the way.
+#[test]
+fn the_non_local_vumat_block_is_the_point_by_point_update() {
+    use abaqus_host::{BlockShape, VumatBlock};
+    let n = 70;
+    let mut pr = props(1e-3, 1.5);
+    pr[6] = -1.0;
+    let mut b = VumatBlock::new(
+        BlockShape {
+            nfieldv: 1,
+            ..BlockShape::three_d(n, 10)
+        },
+        pr.clone(),
+        "SAND",
+    );
+    (b.step_time, b.total_time, b.dt) = (1e-3, 1e-3, 1e-6);
+    let mut pts = vec![Pt::new(); n];
+    // VUMAT component c is host (UMAT) component UMAT[c]: 11 22 33 12 23 31 against
+    // 11 22 33 12 13 23.
+    const UMAT: [usize; 6] = [0, 1, 2, 3, 5, 4];
+    let (mut elastic, mut crushing) = (0, 0);
+    for k in 0..300 {
+        // Loading, then unloading by a tenth, then loading again.
+        let sign = if (100..130).contains(&k) { -0.3 } else { 1.0 };
+        let d = path(k / 10).map(|v| sign * v);
+        for (i, p) in pts.iter_mut().enumerate() {
+            let f = 0.5 + i as f64 / n as f64;
+            let di = d.map(|v| f * v);
+            let avg = p.statev[9] * (0.8 + 0.4 * ((i * 7) % 10) as f64 / 10.0);
+            for c in 0..6 {
+                let v = di[UMAT[c]];
+                let at = b.at(i, c);
+                b.strain_inc[at] = if c < 3 { v } else { 0.5 * v };
+            }
+            let at = b.at(i, 0);
+            b.field_new[at] = avg;
+            let before = p.statev[0];
+            let (st, msg) = call(&pr, p, &di, Some(avg));
+            assert_eq!(st, BreakageStatus::BreakageOk, "step {k} point {i}: {msg}");
+            if p.statev[0] > before {
+                crushing += 1;
+            } else {
+                elastic += 1;
+            }
+        }
+        let mut msg = [0 as c_char; 512];
+        let status = unsafe {
+            abaqus_host::call_vumat!(
+                breakage::ffi::breakage_vumat_f64,
+                &mut b,
+                msg.as_mut_ptr(),
+                msg.len() as i32
+            )
+        };
+        assert_eq!(status, BreakageStatus::BreakageOk);
+        for (i, p) in pts.iter().enumerate() {
+            let scale = p.stress.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+            for c in 0..6 {
+                let e = (b.stress_new[b.at(i, c)] - p.stress[UMAT[c]]).abs();
+                assert!(e <= 1e-10 * scale, "step {k} point {i} stress {c}: {e:e}");
+            }
+            let db = (b.state_new[b.at(i, 0)] - p.statev[0]).abs();
+            assert!(db <= 1e-12, "step {k} point {i}: B {db:e}");
+        }
+        b.advance();
+    }
+    assert!(
+        elastic > 1000 && crushing > 100,
+        "{elastic} elastic, {crushing} crushing"
+    );
+}

@@ -263,7 +263,7 @@ pub fn explicit_update<R: Real>(
         if i % SWEEP == 0 && !b.packaging && !b.plane_stress {
             let m = SWEEP.min(n - i);
             swept = [false; SWEEP];
-            elastic_sweep(b, &elastic, i, &mut swept[..m]);
+            elastic_sweep(b, &elastic, None, i, &mut swept[..m]);
         }
         if swept[i % SWEEP] {
             continue;
@@ -339,10 +339,11 @@ fn nonlocal<R: Real>(b: &Block<'_, R>, props: &[f64]) -> Result<Option<NonLocal>
     Ok(Some(nl))
 }
 
-/// The block of a non-local material: point by point (no elastic sweep, no batch: each
-/// point's yield function reads its own field value), each with the drive of its
-/// `fieldNew(i, PROPS(10))`. A point whose field value is not a finite, non-negative energy
-/// keeps its old stress and state, as a point that could not be integrated does.
+/// The block of a non-local material: the elastic sweep with each point's driving force,
+/// then the others point by point (no batch: the reduced Newton is the local material's),
+/// each with the drive of its `fieldNew(i, PROPS(10))`. A point whose field value is not a
+/// finite, non-negative energy keeps its old stress and state, as a point that could not be
+/// integrated does.
 fn nonlocal_update<R: Real>(
     b: &mut Block<'_, R>,
     par: &Params,
@@ -350,9 +351,19 @@ fn nonlocal_update<R: Real>(
     settings: &Settings,
 ) -> BlockReport {
     let c0 = elastic_tangent(par, 0.0);
+    let elastic = ElasticStep::new(par, settings);
     let mut report = BlockReport::default();
     let n = b.nblock;
+    let mut swept = [false; SWEEP];
     for i in 0..n {
+        if i % SWEEP == 0 && !b.packaging && !b.plane_stress {
+            let m = SWEEP.min(n - i);
+            swept = [false; SWEEP];
+            elastic_sweep(b, &elastic, Some(nl), i, &mut swept[..m]);
+        }
+        if swept[i % SWEEP] {
+            continue;
+        }
         let input = PointInput::read(b, i);
         let mut d = input.d;
         let average = b.field_new[i + nl.field * n].get();
@@ -539,7 +550,13 @@ const SWEEP: usize = 64;
 /// [`ElasticStep::admits`], and the outputs (the state copied through, the opening flag and
 /// iteration count zero). They are written for every point, and the points admitted are
 /// marked in `done`; the point-by-point update then overwrites every output of the others.
-fn elastic_sweep<R: Real>(b: &mut Block<'_, R>, es: &ElasticStep, first: usize, done: &mut [bool]) {
+fn elastic_sweep<R: Real>(
+    b: &mut Block<'_, R>,
+    es: &ElasticStep,
+    drive: Option<NonLocal>,
+    first: usize,
+    done: &mut [bool],
+) {
     let (n, ns, m) = (b.nblock, b.nstatev, done.len());
     let nc = b.layout.ncomp();
     let col = |k: usize| first + k * n..first + k * n + m;
@@ -590,14 +607,42 @@ fn elastic_sweep<R: Real>(b: &mut Block<'_, R>, es: &ElasticStep, first: usize, 
         &b.ener_intern_old[first..first + m],
         &b.density[first..first + m],
     );
-    for j in 0..m {
-        let mean = (s[0][j] + s[1][j] + s[2][j]) / 3.0;
-        let dev2 = (s[0][j] - mean).powi(2) + (s[1][j] - mean).powi(2) + (s[2][j] - mean).powi(2);
-        let ei = eo[j].get() + work[j] / rho[j].get();
-        done[j] = es.admits(bcol[j].get(), -mean, 1.5 * (dev2 + 2.0 * shear2[j]))
-            & (unfit[j] == 0)
-            & fits(ei);
-        b.ener_intern_new[first + j] = R::put(ei);
+    match drive {
+        None => {
+            for j in 0..m {
+                let mean = (s[0][j] + s[1][j] + s[2][j]) / 3.0;
+                let dev2 =
+                    (s[0][j] - mean).powi(2) + (s[1][j] - mean).powi(2) + (s[2][j] - mean).powi(2);
+                let ei = eo[j].get() + work[j] / rho[j].get();
+                done[j] = es.admits(bcol[j].get(), -mean, 1.5 * (dev2 + 2.0 * shear2[j]))
+                    & (unfit[j] == 0)
+                    & fits(ei);
+                b.ener_intern_new[first + j] = R::put(ei);
+            }
+        }
+        Some(nl) => {
+            // A non-local material: each point's yield function reads its own driving force
+            // E_B* = max(0, (1-m) E_B + m fieldNew), a field that is not a finite,
+            // non-negative energy is left to the point-by-point update (which refuses it).
+            let fcol = &b.field_new[nl.field * n + first..nl.field * n + first + m];
+            for j in 0..m {
+                let mean = (s[0][j] + s[1][j] + s[2][j]) / 3.0;
+                let dev2 =
+                    (s[0][j] - mean).powi(2) + (s[1][j] - mean).powi(2) + (s[2][j] - mean).powi(2);
+                let q2 = 1.5 * (dev2 + 2.0 * shear2[j]);
+                let bj = bcol[j].get();
+                let psi = 0.5 * (mean * mean / wk[j] + q2 / (3.0 * wg[j]));
+                let avg = fcol[j].get();
+                let e_star = ((1.0 - nl.m) * es.breakage_energy(bj, psi) + nl.m * avg).max(0.0);
+                let ei = eo[j].get() + work[j] / rho[j].get();
+                done[j] = es.admits_driven(bj, -mean, q2, e_star)
+                    & (avg >= 0.0)
+                    & avg.is_finite()
+                    & (unfit[j] == 0)
+                    & fits(ei);
+                b.ener_intern_new[first + j] = R::put(ei);
+            }
+        }
     }
     if !done.contains(&true) {
         return; // All crushing or opening: nothing to write.

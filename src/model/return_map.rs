@@ -422,6 +422,8 @@ pub struct ElasticStep {
     g3: f64,
     ec6_gk: f64,
     m2_tol: f64,
+    ec: f64,
+    m2: f64,
 }
 
 impl ElasticStep {
@@ -457,6 +459,8 @@ impl ElasticStep {
             g3: 3.0 * g,
             ec6_gk: 6.0 * ec * g * k,
             m2_tol: m2 * (1.0 + settings.tol),
+            ec,
+            m2,
         }
     }
 
@@ -484,6 +488,18 @@ impl ElasticStep {
         let y = u * u * self.theta_m2 * (self.g3 * p2 + self.k * q2) * p2
             + w * w * self.ec6_gk * (q2 - self.m2_tol * p2);
         // Branch-free (so that a sweep over points vectorises); a NaN p fails the first test.
+        (p > APEX_STRAIN * w * self.k) & (y <= 0.0) & y.is_finite()
+    }
+
+    /// [`ElasticStep::admits`] for a non-local material, whose yield function reads the
+    /// driving force `e_star` (J/m³, [`Params::driving`]) in place of `E_B`:
+    /// `(1-B)² E_B* M² p² + E_c (q² - M² (1 + tol) p²) ≤ 0`, clear of the apex.
+    #[inline]
+    pub fn admits_driven(&self, b: f64, p: f64, q2: f64, e_star: f64) -> bool {
+        let w = 1.0 - self.theta * b;
+        let u = 1.0 - b;
+        let p2 = p * p;
+        let y = u * u * e_star * self.m2 * p2 + self.ec * (q2 - self.m2_tol * p2);
         (p > APEX_STRAIN * w * self.k) & (y <= 0.0) & y.is_finite()
     }
 
