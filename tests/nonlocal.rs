@@ -573,8 +573,8 @@ fn the_non_local_vumat_block_is_the_point_by_point_update() {
             let f = 0.5 + i as f64 / n as f64;
             let di = d.map(|v| f * v);
             let avg = p.statev[9] * (0.8 + 0.4 * ((i * 7) % 10) as f64 / 10.0);
-            for c in 0..6 {
-                let v = di[UMAT[c]];
+            for (c, &u) in UMAT.iter().enumerate() {
+                let v = di[u];
                 let at = b.at(i, c);
                 b.strain_inc[at] = if c < 3 { v } else { 0.5 * v };
             }
@@ -601,8 +601,8 @@ fn the_non_local_vumat_block_is_the_point_by_point_update() {
         assert_eq!(status, BreakageStatus::BreakageOk);
         for (i, p) in pts.iter().enumerate() {
             let scale = p.stress.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-            for c in 0..6 {
-                let e = (b.stress_new[b.at(i, c)] - p.stress[UMAT[c]]).abs();
+            for (c, &u) in UMAT.iter().enumerate() {
+                let e = (b.stress_new[b.at(i, c)] - p.stress[u]).abs();
                 assert!(e <= 1e-10 * scale, "step {k} point {i} stress {c}: {e:e}");
             }
             let db = (b.state_new[b.at(i, 0)] - p.statev[0]).abs();
