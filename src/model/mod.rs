@@ -52,8 +52,9 @@
 //! ones has no return: `x (x_tr - x)` cannot exceed `x_tr²/4`, less than the compaction the
 //! neighbourhood's drive asks for; with the local `E_B` there, `y(λ)` falls from `y_tr > 0`
 //! to `-1` along the path of [`return_map`]'s bracketed solve, so a return always exists.)
-//! Its crushing steps take the full Newton of the polynomial system (the reduced,
-//! interleaved one is the local material's).
+//! Its crushing steps take the reduced Newton of the local material with `E_B*` in `f_y`
+//! (one point at a time: the interleaved batch is the local material's), and the full
+//! Newton where that fails or ends where `E_B*` would be clipped to zero.
 //!
 //! Where the elastic trial mean stress is not positive, the point opens: the stress is zero,
 //! `B` is kept, and the elastic (deviatoric) energy stored at the moment the elastic trial

@@ -690,12 +690,30 @@ impl<'a> Local<'a> {
     /// increments), the bracketed solve of [`Local::bracketed`], polished by Newton. All
     /// three stop on the same scaled residuals.
     fn solve(&self, settings: &Settings) -> Result<(Vector4<f64>, usize), IntegrationError> {
-        if self.par.drive.is_some() {
-            return self.fallback(settings);
-        }
         match self.reduced_newton(&fast_settings(settings)) {
-            Some(ok) => Ok(ok),
-            None => self.fallback(settings),
+            // A non-local material's reduced system reads E_B* unclipped: a solution where
+            // it would be clipped to zero is the full solve's.
+            Some((xs, it)) if self.drive_positive(&xs) => Ok((xs, it)),
+            _ => self.fallback(settings),
+        }
+    }
+
+    /// A non-local material's driving force as `c1 E_B + c0`: `(1 - m, m E_B_bar)`, unclipped.
+    #[inline(always)]
+    fn drive_factors(&self) -> Option<(f64, f64)> {
+        self.par.drive.map(|d| (1.0 - d.m, d.m * d.average))
+    }
+
+    /// Whether the driving force `(1-m) E_B + m E_B_bar` is positive at `xs` (always for a
+    /// local material).
+    fn drive_positive(&self, xs: &Vector4<f64>) -> bool {
+        let p = self.par;
+        match p.drive {
+            None => true,
+            Some(d) => {
+                let e = p.theta * (0.5 * p.k * xs[0] * xs[0] + 1.5 * p.g * xs[1] * xs[1]);
+                (1.0 - d.m) * e + d.m * d.average > 0.0
+            }
         }
     }
 
@@ -732,7 +750,11 @@ impl<'a> Local<'a> {
     /// with `B` and `z` eliminated in closed form from `P_B = 0` and `P_s = 0` (as in
     /// [`Local::state_at`]), their Jacobian `∂(f_v, f_y)/∂(x, λ)`, and `(z, B)`.
     fn reduced(&self, x: f64, l: f64) -> Reduced {
-        self.reduced_lanes(self.x_tr, self.z_tr, self.b_n, x, l)
+        if self.par.drive.is_some() {
+            self.reduced_lanes::<f64, true>(self.x_tr, self.z_tr, self.b_n, x, l)
+        } else {
+            self.reduced_lanes::<f64, false>(self.x_tr, self.z_tr, self.b_n, x, l)
+        }
     }
 
     /// The constant factors of [`Local::reduced_lanes`], each formed as the scalar formula
@@ -753,7 +775,7 @@ impl<'a> Local<'a> {
     /// [`Local::reduced`] over lanes: the systems of the same material at trial states
     /// `(x_tr, z_tr, b_n)`, each lane the scalar result bit for bit (see [`super::lanes`]).
     #[inline(always)]
-    fn reduced_lanes<T: Lanes>(
+    fn reduced_lanes<T: Lanes, const DRIVEN: bool>(
         &self,
         x_tr: T,
         z_tr: T,
@@ -791,15 +813,22 @@ impl<'a> Local<'a> {
         let h_l = (a_l * e + a * e_l - h * w_l) * iw;
         let ix = 1.0 / x;
         let zx = z * ix;
+        // The yield function's driving force: E_B itself, or a non-local material's
+        // E_B* = (1-m) E_B + m E_B_bar (unclipped: [`Local::solve`] checks it is positive).
+        // (`DRIVEN` is false for the local material, whose code is then as it was.)
+        let (d, d_x, d_l) = match self.drive_factors().filter(|_| DRIVEN) {
+            None => (e, e_x, e_l),
+            Some((c1, c0)) => (c0 + c1 * e, c1 * e_x, c1 * e_l),
+        };
         let f = [
             x - x_tr + l * cv * h * ix,
-            a * e * iec - 1.0 + self.kz2 * zx * zx,
+            a * d * iec - 1.0 + self.kz2 * zx * zx,
         ];
         let j = [
             [1.0 + l * cv * (h_x - h * ix) * ix, cv * (h + l * h_l) * ix],
             [
-                a * e_x * iec + kz2_2 * zx * (z_x - zx) * ix,
-                (a_l * e + a * e_l) * iec + kz2_2 * zx * z_l * ix,
+                a * d_x * iec + kz2_2 * zx * (z_x - zx) * ix,
+                (a_l * d + a * d_l) * iec + kz2_2 * zx * z_l * ix,
             ],
         ];
         (f, j, z, 1.0 - u)
@@ -823,12 +852,16 @@ impl<'a> Local<'a> {
         let e_l = 3.0 * th * p.g * z * z_l;
         let zx = z * ix;
         let iec = 1.0 / p.ec;
-        let f = [0.0, a * e * iec - 1.0 + self.kz2 * zx * zx];
+        let (d, d_x, d_l) = match self.drive_factors() {
+            None => (e, e_x, e_l),
+            Some((c1, c0)) => (c0 + c1 * e, c1 * e_x, c1 * e_l),
+        };
+        let f = [0.0, a * d * iec - 1.0 + self.kz2 * zx * zx];
         let j = [
             [1.0, self.cv * a * e * iw * ix],
             [
-                a * e_x * iec - 2.0 * self.kz2 * zx * zx * ix,
-                (a_l * e + a * e_l) * iec + 2.0 * self.kz2 * zx * z_l * ix,
+                a * d_x * iec - 2.0 * self.kz2 * zx * zx * ix,
+                (a_l * d + a * d_l) * iec + 2.0 * self.kz2 * zx * z_l * ix,
             ],
         ];
         (f, j)
@@ -1009,7 +1042,7 @@ type Reduced = ([f64; 2], [[f64; 2]; 2], f64, f64);
 /// [`Local::reduced`] of four systems of the same material at once, each as alone.
 fn reduced4(ls: [&Local<'_>; LANES], x: &[f64; LANES], l: &[f64; LANES]) -> [Reduced; LANES] {
     let lane = |v: fn(&Local<'_>) -> f64| F4::new(ls.map(v));
-    let (f, j, z, b) = ls[0].reduced_lanes(
+    let (f, j, z, b) = ls[0].reduced_lanes::<_, false>(
         lane(|c| c.x_tr),
         lane(|c| c.z_tr),
         lane(|c| c.b_n),
@@ -1250,6 +1283,17 @@ mod tests {
 
     /// Trial states on the cap, on the cone and in between, from just outside the surface
     /// to far outside, at several B_n.
+    /// The local sand and non-local ones (E_B* with m = 1, 1.5 and 2, averages about E_c).
+    fn materials() -> Vec<Params> {
+        let par = Params::quartz_sand();
+        let mut v = vec![par];
+        for (m, f) in [(1.0, 1.5), (1.5, 2.0), (2.0, 0.8)] {
+            let drive = crate::model::Drive::new(m, f * par.ec).unwrap();
+            v.push(par.with_drive(Some(drive)));
+        }
+        v
+    }
+
     fn cases(par: &Params) -> Vec<Local<'_>> {
         let xc = par.crushing_strain();
         let mut v = Vec::new();
@@ -1273,8 +1317,8 @@ mod tests {
 
     #[test]
     fn the_reduced_jacobian_is_the_derivative_of_the_reduced_residuals() {
-        let par = Params::quartz_sand();
-        for c in cases(&par) {
+        let pars = materials();
+        for c in pars.iter().flat_map(cases) {
             for &(fx, l) in &[(1.0, 1e-3), (0.8, 0.3), (0.95, 5.0)] {
                 let x = fx * c.x_tr;
                 let (_, j, _, _) = c.reduced(x, l);
@@ -1301,8 +1345,8 @@ mod tests {
 
     #[test]
     fn the_reduced_system_at_the_trial_state_is_its_general_form_there() {
-        let par = Params::quartz_sand();
-        for c in cases(&par) {
+        let pars = materials();
+        for c in pars.iter().flat_map(cases) {
             let (f0, j0) = c.reduced_at_trial();
             let (f, j, _, _) = c.reduced(c.x_tr, 0.0);
             for r in 0..2 {
@@ -1401,15 +1445,26 @@ mod tests {
 
     #[test]
     fn the_reduced_newton_solves_the_full_system() {
-        let par = Params::quartz_sand();
+        for par in materials() {
+            reduced_newton_solves_the_full_system(&par);
+        }
+    }
+
+    /// [`the_reduced_newton_solves_the_full_system`] for one material.
+    fn reduced_newton_solves_the_full_system(par: &Params) {
         let settings = Settings::backward_euler();
-        let all = cases(&par);
-        assert!(all.len() >= 12, "{} cases", all.len());
+        let all = cases(par);
+        let total = all.len();
+        assert!(total >= 6, "{total} cases");
         let mut solved = 0;
         for c in all {
             let Some((xs, it)) = c.reduced_newton(&settings) else {
                 continue;
             };
+            if !c.drive_positive(&xs) {
+                // E_B* clipped at the solution: Local::solve leaves it to the full solve.
+                continue;
+            }
             solved += 1;
             assert!(it <= FAST_PATH_ITERATIONS);
             let (r, _) = c.eval(&xs);
@@ -1429,9 +1484,13 @@ mod tests {
                 );
             }
         }
+        // The local material's every case; a non-local one's most (the rest take the full
+        // solve, as [`Local::solve`] does).
+        let want = if par.drive.is_none() { 12 } else { total / 2 };
         assert!(
-            solved >= 12,
-            "the reduced Newton solved only {solved} cases"
+            solved >= want,
+            "the reduced Newton solved only {solved} of {total} cases ({:?})",
+            par.drive
         );
     }
 
