@@ -19,8 +19,9 @@
 //! the VUMAT calls with a failed point and the wall time; for every radius with three meshes
 //! or more, the three-grid study of l and of the dissipation on its finest three.
 //! Arguments: `--meshes 12,24,48` (elements across), `--radii 0,0.84e-3` (m), `--m 1`,
-//! `--interval 10` (steps between averagings), `--threads 1`, `--per-element false` (average
-//! element by element), `--out DIR` (default `target/band`).
+//! `--interval 1` (steps between averagings), `--threads 1`, `--per-element true` (average
+//! element by element), `--out DIR` (default `target/band`): the defaults are the README's
+//! table.
 
 use breakage_driver::band::{oedometer, Averaged, W};
 use breakage_driver::convergence::three_grids;
@@ -39,9 +40,9 @@ fn parse() -> Settings {
         radii: vec![0.0, 0.84e-3],
         averaged: Averaged {
             m: 1.0,
-            interval: 10,
+            interval: 1,
             threads: 1,
-            per_element: false,
+            per_element: true,
         },
         out: std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/band"),
     };
