@@ -161,8 +161,8 @@ fn statev_10_is_the_local_breakage_energy() {
 }
 
 /// The average the point itself would give: the fixed point `E_B_bar = E_B(end)`. Then
-/// `E_B* = E_B`, and the non-local step (the full Newton) must give the local step (the
-/// reduced Newton): two solvers of one system.
+/// `E_B* = E_B`, and the non-local step (its yield function reading the fixed average, not
+/// the point's own energy) must give the local step: two systems with one solution.
 #[test]
 fn an_average_equal_to_the_points_own_energy_gives_the_local_step() {
     let m = 1.0;
