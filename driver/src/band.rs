@@ -4,8 +4,8 @@
 //! A plane-strain oedometric specimen of the built-in sand (4 x 8 mm, frictionless rigid
 //! walls and base, the top platen at 0.5 m/s to 20 % axial strain, mass scaling 100, the
 //! fully integrated element with the mean dilatation), a weaker zone (B = 0.05, a square
-//! of a twelfth of the width: [`WEAK`]) at mid-height on its left, through the breakage VUMAT in the explicit solver, local and
-//! non-local, on a series of meshes. The local model loses ellipticity on this path (see
+//! of a twelfth of the width: [`WEAK`]) at mid-height on its left, through the breakage
+//! VUMAT in the explicit solver, local and non-local, on a series of meshes. The local model loses ellipticity on this path (see
 //! "Where the local model is ill-posed") and its plastic shear strain splits into criss-cross
 //! bands that thin with the element.
 //!

@@ -35,13 +35,12 @@ pub struct PointOutput {
 /// keyed by its column names (the same numbers, as the CSV prints them).
 fn point_summary(
     scene: &scene::Scene,
-    rows: &[run::Row],
+    csv: &str,
+    rows: usize,
     stats: &run::RunStats,
-    layout: Option<library::BreakageLayout>,
     seconds: f64,
 ) -> String {
-    let text = output::csv(scene, rows, layout);
-    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let mut lines = csv.lines().filter(|l| !l.starts_with('#'));
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
     let last = lines.next_back().unwrap_or("");
     let end: serde_json::Map<String, serde_json::Value> = header
@@ -59,7 +58,7 @@ fn point_summary(
         .collect();
     let summary = serde_json::json!({
         "title": scene.title,
-        "rows": rows.len(),
+        "rows": rows,
         "increments": stats.increments,
         "cuts": stats.cuts,
         "pnewdt_cuts": stats.pnewdt_cuts,
@@ -69,8 +68,8 @@ fn point_summary(
     serde_json::to_string_pretty(&summary).unwrap_or_default()
 }
 
-/// Runs `scene` through `umat` and writes `point.csv`, `report.txt`, `summary.json` and the plots into
-/// `dir`. Nothing is written unless the whole run succeeds; the CSV is written to a
+/// Runs `scene` through `umat` and writes `point.csv`, `report.txt`, `summary.json` and the
+/// plots into `dir`. Nothing is written unless the whole run succeeds; the CSV is written to a
 /// temporary name and renamed.
 pub fn run_point(
     scene: &scene::Scene,
@@ -87,14 +86,14 @@ pub fn run_point(
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let csv = dir.join("point.csv");
     let tmp = dir.join("point.csv.partial");
-    std::fs::write(&tmp, output::csv(scene, &rows, layout))
-        .map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
+    let table = output::csv(scene, &rows, layout);
+    std::fs::write(&tmp, &table).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
     std::fs::rename(&tmp, &csv).map_err(|e| format!("cannot write {}: {e}", csv.display()))?;
     std::fs::write(dir.join("report.txt"), &report)
         .map_err(|e| format!("cannot write the report: {e}"))?;
     std::fs::write(
         dir.join("summary.json"),
-        point_summary(scene, &rows, &stats, layout, seconds),
+        point_summary(scene, &table, rows.len(), &stats, seconds),
     )
     .map_err(|e| format!("cannot write summary.json: {e}"))?;
     let plots = if plots {

@@ -52,10 +52,12 @@ fn ndi_nshr(h: Hypothesis) -> (i32, i32) {
 #[pyclass(frozen, module = "breakage._native")]
 struct Material {
     props: Vec<f64>,
+    /// The model's parameters of `props`, checked once.
+    params: breakage::model::Params,
 }
 
-/// What every call checks of PROPS, with the UMAT's messages.
-fn check_props(props: &[f64]) -> Result<(), String> {
+/// What every call checks of PROPS, with the UMAT's messages; the model's parameters.
+fn check_props(props: &[f64]) -> Result<breakage::model::Params, String> {
     let at = Where::default();
     let fail = |f: Failure| f.message().to_string();
     if props.len() < layout::NPROPS_REQUIRED {
@@ -63,10 +65,10 @@ fn check_props(props: &[f64]) -> Result<(), String> {
             .err()
             .map_or_else(String::new, fail));
     }
-    standard::params_from_props(props, at).map_err(fail)?;
+    let params = standard::params_from_props(props, at).map_err(fail)?;
     standard::settings_from_props(props, &Settings::default(), at).map_err(fail)?;
     layout::nonlocal_from_props(props).map_err(|m| format!("breakage UMAT: {m} ({at})"))?;
-    Ok(())
+    Ok(params)
 }
 
 #[pymethods]
@@ -99,8 +101,8 @@ impl Material {
     /// The material of a PROPS vector (6 to 10 values, as `*USER MATERIAL, CONSTANTS=`).
     #[staticmethod]
     fn from_props(props: Vec<f64>) -> PyResult<Self> {
-        check_props(&props).map_err(PyValueError::new_err)?;
-        Ok(Material { props })
+        let params = check_props(&props).map_err(PyValueError::new_err)?;
+        Ok(Material { props, params })
     }
 
     /// The PROPS vector.
@@ -128,9 +130,7 @@ impl Material {
     /// The isotropic comminution (crushing) pressure p_cr of the unbroken material (Pa).
     #[getter]
     fn crushing_pressure(&self) -> f64 {
-        breakage::model::Params::from_slice(&self.props)
-            .map(|p| p.crushing_pressure())
-            .unwrap_or(f64::NAN)
+        self.params.crushing_pressure()
     }
 
     fn __repr__(&self) -> String {
@@ -507,22 +507,21 @@ fn version() -> &'static str {
     env!("CARGO_PKG_VERSION")
 }
 
+/// Names and units of a layout table's entries, in order.
+fn names(table: &[layout::Entry]) -> Vec<(&'static str, &'static str)> {
+    table.iter().map(|e| (e.name_str(), e.unit_str())).collect()
+}
+
 /// Names and units of the state variables (STATEV), in order.
 #[pyfunction]
 fn statev_names() -> Vec<(&'static str, &'static str)> {
-    layout::STATEV
-        .iter()
-        .map(|e| (e.name_str(), e.unit_str()))
-        .collect()
+    names(&layout::STATEV)
 }
 
 /// Names and units of the properties (PROPS), in order.
 #[pyfunction]
 fn props_names() -> Vec<(&'static str, &'static str)> {
-    layout::PROPS
-        .iter()
-        .map(|e| (e.name_str(), e.unit_str()))
-        .collect()
+    names(&layout::PROPS)
 }
 
 #[pymodule]

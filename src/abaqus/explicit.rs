@@ -607,6 +607,9 @@ fn elastic_sweep<R: Real>(
         &b.ener_intern_old[first..first + m],
         &b.density[first..first + m],
     );
+    // EB for STATEV(10): the non-local admission computes it anyway; the local one leaves it
+    // to a loop of its own below.
+    let mut eb = [0.0f64; SWEEP];
     match drive {
         None => {
             for j in 0..m {
@@ -633,7 +636,8 @@ fn elastic_sweep<R: Real>(
                 let bj = bcol[j].get();
                 let psi = 0.5 * (mean * mean / wk[j] + q2 / (3.0 * wg[j]));
                 let avg = fcol[j].get();
-                let e_star = ((1.0 - nl.m) * es.breakage_energy(bj, psi) + nl.m * avg).max(0.0);
+                eb[j] = es.breakage_energy(bj, psi);
+                let e_star = ((1.0 - nl.m) * eb[j] + nl.m * avg).max(0.0);
                 let ei = eo[j].get() + work[j] / rho[j].get();
                 done[j] = es.admits_driven(bj, -mean, q2, e_star)
                     & (avg >= 0.0)
@@ -647,10 +651,9 @@ fn elastic_sweep<R: Real>(
     if !done.contains(&true) {
         return; // All crushing or opening: nothing to write.
     }
-    // EB for STATEV(10), in a loop of its own, only where NSTATEV has room: the admission loop
-    // above stays as it was, free of a branch and of the divisions EB needs.
-    let mut eb = [0.0f64; SWEEP];
-    if ns > layout::STATEV_EB {
+    // The local material's EB, in a loop of its own, only where NSTATEV has room: its
+    // admission loop above stays free of a branch and of the divisions EB needs.
+    if drive.is_none() && ns > layout::STATEV_EB {
         for j in 0..m {
             let mean = (s[0][j] + s[1][j] + s[2][j]) / 3.0;
             let dev2 =

@@ -564,11 +564,14 @@ fn opens(par: &Params, x_tr: f64, z_tr: f64, b: f64, settings: &Settings) -> boo
         || (x_tr < APEX_STRAIN && z_tr > 0.0 && yield_of_strains(par, x_tr, z_tr, b) > settings.tol)
 }
 
+/// The local breakage energy `E_B = ϑ (K x²/2 + 3G z²/2)` (J/m³) of elastic strains `(x, z)`.
+fn breakage_energy_of_strains(par: &Params, x: f64, z: f64) -> f64 {
+    par.theta * (0.5 * par.k * x * x + 1.5 * par.g * z * z)
+}
+
 fn yield_of_strains(par: &Params, x: f64, z: f64, b: f64) -> f64 {
     let a = (1.0 - b).powi(2);
-    let e = par
-        .driving(par.theta * (0.5 * par.k * x * x + 1.5 * par.g * z * z))
-        .0;
+    let e = par.driving(breakage_energy_of_strains(par, x, z)).0;
     let kq = 3.0 * par.g / (par.m * par.k * x);
     a * e / par.ec + (kq * z).powi(2) - 1.0
 }
@@ -710,10 +713,7 @@ impl<'a> Local<'a> {
         let p = self.par;
         match p.drive {
             None => true,
-            Some(d) => {
-                let e = p.theta * (0.5 * p.k * xs[0] * xs[0] + 1.5 * p.g * xs[1] * xs[1]);
-                (1.0 - d.m) * e + d.m * d.average > 0.0
-            }
+            Some(_) => p.driving(breakage_energy_of_strains(p, xs[0], xs[1])).0 > 0.0,
         }
     }
 
@@ -982,7 +982,7 @@ impl<'a> Local<'a> {
                 return -self.x_tr;
             }
             let z = z_of(x);
-            x - self.x_tr + cv * p.theta * (0.5 * p.k * x * x + 1.5 * p.g * z * z) / x
+            x - self.x_tr + cv * breakage_energy_of_strains(p, x, z) / x
         };
         let x = brent(g, 0.0, self.x_tr, 1e-15 * self.x_tr)?;
         Some((x, z_of(x), b))
