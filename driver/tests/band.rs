@@ -31,7 +31,7 @@ fn the_non_local_band_converges_and_the_local_band_follows_the_element() {
     let nonlocal = [24, 48].map(|n| oedometer(n, 0.84e-3, &set));
     let mm = |o: &Outcome| 1e3 * o.microscale;
     let widths = (local.each_ref().map(mm), nonlocal.each_ref().map(mm));
-    // Non-local: 0.766 and 0.774 mm (1.0 %), 80.352 and 80.377 J/m.
+    // Non-local: 0.766 and 0.774 mm (1.0 %), 80.352 and 80.376 J/m.
     assert!(converged(&nonlocal[0], &nonlocal[1]), "{widths:?}");
     // Local: the band thins with the element (0.326 and 0.220 mm), the criterion fails,
     // while the dissipation hardly moves (80.318 and 80.340 J/m).

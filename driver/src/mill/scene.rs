@@ -116,8 +116,8 @@ pub struct MaterialSpec {
     /// Over-non-local factor m, PROPS(9): 1 <= m <= 2 (default 1, plain averaging).
     pub nonlocal_m: f64,
     /// Steps between two non-local averagings (default 1, every step: the band test's width
-    /// moves 2.5 % at 2 steps; element by element, every step costs 15 % of the default
-    /// scene's wall time at R = d50 and every 2nd step 8 %; README, "Non-local breakage").
+    /// moves 2.5 % at 2 steps; element by element, every step costs 18 % of the default
+    /// scene's wall time at R = d50, every 3rd step 7 %; README, "Non-local breakage").
     pub nonlocal_interval: u64,
     /// Average element by element (each element at its centroid, with its points' mean)
     /// rather than point by point (default true: on the first 10 ms of the default scene at
