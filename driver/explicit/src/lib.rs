@@ -65,7 +65,7 @@ pub use error::SolveError;
 pub use inflow::ColumnInflow;
 pub use material::{CallStatus, Material, Vumat, VumatEntry, MAX_INTEGRATED};
 pub use mesh::Mesh;
-pub use nonlocal::Averaging;
+pub use nonlocal::{Averaging, STIFFNESS_PROBE};
 pub use params::{Formulation, HourglassForm, SolverParams};
 pub use pass::IMPLAUSIBLE_STRESS;
 pub use problem::{Hooks, NoHooks, Problem, FREEZE_INTERVAL, VARIABLE_CAP, VARIABLE_MARGIN};

@@ -31,7 +31,9 @@ pub struct Averaging {
     pub field: usize,
     /// The interaction radius R (m).
     pub radius: f64,
-    /// Steps between two averagings (1: every step); in between, the field is held.
+    /// Steps between two averagings (1: every step, but for one in [`STIFFNESS_PROBE`]);
+    /// in between, the field is held. The solver measures the material's stiffness only on
+    /// increments at a held field.
     pub interval: u64,
     /// Average element by element rather than point by point: each element of several
     /// integration points takes part as one point at its centroid, with its area and the
@@ -39,6 +41,21 @@ pub struct Averaging {
     /// average at its centroid. A coarser quadrature of the same integral (its error falls
     /// with `(h / R)²`), some `points²` times cheaper. No effect on one-point elements.
     pub per_element: bool,
+}
+
+/// With averaging every step, the averaging after every `STIFFNESS_PROBE`-th step is
+/// skipped, so that the next increment runs at a held field and its stress change shows the
+/// material's stiffness alone. The solver's stable step reads the stiffness from the stress
+/// change an increment shows; an increment over which the field moved also shows the
+/// material's response to the field (a point on its yield surface moves with the surface),
+/// which no wave speed follows: measured on every step, the effective modulus of the
+/// default mill reached the estimate's cap (10 times the first) and the run took 2.7 times
+/// the steps. With `interval` 2 or more the field is held between averagings anyway.
+pub const STIFFNESS_PROBE: u64 = 8;
+
+/// Whether the averaging runs after step `step` (counted from 1) at `interval`.
+pub(crate) fn averages_after(interval: u64, step: u64) -> bool {
+    step.is_multiple_of(interval) && !(interval == 1 && step.is_multiple_of(STIFFNESS_PROBE))
 }
 
 /// Points per chunk of the parallel averaging pass.

@@ -144,6 +144,9 @@ pub(crate) struct Ctx<'s, 'a> {
     pub(crate) initial: bool,
     /// The field variable that carries the non-local average (0-based), if any.
     pub(crate) field: Option<usize>,
+    /// Whether the field variables are those of the increment before (no averaging since):
+    /// only then does a stress change show the material's stiffness alone.
+    pub(crate) field_held: bool,
 }
 
 /// Writes the non-local averages of the block's elements (`idx`, `points` each) into
@@ -427,8 +430,9 @@ pub(crate) fn element_rates(
 /// stiffness along the increment's direction relative to the first elastic one, times the
 /// first modulus. The element keeps the stiffest (never softer than it has shown, so that
 /// unloading after softening stays stable). An increment that ends stress free (an opening,
-/// a fracture) shows no stiffness; one estimate counts up to [`MODULUS_CAP`] times the
-/// first modulus.
+/// a fracture) shows no stiffness, nor does one over which the field variables moved (see
+/// [`STIFFNESS_PROBE`](crate::nonlocal::STIFFNESS_PROBE)); one estimate counts up to
+/// [`MODULUS_CAP`] times the first modulus.
 pub(crate) fn shown_modulus(
     sig: &[f64; NCOMP],
     dsig: &[f64; NCOMP],
@@ -437,7 +441,7 @@ pub(crate) fn shown_modulus(
     c: &Ctx<'_, '_>,
 ) -> Option<f64> {
     let norm = |v: &[f64; NCOMP]| v[0].abs().max(v[1].abs()).max(v[2].abs()).max(v[3].abs());
-    if c.initial || norm(sig) <= 1e-9 * norm(old) {
+    if c.initial || !c.field_held || norm(sig) <= 1e-9 * norm(old) {
         return None;
     }
     stable::stiffness_ratio(dsig, deps, c.moduli0).map(|r| r.min(MODULUS_CAP) * c.modulus0)

@@ -27,7 +27,7 @@ use crate::full;
 use crate::hourglass;
 use crate::material::MAX_INTEGRATED;
 use crate::nodal::{NodalForces, NodalWork, NODE_BLOCK};
-use crate::nonlocal::Averager;
+use crate::nonlocal::{averages_after, Averager};
 use crate::params::Formulation;
 use crate::pass::{
     element_block, fresh_element, fresh_shape, packaging_call, Ctx, Elem, Kin, PassStats, PointKin,
@@ -138,6 +138,9 @@ pub struct Solver<'a> {
     pub penetration: f64,
     /// Time spent per stage.
     pub timers: Timers,
+    /// Whether the field variables moved since the last element pass (an averaging ran):
+    /// then the stress changes of the next pass are not the material's stiffness alone.
+    field_moved: bool,
     /// VUMAT blocks in which some point could not be integrated (it kept its old stress and
     /// state), and the first message.
     pub material_failures: u64,
@@ -278,6 +281,7 @@ impl<'a> Solver<'a> {
             material_failures: 0,
             material_message: None,
             averager: Averager::default(),
+            field_moved: false,
             problem,
         };
         s.build_incidence();
@@ -318,7 +322,9 @@ impl<'a> Solver<'a> {
             bending: hourglass::plane_strain_modulus(self.moduli0) / self.modulus0,
             initial,
             field: self.problem.nonlocal.map(|a| a.field),
+            field_held: !self.field_moved,
         };
+        self.field_moved = false;
         self.team.for_chunks(
             &mut self.elems,
             block,
@@ -672,7 +678,7 @@ impl<'a> Solver<'a> {
         if self
             .problem
             .nonlocal
-            .is_some_and(|a| self.steps.is_multiple_of(a.interval))
+            .is_some_and(|a| averages_after(a.interval, self.steps))
         {
             self.average();
         }
@@ -706,6 +712,7 @@ impl<'a> Solver<'a> {
         self.averager
             .average(&a, &mut self.elems, &self.x, points, nsv, &mut self.team);
         self.timers.averaging = self.averager.seconds;
+        self.field_moved = true;
     }
 
     /// Averagings done so far (0 without non-local averaging).

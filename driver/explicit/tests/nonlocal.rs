@@ -8,7 +8,9 @@
 mod common;
 
 use common::{probe, probe_value as value, G, K, RHO};
-use explicit_fe::{Averaging, Formulation, Material, Mesh, Problem, Solver, Vumat};
+use explicit_fe::{
+    Averaging, Formulation, Material, Mesh, Problem, Solver, Vumat, STIFFNESS_PROBE,
+};
 
 /// The probe material with `props` and three state variables.
 fn probe_material<'a>(v: &'a Vumat, props: &[f64]) -> Material<'a> {
@@ -344,5 +346,61 @@ fn a_bad_averaging_is_refused() {
         p.nonlocal = Some(a);
         let e = Solver::new(p).err().expect("refused").to_string();
         assert!(e.contains(want), "{e}");
+    }
+}
+
+/// The stable step reads the material's stiffness only from increments at a held field: a
+/// material whose stress also follows its field (here by a thousand times what its strain
+/// gives it per step) keeps its elastic modulus, and with it the step. Averaging every step,
+/// one averaging in [`STIFFNESS_PROBE`] is skipped for the measurement; at interval 3 the
+/// steps in between serve.
+#[test]
+fn the_stable_step_ignores_the_stress_the_field_drives() {
+    let v = common::field_driven();
+    let m0 = K + 4.0 * G / 3.0;
+    for interval in [1, 3] {
+        let mesh = Mesh::rectangle(0.0, 1e-3, 0.0, 1e-3, 4, 4);
+        // Compressed slowly from the top: some 1e-6 strain per step, K 1e-6 Pa of stress
+        // from it; the field (the increments counted) moves by 1 a step, and with it the
+        // stress by 1e-3 K, compressive, the same sense as the strain (so that the naive
+        // estimate would read it as a stiffness).
+        let mut p = Problem::new(
+            mesh.clone(),
+            Material {
+                vumat: &v,
+                name: "DRIFT".into(),
+                props: vec![-1e-3 * K],
+                state0: vec![0.0; 2],
+                density: RHO,
+                moduli: (K, G),
+                integrated_state: Vec::new(),
+            },
+        );
+        for i in 0..=mesh.nx {
+            p.prescribed.push((mesh.node(i, 0), 1, 0.0));
+            p.prescribed.push((mesh.node(i, mesh.ny), 1, -0.05));
+        }
+        p.nonlocal = Some(Averaging {
+            state: 0,
+            field: 0,
+            radius: 0.3e-3,
+            interval,
+            per_element: false,
+        });
+        let mut s = Solver::new(p).unwrap();
+        let dt0 = s.dt;
+        for _ in 0..3 * STIFFNESS_PROBE {
+            s.step().unwrap();
+        }
+        // The field did move: the counter's average is the step count (or its last refresh).
+        assert!(s.field(0)[0] > 10.0, "{interval}: {:?}", s.field(0));
+        for e in 0..s.num_elements() {
+            let r = s.modulus(e) / m0;
+            assert!(
+                (r - 1.0).abs() < 0.05,
+                "interval {interval}, element {e}: {r}"
+            );
+        }
+        assert!(s.dt > 0.9 * dt0, "interval {interval}: {} from {dt0}", s.dt);
     }
 }

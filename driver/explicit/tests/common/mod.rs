@@ -246,3 +246,29 @@ vumat_fn!(probe_vumat, |i, n, nd, nc, props, de, so, st_old, st_new, nsv| [coord
     }
     (sn, 0.0)
 });
+
+/// A material whose stress follows its field as well as its strain: elastic with the
+/// module's K and G, plus PROPS(1) times the change of fieldNew(:, 1) since the increment
+/// before (kept in STATEV(2)) on each direct stress; STATEV(1) counts the increments (so
+/// its average moves at every averaging). Its stiffness is the elastic one; a stress change
+/// over an increment at a moved field is not.
+#[allow(dead_code)]
+pub fn field_driven() -> Vumat {
+    // SAFETY: as above.
+    unsafe { Vumat::new(field_driven_vumat) }
+}
+
+vumat_fn!(field_driven_vumat, |i, n, nd, nc, props, de, so, st_old, st_new, nsv| [coord, nf, fo, fnew] -> (sn, diss) {
+    let _ = (coord, fo);
+    let mut sn = trial(i, n, nd, nc, K, G, de, so);
+    let f = if *nf > 0 { *fnew.add(i) } else { 0.0 };
+    if nsv >= 2 {
+        let drift = *props * (f - *st_old.add(i + n));
+        for c in 0..nd {
+            sn[c] += drift;
+        }
+        *st_new.add(i) = *st_old.add(i) + 1.0;
+        *st_new.add(i + n) = f;
+    }
+    (sn, 0.0)
+});
