@@ -51,7 +51,7 @@ pub struct Wall {
 }
 
 /// A node checked for contact, with its tangential (stick) spring.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 pub(crate) struct ContactNode {
     pub node: usize,
     pub ft: f64,

@@ -3,7 +3,7 @@
 use crate::material::MAX_INTEGRATED;
 
 /// The energy account (J per m of depth).
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Energy {
     /// Work of the rigid rollers on the material, ∫ M ω dt (ALLWK of the rollers).
     pub roller_work: f64,

@@ -10,7 +10,7 @@ use crate::solver::Solver;
 use std::collections::VecDeque;
 
 /// The row ring of a column mesh fed at its top.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ColumnInflow {
     nx: usize,
     /// Element rows, bottom first (row `j` holds elements `j nx .. (j + 1) nx`).

@@ -69,5 +69,6 @@ pub use nonlocal::{Averaging, STIFFNESS_PROBE};
 pub use params::{Formulation, HourglassForm, SolverParams};
 pub use pass::IMPLAUSIBLE_STRESS;
 pub use problem::{Hooks, NoHooks, Problem, FREEZE_INTERVAL, VARIABLE_CAP, VARIABLE_MARGIN};
+pub use solver::checkpoint::Saved;
 pub use solver::{Solver, Timers};
 pub use stable::MODULUS_CAP;

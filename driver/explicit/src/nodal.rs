@@ -2,7 +2,7 @@
 //! displacement.
 
 /// Nodal forces by kind (N/m), each indexed by node.
-#[derive(Clone)]
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
 pub(crate) struct NodalForces {
     pub internal: Vec<[f64; 2]>,
     pub bulk_viscous: Vec<[f64; 2]>,

@@ -25,7 +25,7 @@ pub const IMPLAUSIBLE_STRESS: f64 = 1e20;
 /// An element: its nodes, reference gradients, masses, the material's stress and state at
 /// its point, its hourglass stresses, what it showed of the material's stiffness, and the
 /// results of its last update.
-#[derive(Clone)]
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Elem {
     pub(crate) n: [usize; 4],
     pub(crate) b0: [[f64; 4]; 2],
@@ -66,7 +66,7 @@ pub(crate) struct Elem {
 }
 
 /// A material point of a fully integrated element.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Point {
     /// Gradients `∂N_I/∂X` at the point in the reference configuration (rows x, y).
     pub b0: [[f64; 4]; 2],

@@ -19,6 +19,8 @@
 // Index loops over components and nodes read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod checkpoint;
+
 use crate::contact::{self, ContactNode, Surfaces};
 use crate::element::char_length;
 use crate::energy::Energy;
@@ -38,7 +40,7 @@ use crate::team::Team;
 use abaqus_host::{BlockShape, VumatBlock};
 
 /// Time spent in each stage of the step (s).
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Timers {
     /// Element pass: kinematics, the VUMAT, stresses, forces, stable step.
     pub element_pass: f64,
@@ -51,7 +53,7 @@ pub struct Timers {
 }
 /// What the last force evaluation found that the account books with the nodal work of the
 /// same displacement, at the next step.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 struct Pending {
     internal_elements: f64,
     inelastic: f64,
