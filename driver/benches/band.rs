@@ -20,8 +20,9 @@
 //! or more, the three-grid study of l and of the dissipation on its finest three.
 //! Arguments: `--meshes 12,24,48` (elements across), `--radii 0,0.84e-3` (m), `--m 1`,
 //! `--interval 1` (steps between averagings), `--threads 1`, `--per-element true` (average
-//! element by element), `--out DIR` (default `target/band`): the defaults are the README's
-//! table.
+//! element by element), `--safety 0.6` and `--bulk-linear 0.06` (the solver's stable-step
+//! safety factor and linear bulk viscosity: [`breakage_driver::band::solver_default`]), `--out DIR` (default `target/band`): the
+//! defaults are the README's table.
 
 use breakage_driver::band::{oedometer, Averaged, W};
 use breakage_driver::convergence::three_grids;
@@ -43,6 +44,7 @@ fn parse() -> Settings {
             interval: 1,
             threads: 1,
             per_element: true,
+            solver: breakage_driver::band::solver_default(),
         },
         out: std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/band"),
     };
@@ -57,6 +59,10 @@ fn parse() -> Settings {
             "--radii" => set.radii = list(&value),
             "--m" => set.averaged.m = value.parse().expect("m"),
             "--interval" => set.averaged.interval = value.parse().expect("interval"),
+            "--safety" => set.averaged.solver.safety = value.parse().expect("safety"),
+            "--bulk-linear" => {
+                set.averaged.solver.bulk_linear = value.parse().expect("bulk-linear")
+            }
             "--threads" => set.averaged.threads = value.parse().expect("threads"),
             "--out" => set.out = value.into(),
             "--per-element" => set.averaged.per_element = value.parse().expect("true or false"),
@@ -84,9 +90,9 @@ fn main() {
     );
     let _ = writeln!(
         out,
-        "| R [mm] | mesh | h [mm] | R/h | microscale l [mm] | dissipation [J/m] | ESP range | calls with a failed point | wall [s] |"
+        "| R [mm] | mesh | h [mm] | R/h | microscale l [mm] | dissipation [J/m] | ESP range | calls with a failed point | steps | wall [s] |"
     );
-    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(out, "|---|---|---|---|---|---|---|---|---|---|");
     let mut studies = String::new();
     for &r in &set.radii {
         let mut rows = Vec::new();
@@ -94,7 +100,7 @@ fn main() {
             let o = oedometer(n, r, &set.averaged);
             let h = W / n as f64;
             let line = format!(
-                "| {:.2} | {} x {} | {:.3} | {} | {:.3} | {:.3} | {:.3}-{:.3} | {} | {:.1} |",
+                "| {:.2} | {} x {} | {:.3} | {} | {:.3} | {:.3} | {:.3}-{:.3} | {} | {} | {:.1} |",
                 1e3 * r,
                 n,
                 2 * n,
@@ -109,6 +115,7 @@ fn main() {
                 o.esp.0,
                 o.esp.1,
                 o.failures,
+                o.steps,
                 o.wall
             );
             println!("{line}");

@@ -17,7 +17,7 @@
 //!
 
 use crate::mill::vumat::Vumat;
-use explicit_fe::{Averaging, Formulation, Material, Mesh, Problem, Solver};
+use explicit_fe::{Averaging, Formulation, Material, Mesh, Problem, Solver, SolverParams};
 
 /// Specimen width (m).
 pub const W: f64 = 4e-3;
@@ -34,7 +34,7 @@ pub const RHO: f64 = 1590.0;
 
 /// How the material is averaged: the over-non-local factor, the steps between averagings
 /// and the solver's threads.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Averaged {
     /// The over-non-local factor m (PROPS(9)).
     pub m: f64,
@@ -44,6 +44,22 @@ pub struct Averaged {
     pub threads: usize,
     /// Average element by element ([`Averaging::per_element`]).
     pub per_element: bool,
+    /// The solver's settings (its stable-step safety, bulk viscosity, ...).
+    pub solver: SolverParams,
+}
+
+/// The solver's settings of the band runs: its defaults but for the stable step's safety
+/// factor, 0.6. With the default 0.9 the non-local band on 48 x 96 (R/h = 10) breaks up into
+/// a pattern of the element's size (microscale 0.256 mm against 0.787 mm on 24 x 48), which
+/// more bulk viscosity (b1 = 0.19: 0.761 mm) or a shorter step (0.6: 0.798 mm; 0.45: 0.838;
+/// 0.3: 0.810) removes: with the field lagging a step behind the strain, the explicit
+/// coupling of neighbouring points through the average needs a shorter step than each point
+/// alone shows (README, "Non-local breakage").
+pub fn solver_default() -> SolverParams {
+    SolverParams {
+        safety: 0.6,
+        ..SolverParams::default()
+    }
 }
 
 /// What one run gives.
@@ -59,6 +75,8 @@ pub struct Outcome {
     pub failures: u64,
     /// Wall time (s).
     pub wall: f64,
+    /// Steps taken.
+    pub steps: u64,
 }
 
 /// Side of the weaker zone (m): a square at mid-height on the left wall, the same on every
@@ -114,6 +132,7 @@ pub fn oedometer(n: usize, radius: f64, set: &Averaged) -> Outcome {
             integrated_state: vec![3, 4, 5],
         },
     );
+    p.params = set.solver.clone();
     p.params.element = Formulation::Full;
     p.params.threads = set.threads;
     p.mass_scaling = 100.0;
@@ -173,6 +192,7 @@ pub fn oedometer(n: usize, radius: f64, set: &Averaged) -> Outcome {
             }),
         failures: s.material_failures,
         wall: t0.elapsed().as_secs_f64(),
+        steps: s.steps,
     }
 }
 

@@ -1,8 +1,8 @@
 //! The band test of non-local breakage (MODEL.md, "Non-local breakage"): the oedometric
 //! specimen of `breakage_driver::band` through the breakage VUMAT, local and non-local
 //! (R = 0.84 mm = 1 d50 of the mill's feed, m = 1, EB averaged every step element by
-//! element), the band's width measured as the microscale of the plastic shear strain field
-//! (see the module). The criterion: on the two finest meshes the non-local band's
+//! element, the stable step's safety factor 0.6: `band::solver_default`), the band's width
+//! measured as the microscale of the plastic shear strain field (see the module). The criterion: on the two finest meshes the non-local band's
 //! width and the dissipation agree within 2 %; the local band follows the element and fails
 //! it. The study with its three-grid estimate is `cargo bench -p breakage-driver --bench
 //! band` (README, "Non-local breakage").
@@ -26,15 +26,16 @@ fn the_non_local_band_converges_and_the_local_band_follows_the_element() {
         interval: 1,
         threads: 0,
         per_element: true,
+        solver: breakage_driver::band::solver_default(),
     };
     let local = [24, 48].map(|n| oedometer(n, 0.0, &set));
     let nonlocal = [24, 48].map(|n| oedometer(n, 0.84e-3, &set));
     let mm = |o: &Outcome| 1e3 * o.microscale;
     let widths = (local.each_ref().map(mm), nonlocal.each_ref().map(mm));
-    // Non-local: 0.766 and 0.774 mm (1.0 %), 80.352 and 80.376 J/m.
+    // Non-local (safety 0.6): 0.804 and 0.798 mm (0.75 %), 80.308 and 80.363 J/m.
     assert!(converged(&nonlocal[0], &nonlocal[1]), "{widths:?}");
-    // Local: the band thins with the element (0.326 and 0.220 mm), the criterion fails,
-    // while the dissipation hardly moves (80.318 and 80.340 J/m).
+    // Local: the band thins with the element (0.344 and 0.202 mm), the criterion fails,
+    // while the dissipation hardly moves (80.317 and 80.340 J/m).
     assert!(
         local[1].microscale < 0.75 * local[0].microscale,
         "{widths:?}"
