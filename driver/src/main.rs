@@ -67,6 +67,11 @@ enum Command {
         /// Print the built-in default scene and exit.
         #[arg(long)]
         print_default: bool,
+        /// Continue the interrupted run in DIR from its checkpoint (DIR/checkpoint.bin): the
+        /// scene is the checkpoint's own (a scene or --set given as well must be the same),
+        /// and the outputs go to DIR.
+        #[arg(long, value_name = "DIR")]
+        restart: Option<PathBuf>,
     },
     /// Run a mill scene for several values of one key, in parallel, and compare: the gap
     /// sweep marks the gap with the most new surface per unit work; the speed sweep runs
@@ -176,6 +181,7 @@ fn main() {
             vtk,
             vtk_interval,
             print_default,
+            restart,
         } => {
             if print_default {
                 print!("{}", mill::scene::DEFAULT_SCENE);
@@ -188,7 +194,7 @@ fn main() {
             if let Some(dt) = vtk_interval {
                 set.push(format!("run.vtk_interval={dt}"));
             }
-            run_mill(scene, out, &set, vumat, &symbol, !no_plots)
+            run_mill(scene, out, &set, vumat, &symbol, !no_plots, restart)
         }
         Command::Sweep {
             scene,
@@ -407,6 +413,54 @@ fn load_vumat(vumat: Option<PathBuf>, symbol: &str) -> Result<mill::vumat::Vumat
     }
 }
 
+/// The exit status of a run that was interrupted (SIGINT, SIGTERM) and wrote its
+/// checkpoint: 75, EX_TEMPFAIL of sysexits.h ("try again later"): `--restart` continues it.
+const EXIT_INTERRUPTED: i32 = 75;
+
+/// The flag the first SIGINT or SIGTERM sets; a second one ends the process at once (status
+/// 130 or 143, as a shell reports a process killed by the signal).
+fn stop_flag() -> Result<std::sync::Arc<std::sync::atomic::AtomicBool>, String> {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    for (sig, status) in [(SIGINT, 130), (SIGTERM, 143)] {
+        // The conditional shutdown first: it acts only once the flag is already set.
+        signal_hook::flag::register_conditional_shutdown(sig, status, flag.clone())
+            .and_then(|_| signal_hook::flag::register(sig, flag.clone()))
+            .map_err(|e| format!("cannot install the signal handlers: {e}"))?;
+    }
+    Ok(flag)
+}
+
+/// The scene, the pictures flag and the payload of the checkpoint in `dir`, checked
+/// against the scene and flags given with `--restart`.
+fn restart_from(
+    dir: &std::path::Path,
+    scene: &Option<PathBuf>,
+    set: &[String],
+    vumat: &mill::vumat::Vumat,
+    plots: bool,
+) -> Result<(mill::scene::MillScene, bool, Vec<u8>), String> {
+    let path = dir.join(mill::checkpoint::FILE);
+    let (header, payload) = mill::checkpoint::read(&path)?;
+    let kept = mill::scene::MillScene::from_toml(&header.scene)
+        .map_err(|e| format!("{}: its scene: {e}", path.display()))?;
+    let pictures = header.pictures;
+    if scene.is_some() || !set.is_empty() {
+        let (mut given, _) = load_mill_scene(scene, mill::scene::DEFAULT_SCENE, "mill", set)?;
+        if !plots {
+            given.run.snapshots.clear();
+        }
+        if let Some(why) = mill::run::checkpoint_mismatch(&header, &given, vumat) {
+            return Err(format!("cannot restart from {}: {why}", path.display()));
+        }
+    }
+    if let Some(why) = mill::run::checkpoint_mismatch(&header, &kept, vumat) {
+        return Err(format!("cannot restart from {}: {why}", path.display()));
+    }
+    Ok((kept, pictures, payload))
+}
+
+#[allow(clippy::too_many_arguments)]
 fn run_mill(
     scene: Option<PathBuf>,
     out: Option<PathBuf>,
@@ -414,23 +468,60 @@ fn run_mill(
     vumat: Option<PathBuf>,
     symbol: &str,
     plots: bool,
+    restart: Option<PathBuf>,
 ) -> Result<(), String> {
-    let (mut scene, stem) = load_mill_scene(&scene, mill::scene::DEFAULT_SCENE, "mill", set)?;
-    if !plots {
-        // No field pictures: no snapshots kept during the run.
-        scene.run.snapshots.clear();
-    }
     let vumat = load_vumat(vumat, symbol)?;
-    let dir = out.unwrap_or_else(|| PathBuf::from("out").join(stem));
+    let (scene, dir, plots, resume) = match &restart {
+        Some(dir) => {
+            if out.as_ref().is_some_and(|o| o != dir) {
+                return Err(format!(
+                    "--restart {} writes into its own directory; --out {} differs",
+                    dir.display(),
+                    out.as_ref().unwrap().display()
+                ));
+            }
+            let (scene, pictures, payload) = restart_from(dir, &scene, set, &vumat, plots)?;
+            (scene, dir.clone(), pictures, Some(payload))
+        }
+        None => {
+            let (mut scene, stem) =
+                load_mill_scene(&scene, mill::scene::DEFAULT_SCENE, "mill", set)?;
+            if !plots {
+                // No field pictures: no snapshots kept during the run.
+                scene.run.snapshots.clear();
+            }
+            let dir = out.unwrap_or_else(|| PathBuf::from("out").join(stem));
+            (scene, dir, plots, None)
+        }
+    };
     for w in scene.pre_run_warnings() {
         eprintln!("WARNING (before the run): {w}");
     }
+    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let stop = stop_flag()?;
+    let checkpoint = dir.join(mill::checkpoint::FILE);
+    if resume.is_none() {
+        // A fresh run in a directory of an interrupted one starts over: its checkpoint is
+        // not this run's.
+        let _ = std::fs::remove_file(&checkpoint);
+    }
+    let keeping = mill::run::Keeping {
+        checkpoint: Some(checkpoint.clone()),
+        stop: Some(&stop),
+        resume,
+        pictures: plots,
+    };
     let pb = bar(1000);
     pb.set_prefix("mill");
-    let r = mill::run::run(&scene, &vumat, &mut |p| {
-        pb.set_position((p.fraction * 1000.0) as u64);
-        pb.set_message(format!("t = {:.2} ms", p.time * 1e3));
-    });
+    let r = mill::run::run_kept(
+        &scene,
+        &vumat,
+        &mut |p| {
+            pb.set_position((p.fraction * 1000.0) as u64);
+            pb.set_message(format!("t = {:.2} ms", p.time * 1e3));
+        },
+        &keeping,
+    );
     pb.finish_and_clear();
     let r = r?;
     let w = mill::write_outputs(&dir, &r, plots)?;
@@ -438,6 +529,17 @@ fn run_mill(
     for f in &w.files {
         println!("wrote {}", f.display());
     }
+    if let Some(t) = r.interrupted {
+        eprintln!(
+            "breakage mill: interrupted at t = {:.4} s; the outputs hold the run so far and {} continues it: breakage mill --restart {}",
+            t,
+            checkpoint.display(),
+            dir.display()
+        );
+        std::process::exit(EXIT_INTERRUPTED);
+    }
+    // A run that ended needs no checkpoint any more.
+    let _ = std::fs::remove_file(&checkpoint);
     match &r.failure {
         Some(e) => Err(format!(
             "{e}\n(what the run had until then is in {})",

@@ -2,6 +2,7 @@
 //! the material through the VUMAT entry: the mill scene, what the mill adds to the solver
 //! (gap-line crossings, freezing and conveying of the product), its reports and the studies.
 
+pub mod checkpoint;
 pub mod plots;
 pub mod report;
 pub mod run;

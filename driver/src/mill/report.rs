@@ -31,6 +31,10 @@ pub struct Summary {
     pub time_s: f64,
     /// Why the run ended.
     pub ended: String,
+    /// The simulated time at which the run was interrupted (SIGINT, SIGTERM), if it was:
+    /// its figures are those of the run so far, and `breakage mill --restart` continues it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub interrupted_at_s: Option<f64>,
     /// Feed mass of the half model (kg/m): the column at the start plus what was born on
     /// its top (continuous feed).
     pub feed_mass_kg_per_m: f64,
@@ -377,7 +381,16 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
         _ => None,
     };
     let steady_spec = super::steady::SteadySpec::of(sc, r.initial_mass);
-    let steady_state = super::steady::detect(&r.rows, &steady_spec);
+    let mut steady_state = super::steady::detect(&r.rows, &steady_spec);
+    // An interrupted run claims no steady state it had not held for run.steady_mass.
+    if r.interrupted.is_some()
+        && steady_state.steady.as_ref().is_some_and(|st| {
+            st.mass_passed_kg_per_m[1] - st.mass_passed_kg_per_m[0]
+                < sc.run.steady_mass * (1.0 - 1e-9)
+        })
+    {
+        steady_state.steady = None;
+    }
     let (r_mill, u) = (sc.mill.radius, sc.mill.speed);
     let specific_throughput_constant_t_s_per_h_m3 = steady_state.steady.map(|st| {
         super::steady::specific_throughput_constant(st.throughput_kg_per_s_per_m, r_mill, u)
@@ -425,6 +438,12 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
     let peak = |f: &dyn Fn(&super::run::Row) -> f64| r.rows.iter().map(f).fold(0.0, f64::max);
     let max_pen = peak(&|row| row.penetration) / (0.5 * sc.mill.gap);
     let mut warnings = sc.pre_run_warnings();
+    if let Some(t) = r.interrupted {
+        warnings.push(format!(
+            "the run was interrupted at t = {t:.4} s: these are the figures so far \
+             (`breakage mill --restart DIR` continues it)"
+        ));
+    }
     if e.artificial > 0.05 * e.internal {
         warnings.push(format!(
             "artificial (hourglass) energy is {:.1} % of the internal energy (> 5 %): refine the mesh or raise solver.hourglass_stiffness",
@@ -491,6 +510,7 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
         speed_over_wave_speed: sc.mill.speed / r.wave_speed,
         time_s: last.time,
         ended: r.ended.clone(),
+        interrupted_at_s: r.interrupted,
         feed_mass_kg_per_m: feed_mass,
         continuous_feed: sc.feed.inflow,
         rows_born: r.births,

@@ -10,7 +10,7 @@ use explicit_fe::{
 };
 
 /// One row of the time series.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Row {
     /// Time (s).
     pub time: f64,
@@ -37,7 +37,7 @@ pub struct Row {
 }
 
 /// The mesh and two fields at one time.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Snapshot {
     /// Time (s).
     pub time: f64,
@@ -52,7 +52,7 @@ pub struct Snapshot {
 }
 
 /// Final per-element data.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ElementResult {
     /// Physical mass (kg/m).
     pub mass: f64,
@@ -136,6 +136,11 @@ pub struct MillRun {
     pub banding: Banding,
     /// The fields across the channel at [`PROFILE_HEIGHTS`] at the end.
     pub profiles: Vec<Profile>,
+    /// The simulated time at which the run was interrupted (a stop request: a signal), if
+    /// it was: then it did not reach its end, and its checkpoint continues it.
+    pub interrupted: Option<f64>,
+    /// Checkpoints written over the run (those of the runs it continues included).
+    pub checkpoints: u64,
 }
 
 /// The heights of the profiles across the channel (m above the gap line): the wedge, the
@@ -427,7 +432,7 @@ pub fn inflow(scene: &MillScene, mesh: &Mesh) -> Option<ColumnInflow> {
 
 /// What left the computation (rows born again at the top): their per-element results, and
 /// the sum of mass × B over those that had passed the gap line (kg/m).
-#[derive(Default)]
+#[derive(Default, serde::Serialize, serde::Deserialize)]
 struct Left {
     elements: Vec<ElementResult>,
     mass_b: f64,
@@ -497,6 +502,107 @@ pub fn run(
     vumat: &Vumat,
     progress: &mut (dyn FnMut(Progress) + Send),
 ) -> Result<MillRun, String> {
+    run_kept(scene, vumat, progress, &Keeping::default())
+}
+
+/// How a run is kept through an interruption: where its checkpoints go, the flag that asks
+/// it to stop (a signal handler sets it), and the checkpoint it continues from.
+#[derive(Default)]
+pub struct Keeping<'k> {
+    /// The checkpoint file to write (every `run.checkpoint_interval` of simulated time and
+    /// `run.checkpoint_wall` of wall time, and when the run is stopped); none if `None`.
+    pub checkpoint: Option<std::path::PathBuf>,
+    /// Once set, the run writes its checkpoint (if it keeps one) and ends as interrupted.
+    pub stop: Option<&'k std::sync::atomic::AtomicBool>,
+    /// Continue from this checkpoint's payload ([`super::checkpoint::read`]).
+    pub resume: Option<Vec<u8>>,
+    /// Whether the run's pictures are written (recorded in the checkpoint, so that a
+    /// restart writes the same files).
+    pub pictures: bool,
+}
+
+/// What a checkpoint's payload holds besides the solver: the run's own state between two
+/// steps (the feed's ring, what left, the series and pictures so far, when the next of each
+/// is due) and the wall time spent before.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Kept {
+    solver: explicit_fe::Saved,
+    feed: Option<ColumnInflow>,
+    left: Left,
+    rows: Vec<Row>,
+    snaps: Vec<Snapshot>,
+    next_row: f64,
+    next_snap: f64,
+    frames: Vec<super::vtk::Frame>,
+    next_frame: f64,
+    next_checkpoint: f64,
+    wall: f64,
+    checkpoints: u64,
+}
+
+/// The header of a checkpoint of `scene` run with `vumat`, at the solver's state now.
+pub fn checkpoint_header(
+    scene: &MillScene,
+    vumat: &Vumat,
+    time: f64,
+    steps: u64,
+) -> Result<super::checkpoint::Header, String> {
+    let text = toml::to_string(scene).map_err(|e| e.to_string())?;
+    Ok(super::checkpoint::Header {
+        program: format!("breakage {}", env!("CARGO_PKG_VERSION")),
+        scene_hash: super::checkpoint::hash(&text),
+        scene: text,
+        library: vumat.origin.clone(),
+        props: scene.props()?,
+        pictures: false,
+        time,
+        steps,
+    })
+}
+
+/// Why a checkpoint does not belong to `scene` run with `vumat`, if it does not.
+pub fn checkpoint_mismatch(
+    header: &super::checkpoint::Header,
+    scene: &MillScene,
+    vumat: &Vumat,
+) -> Option<String> {
+    let want = checkpoint_header(scene, vumat, 0.0, 0).ok()?;
+    if header.scene_hash != want.scene_hash {
+        Some(format!(
+            "the checkpoint is of another scene (its SHA-256 {}…, this scene's {}…)",
+            &header.scene_hash[..12.min(header.scene_hash.len())],
+            &want.scene_hash[..12]
+        ))
+    } else if header.library != want.library {
+        Some(format!(
+            "the checkpoint was written with the material {}, this run calls {}",
+            header.library, want.library
+        ))
+    } else if header.props.len() != want.props.len()
+        || header
+            .props
+            .iter()
+            .zip(&want.props)
+            .any(|(a, b)| a.to_bits() != b.to_bits())
+    {
+        Some(format!(
+            "the checkpoint's PROPS {:?} are not this run's {:?}",
+            header.props, want.props
+        ))
+    } else {
+        None
+    }
+}
+
+/// [`run`], kept through interruptions as `keeping` says: with checkpoints, a stop request
+/// and a checkpoint to continue from. A continued run gives what the uninterrupted one
+/// would have, bit for bit (but the wall times).
+pub fn run_kept(
+    scene: &MillScene,
+    vumat: &Vumat,
+    progress: &mut (dyn FnMut(Progress) + Send),
+    keeping: &Keeping<'_>,
+) -> Result<MillRun, String> {
     let t0 = std::time::Instant::now();
     let hooks = hooks(scene);
     let layout = layout(scene, vumat);
@@ -520,6 +626,14 @@ pub fn run(
     };
     let mut feed = inflow(scene, &p.mesh);
     let mut s = Solver::new(p).map_err(|e| fail(e, None))?;
+    let kept: Option<Kept> = match &keeping.resume {
+        Some(bytes) => {
+            let k: Kept = postcard::from_bytes(bytes)
+                .map_err(|e| format!("the checkpoint's state does not read: {e}"))?;
+            Some(k)
+        }
+        None => None,
+    };
     let wave_speed =
         (s.initial_modulus() / (scene.feed.density * scene.mass_scaling.factor)).sqrt();
     let end = scene.run.end_time;
@@ -549,6 +663,33 @@ pub fn run(
         frames.push(super::vtk::frame(&s, &statev, scene.feed.density));
         next_frame = every;
     }
+    let ck_every = scene.run.checkpoint_interval;
+    let mut next_checkpoint = if ck_every > 0.0 {
+        ck_every
+    } else {
+        f64::INFINITY
+    };
+    let mut wall_before = 0.0;
+    let mut checkpoints = 0;
+    if let Some(k) = kept {
+        s.restore(k.solver).map_err(|e| fail(e, None))?;
+        if k.feed.is_some() != feed.is_some() {
+            return Err("the checkpoint's feed is not this scene's".into());
+        }
+        feed = k.feed;
+        left = k.left;
+        rows = k.rows;
+        snaps = k.snaps;
+        next_row = k.next_row;
+        next_snap = k.next_snap;
+        frames = k.frames;
+        next_frame = k.next_frame;
+        next_checkpoint = k.next_checkpoint;
+        wall_before = k.wall;
+        checkpoints = k.checkpoints;
+    }
+    let mut last_checkpoint = std::time::Instant::now();
+    let mut interrupted = None;
     let outcome = (|| -> Result<String, String> {
         loop {
             s.step().map_err(|e| fail(e, feed.as_ref()))?;
@@ -620,6 +761,55 @@ pub fn run(
             if s.time >= end {
                 return Ok(format!("run.end_time = {end} s reached"));
             }
+            let stop = keeping
+                .stop
+                .is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed));
+            let wall_due = scene.run.checkpoint_wall > 0.0
+                && last_checkpoint.elapsed().as_secs_f64() >= scene.run.checkpoint_wall;
+            if let Some(path) = keeping.checkpoint.as_ref() {
+                if stop || wall_due || s.time >= next_checkpoint {
+                    while next_checkpoint <= s.time {
+                        next_checkpoint += ck_every;
+                    }
+                    checkpoints += 1;
+                    let k = Kept {
+                        solver: s.save(),
+                        feed: feed.clone(),
+                        left: Left {
+                            elements: left.elements.clone(),
+                            mass_b: left.mass_b,
+                        },
+                        rows: rows.clone(),
+                        snaps: snaps.clone(),
+                        next_row,
+                        next_snap,
+                        frames: frames.clone(),
+                        next_frame,
+                        next_checkpoint,
+                        wall: wall_before + t0.elapsed().as_secs_f64(),
+                        checkpoints,
+                    };
+                    let bytes = postcard::to_stdvec(&k).map_err(|e| e.to_string())?;
+                    let mut header = checkpoint_header(scene, vumat, s.time, s.steps)?;
+                    header.pictures = keeping.pictures;
+                    super::checkpoint::write(path, &header, &bytes)?;
+                    last_checkpoint = std::time::Instant::now();
+                }
+            }
+            if stop {
+                interrupted = Some(s.time);
+                return Ok(format!(
+                    "interrupted at t = {:.4} s ({:.0} % of run.end_time = {} s){}",
+                    s.time,
+                    100.0 * s.time / end,
+                    end,
+                    if keeping.checkpoint.is_some() {
+                        "; the checkpoint was written: --restart continues the run"
+                    } else {
+                        ""
+                    }
+                ));
+            }
         }
     })();
     // A run stopped by an error keeps what it had: the time series, the product so far and
@@ -680,8 +870,10 @@ pub fn run(
         dt_first: s.dt0,
         dt_last: s.dt,
         variable_mass: (s.mass_added, s.variable_factor),
-        wall: t0.elapsed().as_secs_f64(),
+        wall: wall_before + t0.elapsed().as_secs_f64(),
         timers: s.timers,
+        interrupted,
+        checkpoints,
         vumat: vumat.origin.clone(),
         layout,
         breakage_library: vumat.breakage.is_some(),

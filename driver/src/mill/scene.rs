@@ -281,6 +281,12 @@ pub struct RunSpec {
     pub vtk: bool,
     /// Interval of the ParaView frames (s); 0 takes a hundredth of `end_time`.
     pub vtk_interval: f64,
+    /// Simulated time between two checkpoints (s; 0: by the wall clock only). `breakage
+    /// mill` writes them into its output directory (`checkpoint.bin`), and `--restart DIR`
+    /// continues from the last one.
+    pub checkpoint_interval: f64,
+    /// Wall time between two checkpoints (s; 0: by simulated time only).
+    pub checkpoint_wall: f64,
 }
 
 impl Default for RunSpec {
@@ -298,6 +304,8 @@ impl Default for RunSpec {
             steady_after: 1.5,
             vtk: false,
             vtk_interval: 0.0,
+            checkpoint_interval: 0.0,
+            checkpoint_wall: 300.0,
         }
     }
 }
@@ -725,6 +733,14 @@ impl MillScene {
             r.snapshots.iter().all(|&t| t > 0.0 && t <= 1.0) && r.snapshots.len() <= 12,
             || "run.snapshots must be at most 12 fractions in (0, 1]".into(),
         )?;
+        for (v, key) in [
+            (r.checkpoint_interval, "run.checkpoint_interval"),
+            (r.checkpoint_wall, "run.checkpoint_wall"),
+        ] {
+            check(v.is_finite() && v >= 0.0, || {
+                format!("{key} = {v} s must be 0 (off) or positive")
+            })?;
+        }
         check(
             r.vtk_interval.is_finite()
                 && r.vtk_interval >= 0.0

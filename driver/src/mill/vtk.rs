@@ -15,7 +15,7 @@ use vtkio::model::{
 };
 
 /// The fields of the mesh at one time.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Frame {
     /// Time (s).
     pub time: f64,

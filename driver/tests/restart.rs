@@ -1,0 +1,268 @@
+//! Long runs lose nothing: `breakage mill` writes checkpoints, ends cleanly on SIGTERM or
+//! SIGINT (status 75, the checkpoint written), and `breakage mill --restart DIR` continues
+//! the run so that every file it writes is the uninterrupted run's, bit for bit, but the
+//! wall times: on 1 and 2 threads, stopped by SIGTERM, and killed by SIGKILL between
+//! checkpoints. A checkpoint of another scene, another format, truncated or altered is
+//! refused with its reason, and nothing is overwritten.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// The exit status of an interrupted run.
+const INTERRUPTED: i32 = 75;
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// The default scene (continuous feed) on a coarse mesh for 8 ms, ParaView frames on, a
+/// checkpoint every 0.5 ms of simulated time and none by the clock.
+fn args(threads: usize, dir: &Path) -> Vec<String> {
+    [
+        "mill",
+        "--set",
+        "run.end_time=0.008",
+        "--set",
+        "mesh.across=4",
+        "--set",
+        "mesh.along=32",
+        "--set",
+        "run.checkpoint_interval=0.0005",
+        "--set",
+        "run.checkpoint_wall=0",
+        "--set",
+        &format!("solver.threads={threads}"),
+        "--vtk",
+        "--vtk-interval",
+        "0.001",
+        "--out",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .chain([dir.display().to_string()])
+    .collect()
+}
+
+fn spawn(args: &[String]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_breakage"))
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn run(args: &[String]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Waits until the run in `dir` has written `n` checkpoints after `since` (by the
+/// checkpoint's modification), or has ended.
+fn wait_for_checkpoints(child: &mut Child, dir: &Path, n: usize) -> bool {
+    let path = dir.join("checkpoint.bin");
+    let mut seen = 0;
+    let mut last = None;
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(120) {
+        if child.try_wait().unwrap().is_some() {
+            return false;
+        }
+        if let Ok(m) = std::fs::metadata(&path).and_then(|m| m.modified()) {
+            if last != Some(m) {
+                last = Some(m);
+                seen += 1;
+                if seen >= n {
+                    return true;
+                }
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    panic!("no checkpoint in {}", dir.display());
+}
+
+fn signal(child: &Child, sig: i32) {
+    // SAFETY: kill(2) on the child's pid.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, sig) }, 0);
+}
+
+/// Every file a run wrote, by its path under `dir`, with the wall times taken out.
+fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+                continue;
+            }
+            let name = p.strip_prefix(dir).unwrap().display().to_string();
+            let bytes = std::fs::read(&p).unwrap();
+            let bytes = if name == "summary.json" || name == "report.txt" {
+                String::from_utf8(bytes)
+                    .unwrap()
+                    .lines()
+                    .filter(|l| {
+                        !(l.contains("\"wall_s\"")
+                            || l.contains("element_updates_per_s")
+                            || l.starts_with("Run: ")
+                            || l.starts_with("  time: "))
+                    })
+                    .collect::<Vec<_>>()
+                    .join("\n")
+                    .into_bytes()
+            } else {
+                bytes
+            };
+            out.push((name, bytes));
+        }
+    }
+    out.sort();
+    out
+}
+
+fn same(a: &Path, b: &Path) {
+    let (x, y) = (outputs(a), outputs(b));
+    let names = |v: &[(String, Vec<u8>)]| v.iter().map(|f| f.0.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&x), names(&y), "{} and {}", a.display(), b.display());
+    for (f, g) in x.iter().zip(&y) {
+        assert!(
+            f.1 == g.1,
+            "{} differs between {} and {}",
+            f.0,
+            a.display(),
+            b.display()
+        );
+    }
+}
+
+#[test]
+fn an_interrupted_run_restarted_writes_the_uninterrupted_runs_files() {
+    for threads in [1, 2] {
+        let whole = out_dir(&format!("restart-whole-{threads}"));
+        let (code, err) = run(&args(threads, &whole));
+        assert_eq!(code, 0, "{err}");
+        assert!(
+            !whole.join("checkpoint.bin").exists(),
+            "a complete run keeps no checkpoint"
+        );
+        assert!(whole.join("vtk/mill.pvd").exists());
+
+        // SIGTERM after the second checkpoint: a clean stop, status 75, a checkpoint, and
+        // a report of the run so far that says so.
+        let stopped = out_dir(&format!("restart-term-{threads}"));
+        let mut child = spawn(&args(threads, &stopped));
+        assert!(
+            wait_for_checkpoints(&mut child, &stopped, 2),
+            "the run ended first"
+        );
+        signal(&child, libc::SIGTERM);
+        let out = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(INTERRUPTED), "{err}");
+        assert!(err.contains("--restart"), "{err}");
+        let summary = std::fs::read_to_string(stopped.join("summary.json")).unwrap();
+        assert!(summary.contains("\"interrupted_at_s\""), "{summary}");
+        let report = std::fs::read_to_string(stopped.join("report.txt")).unwrap();
+        assert!(report.contains("interrupted at t = "), "{report}");
+        let (code, err) = run(&[
+            "mill".into(),
+            "--restart".into(),
+            stopped.display().to_string(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        same(&whole, &stopped);
+
+        // SIGKILL between checkpoints: the last one whole, the run continued from it.
+        let killed = out_dir(&format!("restart-kill-{threads}"));
+        let mut child = spawn(&args(threads, &killed));
+        assert!(
+            wait_for_checkpoints(&mut child, &killed, 3),
+            "the run ended first"
+        );
+        std::thread::sleep(Duration::from_millis(30));
+        signal(&child, libc::SIGKILL);
+        child.wait().unwrap();
+        assert!(!killed.join("summary.json").exists());
+        let (code, err) = run(&[
+            "mill".into(),
+            "--restart".into(),
+            killed.display().to_string(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        same(&whole, &killed);
+    }
+}
+
+#[test]
+fn a_checkpoint_that_is_not_this_runs_is_refused_and_nothing_is_overwritten() {
+    let dir = out_dir("restart-refused");
+    let mut child = spawn(&args(1, &dir));
+    assert!(
+        wait_for_checkpoints(&mut child, &dir, 1),
+        "the run ended first"
+    );
+    signal(&child, libc::SIGINT);
+    assert_eq!(child.wait().unwrap().code(), Some(INTERRUPTED));
+    let before = outputs(&dir);
+    let path = dir.join("checkpoint.bin");
+    let good = std::fs::read(&path).unwrap();
+    let restart = |extra: &[&str]| {
+        let mut a: Vec<String> = vec!["mill".into(), "--restart".into(), dir.display().to_string()];
+        a.extend(extra.iter().map(|s| s.to_string()));
+        run(&a)
+    };
+    // Another scene: a key changed.
+    let (code, err) = restart(&["--set", "mill.gap=0.8e-3"]);
+    assert_ne!(code, 0);
+    assert!(err.contains("another scene"), "{err}");
+    // Truncated, altered, of a newer format, not a checkpoint.
+    let cases: [(Vec<u8>, &str); 4] = [
+        (good[..good.len() / 2].to_vec(), "truncated"),
+        (
+            {
+                let mut b = good.clone();
+                let n = b.len();
+                b[n - 100] ^= 0x10;
+                b
+            },
+            "SHA-256",
+        ),
+        (
+            {
+                let mut b = good.clone();
+                b[20..24].copy_from_slice(&99u32.to_le_bytes());
+                b
+            },
+            "of format 99",
+        ),
+        (b"title = \"x\"\n".to_vec(), "not a checkpoint"),
+    ];
+    for (bytes, want) in cases {
+        std::fs::write(&path, &bytes).unwrap();
+        let (code, err) = restart(&[]);
+        assert_ne!(code, 0, "{want}");
+        assert!(err.contains(want), "{want}: {err}");
+        assert_eq!(
+            std::fs::read(&path).unwrap(),
+            bytes,
+            "{want}: the checkpoint was touched"
+        );
+    }
+    std::fs::write(&path, &good).unwrap();
+    assert!(outputs(&dir) == before, "a refused restart wrote files");
+    // The good checkpoint, put back, continues.
+    let (code, err) = restart(&[]);
+    assert_eq!(code, 0, "the good checkpoint continues: {err}");
+}
