@@ -886,7 +886,7 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
     let total = r.wall.max(1e-12);
     let _ = writeln!(
         o,
-        "  time: element pass (kinematics + VUMAT + forces) {:.1} %, contact {:.1} %, nodal update {:.1} %,{} rest (output, freezing) {:.1} %",
+        "  time: element pass (kinematics + VUMAT + forces) {:.1} %, contact {:.1} %, nodal update {:.1} %,{}{} rest (output, freezing) {:.1} %",
         100.0 * t[0] / total,
         100.0 * t[1] / total,
         100.0 * t[2] / total,
@@ -895,7 +895,16 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
         } else {
             String::new()
         },
-        100.0 * (total - t.iter().sum::<f64>()) / total
+        if r.checkpoints > 0 {
+            format!(
+                " {} checkpoint(s) {:.2} %,",
+                r.checkpoints,
+                100.0 * r.checkpoint_seconds / total
+            )
+        } else {
+            String::new()
+        },
+        100.0 * (total - t.iter().sum::<f64>() - r.checkpoint_seconds) / total
     );
     let m = &r.scene.material;
     if m.is_nonlocal() {

@@ -141,6 +141,8 @@ pub struct MillRun {
     pub interrupted: Option<f64>,
     /// Checkpoints written over the run (those of the runs it continues included).
     pub checkpoints: u64,
+    /// Wall time spent writing them (s).
+    pub checkpoint_seconds: f64,
 }
 
 /// The heights of the profiles across the channel (m above the gap line): the wedge, the
@@ -538,6 +540,7 @@ struct Kept {
     next_checkpoint: f64,
     wall: f64,
     checkpoints: u64,
+    checkpoint_seconds: f64,
 }
 
 /// The header of a checkpoint of `scene` run with `vumat`, at the solver's state now.
@@ -671,6 +674,7 @@ pub fn run_kept(
     };
     let mut wall_before = 0.0;
     let mut checkpoints = 0;
+    let mut checkpoint_seconds = 0.0;
     if let Some(k) = kept {
         s.restore(k.solver).map_err(|e| fail(e, None))?;
         if k.feed.is_some() != feed.is_some() {
@@ -687,6 +691,7 @@ pub fn run_kept(
         next_checkpoint = k.next_checkpoint;
         wall_before = k.wall;
         checkpoints = k.checkpoints;
+        checkpoint_seconds = k.checkpoint_seconds;
     }
     let mut last_checkpoint = std::time::Instant::now();
     let mut interrupted = None;
@@ -768,6 +773,7 @@ pub fn run_kept(
                 && last_checkpoint.elapsed().as_secs_f64() >= scene.run.checkpoint_wall;
             if let Some(path) = keeping.checkpoint.as_ref() {
                 if stop || wall_due || s.time >= next_checkpoint {
+                    let t_ck = std::time::Instant::now();
                     while next_checkpoint <= s.time {
                         next_checkpoint += ck_every;
                     }
@@ -788,12 +794,14 @@ pub fn run_kept(
                         next_checkpoint,
                         wall: wall_before + t0.elapsed().as_secs_f64(),
                         checkpoints,
+                        checkpoint_seconds,
                     };
                     let bytes = postcard::to_stdvec(&k).map_err(|e| e.to_string())?;
                     let mut header = checkpoint_header(scene, vumat, s.time, s.steps)?;
                     header.pictures = keeping.pictures;
                     super::checkpoint::write(path, &header, &bytes)?;
                     last_checkpoint = std::time::Instant::now();
+                    checkpoint_seconds += t_ck.elapsed().as_secs_f64();
                 }
             }
             if stop {
@@ -874,6 +882,7 @@ pub fn run_kept(
         timers: s.timers,
         interrupted,
         checkpoints,
+        checkpoint_seconds,
         vumat: vumat.origin.clone(),
         layout,
         breakage_library: vumat.breakage.is_some(),
