@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{linear_elastic, perfectly_plastic, G, K, RHO};
+use common::{elastic, linear_elastic, perfectly_plastic, G, K, RHO};
 use explicit_fe::{
     Averaging, ColumnInflow, Formulation, Hooks, Material, Mesh, Problem, Roller, Saved,
     SolveError, Solver, Vumat,
@@ -145,18 +145,7 @@ impl Hooks for Sink {
 /// pressure on its top, its bottom rows born again on top.
 fn column(v: &Vumat) -> (Mesh, Problem<'_>) {
     let mesh = Mesh::rectangle(0.0, 1e-3, 0.0, 2e-3, 3, 10);
-    let mut p = Problem::new(
-        mesh.clone(),
-        Material {
-            vumat: v,
-            name: "ELASTIC".into(),
-            props: vec![K, G],
-            state0: vec![0.0],
-            density: RHO,
-            moduli: (K, G),
-            integrated_state: Vec::new(),
-        },
-    );
+    let mut p = Problem::new(mesh.clone(), elastic(v));
     p.hooks = &Sink;
     p.mass_scaling = 100.0;
     p.gravity = [0.0, -9.81];

@@ -8,7 +8,7 @@
 
 mod common;
 
-use common::{constant_stress, linear_elastic, perfectly_plastic, G, K, RHO};
+use common::{constant_stress, elastic, linear_elastic, perfectly_plastic, G, K, RHO};
 use explicit_fe::{
     Formulation, HourglassForm, Material, Mesh, Problem, Roller, SolveError, Solver, Vumat,
 };
@@ -32,18 +32,6 @@ fn with_element(
     p.params.element = element;
     p.params.hourglass = hourglass;
     p
-}
-
-fn elastic(v: &Vumat) -> Material<'_> {
-    Material {
-        vumat: v,
-        name: "ELASTIC".into(),
-        props: vec![K, G],
-        state0: vec![0.0],
-        density: RHO,
-        moduli: (K, G),
-        integrated_state: Vec::new(),
-    }
 }
 
 fn problem(mesh: Mesh, material: Material<'_>) -> Problem<'_> {

@@ -3,7 +3,7 @@
 
 #![allow(dead_code, clippy::too_many_arguments)]
 
-use explicit_fe::Vumat;
+use explicit_fe::{Material, Vumat};
 use std::ffi::{c_char, c_int};
 
 /// Bulk modulus (Pa), shear modulus (Pa) and density (kg/m³) of the tests.
@@ -272,3 +272,17 @@ vumat_fn!(field_driven_vumat, |i, n, nd, nc, props, de, so, st_old, st_new, nsv|
     }
     (sn, 0.0)
 });
+
+/// The linear elastic material of [`linear_elastic`] with the module's K, G and density.
+#[allow(dead_code)]
+pub fn elastic(v: &Vumat) -> Material<'_> {
+    Material {
+        vumat: v,
+        name: "ELASTIC".into(),
+        props: vec![K, G],
+        state0: vec![0.0],
+        density: RHO,
+        moduli: (K, G),
+        integrated_state: Vec::new(),
+    }
+}
