@@ -648,11 +648,18 @@ fn collect_sweep(dir: &std::path::Path) -> Result<(), String> {
     let (meta, rows) = mill::sweep::collect(dir)?;
     let done = rows.iter().filter(|r| r.figures.is_ok()).count();
     println!(
-        "{} sweep collected from {}: {done} of {} runs have a summary",
+        "{} sweep collected from {}: {done} of {} runs complete",
         meta.key,
         dir.display(),
         rows.len()
     );
+    for (name, value) in meta.runs.iter().zip(&meta.values) {
+        println!(
+            "  run {name} ({} = {value}): {}",
+            meta.key,
+            mill::sweep::status(dir, name)
+        );
+    }
     report_sweep(dir, &meta.key, &rows)
 }
 

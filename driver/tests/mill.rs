@@ -453,7 +453,7 @@ fn gap_sweep_runs_in_parallel_and_marks_the_optimum() {
         let stdout = breakage_ok(&["sweep", "--collect"], &exp);
         assert!(stdout.contains("0 of 2 runs"), "{stdout}");
         let pending = std::fs::read_to_string(exp.join("sweep.csv")).unwrap();
-        assert!(pending.contains("did not finish"), "{pending}");
+        assert!(pending.contains("never started"), "{pending}");
         let tasks: &[Option<&str>] = if runner == "slurm.sh" {
             &[Some("0"), Some("1")]
         } else {

@@ -266,3 +266,140 @@ fn a_checkpoint_that_is_not_this_runs_is_refused_and_nothing_is_overwritten() {
     let (code, err) = restart(&[]);
     assert_eq!(code, 0, "the good checkpoint continues: {err}");
 }
+
+/// A Slurm array task of an exported sweep, emulated: SIGTERM to the batch shell (what
+/// `--signal=B:TERM@120` sends before the time limit) reaches the run, which writes its
+/// checkpoint; the task asks `scontrol requeue` for itself (a stand-in on PATH records it)
+/// and ends with status 75; the requeued task continues from the checkpoint rather than
+/// starting over, and its files are those of the run uninterrupted; a task whose run is
+/// complete is skipped. `sweep --collect` says where each run stands.
+#[test]
+fn a_requeued_slurm_task_continues_from_its_checkpoint() {
+    let dir = out_dir("restart-slurm");
+    std::fs::create_dir_all(&dir).unwrap();
+    let exp = dir.join("sweep");
+    let sets: Vec<String> = [
+        "--set",
+        "run.end_time=0.008",
+        "--set",
+        "mesh.across=4",
+        "--set",
+        "mesh.along=32",
+        "--set",
+        "run.checkpoint_interval=0.0005",
+        "--set",
+        "run.checkpoint_wall=0",
+    ]
+    .map(String::from)
+    .to_vec();
+    let mut export = vec!["sweep".to_string(), "--values".into(), "1e-3,1.2e-3".into()];
+    export.extend(sets.iter().cloned());
+    export.extend(["--export".into(), exp.display().to_string()]);
+    let (code, err) = run(&export);
+    assert_eq!(code, 0, "{err}");
+    let script = std::fs::read_to_string(exp.join("slurm.sh")).unwrap();
+    assert!(script.contains("#SBATCH --signal=B:TERM@120") && script.contains("#SBATCH --requeue"));
+    // The stand-in scontrol.
+    let bin = dir.join("bin");
+    std::fs::create_dir_all(&bin).unwrap();
+    let requeued = dir.join("requeued.txt");
+    std::fs::write(
+        bin.join("scontrol"),
+        format!("#!/bin/sh\necho \"$@\" >> {}\n", requeued.display()),
+    )
+    .unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(bin.join("scontrol"), std::fs::Permissions::from_mode(0o755)).unwrap();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    let task = |id: &str| {
+        let mut c = Command::new("bash");
+        c.arg(exp.join("slurm.sh"))
+            .env("BREAKAGE", env!("CARGO_BIN_EXE_breakage"))
+            .env("PATH", &path)
+            .env("SLURM_ARRAY_TASK_ID", id)
+            .env("SLURM_ARRAY_JOB_ID", "4242")
+            .env("SLURM_CPUS_PER_TASK", "1")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped());
+        c
+    };
+    // Before: both never started.
+    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
+        .args(["sweep", "--collect"])
+        .arg(&exp)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("run 000 (mill.gap = 0.001): never started"),
+        "{text}"
+    );
+    // Task 0, signalled after its second checkpoint.
+    let mut child = task("0").spawn().unwrap();
+    assert!(
+        wait_for_checkpoints(&mut child, &exp.join("000"), 2),
+        "task 0 ended first"
+    );
+    signal(&child, libc::SIGTERM);
+    let out = child.wait_with_output().unwrap();
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(INTERRUPTED), "{said}");
+    assert_eq!(
+        std::fs::read_to_string(&requeued).unwrap().trim(),
+        "requeue 4242_0",
+        "{said}"
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
+        .args(["sweep", "--collect"])
+        .arg(&exp)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("run 000 (mill.gap = 0.001): interrupted at t = "),
+        "{text}"
+    );
+    assert!(
+        text.contains("run 001 (mill.gap = 0.0012): never started"),
+        "{text}"
+    );
+    // The requeued task continues; then it is complete and a third start skips it.
+    let out = task("0").output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let log = std::fs::read_to_string(exp.join("000.log")).unwrap();
+    assert!(log.contains("interrupted at t = "), "{log}");
+    assert!(!exp.join("000/checkpoint.bin").exists());
+    let out = task("0").output().unwrap();
+    assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("run 000 is complete"));
+    // The same scene run whole gives the same files.
+    let whole = dir.join("whole");
+    let (code, err) = run(&[
+        "mill".into(),
+        exp.join("000.toml").display().to_string(),
+        "--set".into(),
+        "solver.threads=1".into(),
+        "--out".into(),
+        whole.display().to_string(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    same(&whole, &exp.join("000"));
+    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
+        .args(["sweep", "--collect"])
+        .arg(&exp)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("run 000 (mill.gap = 0.001): complete"),
+        "{text}"
+    );
+}

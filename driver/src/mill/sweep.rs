@@ -320,16 +320,45 @@ pub fn export(
              #   breakage sweep --collect {dir}\n\
              # BREAKAGE names the program (default: breakage on PATH); BREAKAGE_SWEEP_DIR\n\
              # the directory if it has moved.\n\
+             # A task that reaches its time limit, or is preempted, is sent SIGTERM two\n\
+             # minutes before (--signal): the run writes its checkpoint and ends with status\n\
+             # 75, and the task asks to be requeued; a task that starts where a checkpoint is\n\
+             # continues from it (breakage mill --restart), one that finished is skipped.\n\
              #SBATCH --job-name=breakage-sweep\n\
              #SBATCH --array=0-{last}\n\
              #SBATCH --cpus-per-task=2\n\
              #SBATCH --time=02:00:00\n\
+             #SBATCH --signal=B:TERM@120\n\
+             #SBATCH --requeue\n\
+             #SBATCH --open-mode=append\n\
              #SBATCH --output=slurm-%A_%a.log\n\
-             set -euo pipefail\n\
+             set -uo pipefail\n\
              DIR=\"${{BREAKAGE_SWEEP_DIR:-{abs}}}\"\n\
              N=$(printf %03d \"$SLURM_ARRAY_TASK_ID\")\n\
-             exec \"${{BREAKAGE:-breakage}}\" mill \"$DIR/$N.toml\" --out \"$DIR/$N\"{no_plots} \\\n    \
-             --set solver.threads=\"${{SLURM_CPUS_PER_TASK:-0}}\" > \"$DIR/$N.log\" 2>&1\n",
+             B=\"${{BREAKAGE:-breakage}}\"\n\
+             if [ -f \"$DIR/$N/checkpoint.bin\" ]; then\n  \
+               set -- mill --restart \"$DIR/$N\"\n\
+             elif [ -f \"$DIR/$N/summary.json\" ]; then\n  \
+               echo \"run $N is complete\"; exit 0\n\
+             else\n  \
+               set -- mill \"$DIR/$N.toml\" --out \"$DIR/$N\"{no_plots} --set solver.threads=\"${{SLURM_CPUS_PER_TASK:-0}}\"\n\
+             fi\n\
+             \"$B\" \"$@\" >> \"$DIR/$N.log\" 2>&1 &\n\
+             PID=$!\n\
+             # The signal reaches this shell (B:); pass it on and wait for the run to end.\n\
+             trap 'kill -TERM \"$PID\" 2>/dev/null' TERM INT\n\
+             STATUS=0\n\
+             while :; do\n  \
+               wait \"$PID\"; STATUS=$?\n  \
+               kill -0 \"$PID\" 2>/dev/null || break\n\
+             done\n\
+             # If the trap cut the last wait short, the run's own status is still there.\n\
+             wait \"$PID\" 2>/dev/null; S=$?; [ \"$S\" -ne 127 ] && STATUS=$S\n\
+             if [ \"$STATUS\" -eq 75 ]; then\n  \
+               echo \"run $N interrupted: its checkpoint is written; requeueing the task\"\n  \
+               scontrol requeue \"${{SLURM_ARRAY_JOB_ID:-$SLURM_JOB_ID}}_${{SLURM_ARRAY_TASK_ID}}\"\n\
+             fi\n\
+             exit \"$STATUS\"\n",
             last = runs.len() - 1,
             dir = dir.display(),
             abs = abs.display(),
@@ -347,7 +376,9 @@ pub fn export(
              cd \"$(dirname \"$0\")\"\n\
              JOBS=\"${{JOBS:-$(nproc)}}\"\n\
              printf '%s\\n' {list} |\n  \
-             xargs -P \"$JOBS\" -I{{}} sh -c '\"$0\" mill {{}}.toml --out {{}}{no_plots} --set solver.threads=1 > {{}}.log 2>&1 || {{ echo \"run {{}} failed: see {{}}.log\"; exit 255; }}' \"${{BREAKAGE:-breakage}}\"\n",
+             # Run again, it skips the runs that are complete and continues the interrupted\n\
+             # ones from their checkpoints (Ctrl-C stops every run with its checkpoint).\n\
+             xargs -P \"$JOBS\" -I{{}} sh -c 'if [ -f {{}}/checkpoint.bin ]; then set -- mill --restart {{}}; elif [ -f {{}}/summary.json ]; then exit 0; else set -- mill {{}}.toml --out {{}}{no_plots} --set solver.threads=1; fi; \"$0\" \"$@\" >> {{}}.log 2>&1; s=$?; [ $s -eq 0 ] || {{ echo \"run {{}} ended with status $s (75: interrupted, run again to continue): see {{}}.log\"; exit 255; }}' \"${{BREAKAGE:-breakage}}\"\n",
             dir = dir.display(),
             list = runs.join(" "),
         ),
@@ -362,8 +393,58 @@ pub fn export(
     Ok(files)
 }
 
+/// Where an exported sweep's run stands.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunStatus {
+    /// It ended (its summary is there and it was not interrupted).
+    Complete,
+    /// It was interrupted at this simulated time (s) and its checkpoint continues it:
+    /// stopped by a signal (its summary holds the run so far) or killed (no summary).
+    Interrupted(f64),
+    /// It started but left neither a summary nor a checkpoint (it failed, or runs now).
+    Unfinished,
+    /// It never started (no log, no output).
+    NeverStarted,
+}
+
+impl std::fmt::Display for RunStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunStatus::Complete => write!(f, "complete"),
+            RunStatus::Interrupted(t) => write!(
+                f,
+                "interrupted at t = {t:.4} s (its checkpoint continues it: slurm.sh or run_local.sh again)"
+            ),
+            RunStatus::Unfinished => write!(f, "started, not finished (failed or still running: see its log)"),
+            RunStatus::NeverStarted => write!(f, "never started"),
+        }
+    }
+}
+
+/// Where run `name` of the exported sweep in `dir` stands.
+pub fn status(dir: &Path, name: &str) -> RunStatus {
+    let run = dir.join(name);
+    if let Ok((h, _)) = super::checkpoint::read(&run.join(super::checkpoint::FILE)) {
+        return RunStatus::Interrupted(h.time);
+    }
+    if let Ok(t) = std::fs::read_to_string(run.join("summary.json")) {
+        return match serde_json::from_str::<serde_json::Value>(&t)
+            .ok()
+            .and_then(|v| v.get("interrupted_at_s").and_then(|x| x.as_f64()))
+        {
+            Some(t) => RunStatus::Interrupted(t),
+            None => RunStatus::Complete,
+        };
+    }
+    if run.exists() || dir.join(format!("{name}.log")).exists() {
+        RunStatus::Unfinished
+    } else {
+        RunStatus::NeverStarted
+    }
+}
+
 /// Reads an exported sweep's runs back: `sweep.json` and each run's `summary.json`. A run
-/// without a summary (not run, or failed) is a failed row that says so.
+/// that is not complete (never started, interrupted, failed) is a failed row that says so.
 pub fn collect(dir: &Path) -> Result<(Exported, Vec<Row>), String> {
     let meta_path = dir.join("sweep.json");
     let text = std::fs::read_to_string(&meta_path).map_err(|e| {
@@ -389,6 +470,15 @@ pub fn collect(dir: &Path) -> Result<(Exported, Vec<Row>), String> {
         .zip(&meta.runs)
         .map(|(&value, name)| {
             let p = dir.join(name).join("summary.json");
+            match status(dir, name) {
+                RunStatus::Complete | RunStatus::Unfinished => {}
+                s => {
+                    return Row {
+                        value,
+                        figures: Err(format!("run {name}: {s}")),
+                    }
+                }
+            }
             let figures = std::fs::read_to_string(&p)
                 .map_err(|e| {
                     format!(
