@@ -18,32 +18,38 @@ fn out_dir(name: &str) -> PathBuf {
     d
 }
 
-/// The default scene (continuous feed) on a coarse mesh for 8 ms, ParaView frames on, a
-/// checkpoint every 0.5 ms of simulated time and none by the clock.
-fn args(threads: usize, dir: &Path) -> Vec<String> {
+/// The scene keys of the runs: the default scene (continuous feed) on a coarse mesh for
+/// 8 ms, a checkpoint every 0.5 ms of simulated time and none by the clock.
+fn scene_sets() -> Vec<String> {
     [
-        "mill",
-        "--set",
         "run.end_time=0.008",
-        "--set",
         "mesh.across=4",
-        "--set",
         "mesh.along=32",
-        "--set",
         "run.checkpoint_interval=0.0005",
-        "--set",
         "run.checkpoint_wall=0",
-        "--set",
-        &format!("solver.threads={threads}"),
-        "--vtk",
-        "--vtk-interval",
-        "0.001",
-        "--out",
     ]
     .iter()
-    .map(|s| s.to_string())
-    .chain([dir.display().to_string()])
+    .flat_map(|kv| ["--set".to_string(), kv.to_string()])
     .collect()
+}
+
+/// `breakage mill` of [`scene_sets`] on `threads`, ParaView frames on, into `dir`.
+fn args(threads: usize, dir: &Path) -> Vec<String> {
+    let mut a = vec!["mill".to_string()];
+    a.extend(scene_sets());
+    a.extend(
+        [
+            "--set",
+            &format!("solver.threads={threads}"),
+            "--vtk",
+            "--vtk-interval",
+            "0.001",
+            "--out",
+        ]
+        .map(String::from),
+    );
+    a.push(dir.display().to_string());
+    a
 }
 
 fn spawn(args: &[String]) -> Child {
@@ -278,20 +284,7 @@ fn a_requeued_slurm_task_continues_from_its_checkpoint() {
     let dir = out_dir("restart-slurm");
     std::fs::create_dir_all(&dir).unwrap();
     let exp = dir.join("sweep");
-    let sets: Vec<String> = [
-        "--set",
-        "run.end_time=0.008",
-        "--set",
-        "mesh.across=4",
-        "--set",
-        "mesh.along=32",
-        "--set",
-        "run.checkpoint_interval=0.0005",
-        "--set",
-        "run.checkpoint_wall=0",
-    ]
-    .map(String::from)
-    .to_vec();
+    let sets = scene_sets();
     let mut export = vec!["sweep".to_string(), "--values".into(), "1e-3,1.2e-3".into()];
     export.extend(sets.iter().cloned());
     export.extend(["--export".into(), exp.display().to_string()]);
