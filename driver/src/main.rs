@@ -616,29 +616,43 @@ fn run_sweep(
         })
         .collect();
     let t0 = std::time::Instant::now();
-    let points = mill::sweep::sweep(&base, key, &values, &vumat, &|k, p| {
-        bars[k].set_position((p.fraction * 1000.0) as u64);
-        bars[k].set_message(format!("t = {:.2} ms", p.time * 1e3));
-    })?;
+    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let dirs: Vec<PathBuf> = values
+        .iter()
+        .map(|v| dir.join(format!("{short}_{v:e}")))
+        .collect();
+    let stop = stop_flag()?;
+    let (rows, interrupted) = mill::sweep::sweep(
+        &base,
+        key,
+        &values,
+        &vumat,
+        &|k, p| {
+            bars[k].set_position((p.fraction * 1000.0) as u64);
+            bars[k].set_message(format!("t = {:.2} ms", p.time * 1e3));
+        },
+        &dirs,
+        Some(&stop),
+        plots,
+    )?;
     for b in &bars {
         b.finish_and_clear();
     }
-    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    for p in &points {
-        if let Ok((r, _)) = &p.run {
-            let sub = dir.join(format!("{short}_{:e}", p.value));
-            mill::write_outputs(&sub, r, plots)?;
-        }
-    }
     println!(
         "{key} sweep of {} runs in {:.1} s wall ({} threads)",
-        points.len(),
+        rows.len(),
         t0.elapsed().as_secs_f64(),
         rayon::current_num_threads()
     );
-    report_sweep(&dir, key, &mill::sweep::rows(&points))?;
+    report_sweep(&dir, key, &rows)?;
     if is_speed && !keep_mass_scaling {
         println!("note: mass scaling was turned off for this sweep");
+    }
+    if interrupted > 0 {
+        eprintln!(
+            "breakage sweep: {interrupted} run(s) interrupted with their checkpoints; the same command again continues them and skips the complete ones"
+        );
+        std::process::exit(EXIT_INTERRUPTED);
     }
     Ok(())
 }

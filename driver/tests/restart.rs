@@ -396,3 +396,75 @@ fn a_requeued_slurm_task_continues_from_its_checkpoint() {
         "{text}"
     );
 }
+
+/// `breakage sweep` run here resumes too: SIGTERM ends every run with its checkpoint
+/// (status 75); the same command again continues the interrupted runs, skips the complete
+/// ones, and gives the uninterrupted sweep's table and every run's files.
+#[test]
+fn an_interrupted_sweep_run_again_continues_and_skips_what_is_complete() {
+    let sweep = |dir: &Path| -> Vec<String> {
+        let mut a = vec!["sweep".to_string(), "--values".into(), "1e-3,1.2e-3".into()];
+        a.extend(scene_sets());
+        a.extend([
+            "--no-plots".into(),
+            "--out".into(),
+            dir.display().to_string(),
+        ]);
+        a
+    };
+    let whole = out_dir("restart-sweep-whole");
+    let (code, err) = run(&sweep(&whole));
+    assert_eq!(code, 0, "{err}");
+    let stopped = out_dir("restart-sweep-stopped");
+    let mut child = spawn(&sweep(&stopped));
+    assert!(
+        wait_for_checkpoints(&mut child, &stopped.join("gap_1e-3"), 2),
+        "the sweep ended first"
+    );
+    signal(&child, libc::SIGTERM);
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(INTERRUPTED), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    let table = std::fs::read_to_string(stopped.join("sweep.csv")).unwrap();
+    assert!(table.contains("interrupted at t = "), "{table}");
+    let (code, err) = run(&sweep(&stopped));
+    assert_eq!(code, 0, "{err}");
+    for run in ["gap_1e-3", "gap_1.2e-3"] {
+        same(&whole.join(run), &stopped.join(run));
+    }
+    let without_wall = |d: &Path| -> Vec<String> {
+        std::fs::read_to_string(d.join("sweep.csv"))
+            .unwrap()
+            .lines()
+            .map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string())
+            .collect()
+    };
+    assert_eq!(without_wall(&whole), without_wall(&stopped));
+    // Once more: nothing runs, the same table.
+    let modified = |run: &str| {
+        std::fs::metadata(stopped.join(run).join("summary.json"))
+            .and_then(|m| m.modified())
+            .unwrap()
+    };
+    let before = [modified("gap_1e-3"), modified("gap_1.2e-3")];
+    let (code, err) = run(&sweep(&stopped));
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        [modified("gap_1e-3"), modified("gap_1.2e-3")],
+        before,
+        "a complete run was run again"
+    );
+    assert_eq!(without_wall(&whole), without_wall(&stopped));
+    // Another scene into the same directory runs again: a complete run of another scene is
+    // not taken for this one's.
+    let mut other = sweep(&stopped);
+    other.extend(["--set".into(), "mill.friction=0.25".into()]);
+    let (code, err) = run(&other);
+    assert_eq!(code, 0, "{err}");
+    assert_ne!(
+        modified("gap_1e-3"),
+        before[0],
+        "another scene's run was skipped"
+    );
+}

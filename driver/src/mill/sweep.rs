@@ -1,7 +1,7 @@
 //! Parameter studies: one scene run for several values of one key, in parallel.
 
-use super::report::{summarize, Headline, Summary};
-use super::run::{run, MillRun, Progress};
+use super::report::{Headline, Summary};
+use super::run::Progress;
 use super::scene::MillScene;
 use super::vumat::Vumat;
 use rayon::prelude::*;
@@ -12,14 +12,6 @@ use std::path::{Path, PathBuf};
 pub const GAPS: [f64; 7] = [0.5e-3, 0.75e-3, 1.0e-3, 1.25e-3, 1.5e-3, 2.0e-3, 2.5e-3];
 /// Default speed values (m/s).
 pub const SPEEDS: [f64; 6] = [0.05, 0.1, 0.25, 0.5, 1.0, 2.0];
-
-/// One point of a sweep.
-pub struct Point {
-    /// The value of the swept key.
-    pub value: f64,
-    /// The run, or why it failed.
-    pub run: Result<(MillRun, Summary), String>,
-}
 
 /// The scenes of a sweep: `base` with `key` set to each of `values`, titled by the value.
 pub fn scenes(base: &MillScene, key: &str, values: &[f64]) -> Result<Vec<MillScene>, String> {
@@ -34,37 +26,102 @@ pub fn scenes(base: &MillScene, key: &str, values: &[f64]) -> Result<Vec<MillSce
         .collect()
 }
 
-/// Runs `base` with `key` set to each of `values`, in parallel on rayon's pool.
-/// `progress(k, p)` reports on run `k`.
+/// A sweep run here that keeps each run in its own directory (`dirs[k]` for `values[k]`)
+/// and resumes: a run whose directory holds its complete summary of this scene (its
+/// `scene.toml` the same) is not run again (its figures are read back), one whose directory holds a checkpoint of this scene continues
+/// from it, the others start; every run writes its checkpoints (`stop` ends them all with
+/// their checkpoints written) and its outputs into its directory as it ends. Returns the
+/// rows and how many runs were interrupted.
+#[allow(clippy::too_many_arguments)]
 pub fn sweep(
     base: &MillScene,
     key: &str,
     values: &[f64],
     vumat: &Vumat,
     progress: &(dyn Fn(usize, Progress) + Sync),
-) -> Result<Vec<Point>, String> {
+    dirs: &[PathBuf],
+    stop: Option<&std::sync::atomic::AtomicBool>,
+    plots: bool,
+) -> Result<(Vec<Row>, usize), String> {
+    if dirs.len() != values.len() {
+        return Err(format!(
+            "{} directories for {} values",
+            dirs.len(),
+            values.len()
+        ));
+    }
     let mut scenes = scenes(base, key, values)?;
     for s in &mut scenes {
-        // The runs share the threads: each takes one unless the scene says otherwise
-        // (a run's own team would spin against the others).
         if s.solver.threads == 0 && values.len() > 1 {
             s.solver.threads = 1;
         }
     }
-    Ok(scenes
+    let interrupted = std::sync::atomic::AtomicUsize::new(0);
+    let rows = scenes
         .par_iter()
         .enumerate()
-        .map(|(k, s)| Point {
-            value: values[k],
-            run: run(s, vumat, &mut |p| progress(k, p)).and_then(|r| {
+        .map(|(k, s)| {
+            let dir = &dirs[k];
+            let ck = dir.join(super::checkpoint::FILE);
+            let figures = (|| -> Result<Figures, String> {
+                let resume = if ck.exists() {
+                    let (h, payload) = super::checkpoint::read(&ck)?;
+                    if let Some(why) = super::run::checkpoint_mismatch(&h, s, vumat) {
+                        return Err(format!("{}: {why}", ck.display()));
+                    }
+                    Some(payload)
+                } else {
+                    // Complete, and of this very scene (its scene.toml as run).
+                    let same_scene = toml::to_string(s)
+                        .ok()
+                        .zip(std::fs::read_to_string(dir.join("scene.toml")).ok())
+                        .is_some_and(|(a, b)| a == b);
+                    let done = std::fs::read_to_string(dir.join("summary.json"))
+                        .ok()
+                        .filter(|_| same_scene)
+                        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+                        .filter(|v| v.get("interrupted_at_s").is_none());
+                    if let Some(v) = done {
+                        progress(
+                            k,
+                            Progress {
+                                time: v["time_s"].as_f64().unwrap_or(0.0),
+                                fraction: 1.0,
+                            },
+                        );
+                        return Figures::from_json(&v);
+                    }
+                    None
+                };
+                std::fs::create_dir_all(dir)
+                    .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+                let keeping = super::run::Keeping {
+                    checkpoint: Some(ck.clone()),
+                    stop,
+                    resume,
+                    pictures: plots,
+                };
+                let r = super::run::run_kept(s, vumat, &mut |p| progress(k, p), &keeping)?;
+                let w = super::write_outputs(dir, &r, plots)?;
+                if let Some(t) = r.interrupted {
+                    interrupted.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    return Err(format!(
+                        "interrupted at t = {t:.4} s (run the sweep again to continue it)"
+                    ));
+                }
+                let _ = std::fs::remove_file(&ck);
                 if let Some(e) = &r.failure {
                     return Err(e.clone());
                 }
-                let sum = summarize(&r)?;
-                Ok((r, sum))
-            }),
+                Ok(Figures::of(&w.summary))
+            })();
+            Row {
+                value: values[k],
+                figures,
+            }
         })
-        .collect())
+        .collect();
+    Ok((rows, interrupted.into_inner()))
 }
 
 /// The figures of one run that a sweep tabulates and draws, read from its summary as
@@ -172,21 +229,6 @@ pub struct Row {
     pub value: f64,
     /// The figures, or why the run gave none.
     pub figures: Result<Figures, String>,
-}
-
-/// The rows of the points of a sweep run here.
-pub fn rows(points: &[Point]) -> Vec<Row> {
-    points
-        .iter()
-        .map(|p| Row {
-            value: p.value,
-            figures: p
-                .run
-                .as_ref()
-                .map(|(_, s)| Figures::of(s))
-                .map_err(Clone::clone),
-        })
-        .collect()
 }
 
 /// The index of the row with the most new surface per unit moment work, among the runs
