@@ -102,6 +102,21 @@ fn signal(child: &Child, sig: i32) {
     assert_eq!(unsafe { libc::kill(child.id() as i32, sig) }, 0);
 }
 
+/// Starts `args`, sends `sig` once the run in `watch` has written `n` checkpoints, and
+/// returns its standard error after checking that it ended as interrupted (status 75).
+fn interrupt(args: &[String], watch: &Path, n: usize, sig: i32) -> String {
+    let mut child = spawn(args);
+    assert!(
+        wait_for_checkpoints(&mut child, watch, n),
+        "the run ended first"
+    );
+    signal(&child, sig);
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(INTERRUPTED), "{err}");
+    err
+}
+
 /// Every file a run wrote, by its path under `dir`, with the wall times taken out.
 fn outputs(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut out = Vec::new();
@@ -168,15 +183,7 @@ fn an_interrupted_run_restarted_writes_the_uninterrupted_runs_files() {
         // SIGTERM after the second checkpoint: a clean stop, status 75, a checkpoint, and
         // a report of the run so far that says so.
         let stopped = out_dir(&format!("restart-term-{threads}"));
-        let mut child = spawn(&args(threads, &stopped));
-        assert!(
-            wait_for_checkpoints(&mut child, &stopped, 2),
-            "the run ended first"
-        );
-        signal(&child, libc::SIGTERM);
-        let out = child.wait_with_output().unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(INTERRUPTED), "{err}");
+        let err = interrupt(&args(threads, &stopped), &stopped, 2, libc::SIGTERM);
         assert!(err.contains("--restart"), "{err}");
         let summary = std::fs::read_to_string(stopped.join("summary.json")).unwrap();
         assert!(summary.contains("\"interrupted_at_s\""), "{summary}");
@@ -214,13 +221,7 @@ fn an_interrupted_run_restarted_writes_the_uninterrupted_runs_files() {
 #[test]
 fn a_checkpoint_that_is_not_this_runs_is_refused_and_nothing_is_overwritten() {
     let dir = out_dir("restart-refused");
-    let mut child = spawn(&args(1, &dir));
-    assert!(
-        wait_for_checkpoints(&mut child, &dir, 1),
-        "the run ended first"
-    );
-    signal(&child, libc::SIGINT);
-    assert_eq!(child.wait().unwrap().code(), Some(INTERRUPTED));
+    interrupt(&args(1, &dir), &dir, 1, libc::SIGINT);
     let before = outputs(&dir);
     let path = dir.join("checkpoint.bin");
     let good = std::fs::read(&path).unwrap();
@@ -416,15 +417,12 @@ fn an_interrupted_sweep_run_again_continues_and_skips_what_is_complete() {
     let (code, err) = run(&sweep(&whole));
     assert_eq!(code, 0, "{err}");
     let stopped = out_dir("restart-sweep-stopped");
-    let mut child = spawn(&sweep(&stopped));
-    assert!(
-        wait_for_checkpoints(&mut child, &stopped.join("gap_1e-3"), 2),
-        "the sweep ended first"
+    let err = interrupt(
+        &sweep(&stopped),
+        &stopped.join("gap_1e-3"),
+        2,
+        libc::SIGTERM,
     );
-    signal(&child, libc::SIGTERM);
-    let out = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(INTERRUPTED), "{err}");
     assert!(err.contains("interrupted"), "{err}");
     let table = std::fs::read_to_string(stopped.join("sweep.csv")).unwrap();
     assert!(table.contains("interrupted at t = "), "{table}");
