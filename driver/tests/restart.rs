@@ -321,13 +321,17 @@ fn a_requeued_slurm_task_continues_from_its_checkpoint() {
             .stderr(Stdio::piped());
         c
     };
+    // What `sweep --collect` says of the runs.
+    let collect = || {
+        let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
+            .args(["sweep", "--collect"])
+            .arg(&exp)
+            .output()
+            .unwrap();
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
     // Before: both never started.
-    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
-        .args(["sweep", "--collect"])
-        .arg(&exp)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = collect();
     assert!(
         text.contains("run 000 (mill.gap = 0.001): never started"),
         "{text}"
@@ -347,12 +351,7 @@ fn a_requeued_slurm_task_continues_from_its_checkpoint() {
         "requeue 4242_0",
         "{said}"
     );
-    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
-        .args(["sweep", "--collect"])
-        .arg(&exp)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = collect();
     assert!(
         text.contains("run 000 (mill.gap = 0.001): interrupted at t = "),
         "{text}"
@@ -386,12 +385,7 @@ fn a_requeued_slurm_task_continues_from_its_checkpoint() {
     ]);
     assert_eq!(code, 0, "{err}");
     same(&whole, &exp.join("000"));
-    let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
-        .args(["sweep", "--collect"])
-        .arg(&exp)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = collect();
     assert!(
         text.contains("run 000 (mill.gap = 0.001): complete"),
         "{text}"
