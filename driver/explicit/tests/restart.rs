@@ -9,10 +9,10 @@
 
 mod common;
 
-use common::{elastic, linear_elastic, perfectly_plastic, G, K, RHO};
+use common::{falling_column, linear_elastic, perfectly_plastic, Sink, G, K, RHO};
 use explicit_fe::{
-    Averaging, ColumnInflow, Formulation, Hooks, Material, Mesh, Problem, Roller, Saved,
-    SolveError, Solver, Vumat,
+    Averaging, ColumnInflow, Formulation, Material, Mesh, Problem, Roller, Saved, SolveError,
+    Solver, Vumat,
 };
 
 /// Everything the public interface shows of a run, as bits.
@@ -127,35 +127,14 @@ fn a_restored_block_on_the_roller_continues_bit_for_bit() {
     }
 }
 
-struct Sink;
+/// The column of `common`, through a sink 0.4 mm below the line, carried at 2 m/s.
+const SINK: Sink = Sink {
+    depth: 0.4e-3,
+    speed: 2.0,
+};
 
-impl Hooks for Sink {
-    fn marks(&self, c: [f64; 2]) -> bool {
-        c[1] < 0.0
-    }
-    fn freezes(&self, c: [f64; 2], _touching: bool) -> bool {
-        c[1] < -0.4e-3
-    }
-    fn carry_velocity(&self, _t: f64) -> [f64; 2] {
-        [0.0, -2.0]
-    }
-}
-
-/// An elastic column (3 x 10 elements, 1 x 2 mm) falling at 2 m/s through a sink under a
-/// pressure on its top, its bottom rows born again on top.
 fn column(v: &Vumat) -> (Mesh, Problem<'_>) {
-    let mesh = Mesh::rectangle(0.0, 1e-3, 0.0, 2e-3, 3, 10);
-    let mut p = Problem::new(mesh.clone(), elastic(v));
-    p.hooks = &Sink;
-    p.mass_scaling = 100.0;
-    p.gravity = [0.0, -9.81];
-    p.pressure = 1e4;
-    p.pressure_edges = mesh.top_edges();
-    p.initial_velocity = Some(vec![[0.0, -2.0]; mesh.nodes.len()]);
-    for j in 0..=mesh.ny {
-        p.prescribed.push((mesh.node(0, j), 0, 0.0));
-    }
-    (mesh, p)
+    falling_column(v, &SINK)
 }
 
 #[test]

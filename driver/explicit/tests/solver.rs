@@ -8,7 +8,9 @@
 
 mod common;
 
-use common::{constant_stress, elastic, linear_elastic, perfectly_plastic, G, K, RHO};
+use common::{
+    constant_stress, elastic, falling_column, linear_elastic, perfectly_plastic, Sink, G, K, RHO,
+};
 use explicit_fe::{
     Formulation, HourglassForm, Material, Mesh, Problem, Roller, SolveError, Solver, Vumat,
 };
@@ -591,25 +593,6 @@ fn a_material_returning_garbage_is_named() {
     assert!(e.to_string().contains("single precision"), "{e}");
 }
 
-/// The test column's sink: elements whose centroid is below y = 0 are marked, below
-/// `-depth` frozen; frozen nodes move on at `speed`.
-struct Sink {
-    depth: f64,
-    speed: f64,
-}
-
-impl explicit_fe::Hooks for Sink {
-    fn marks(&self, c: [f64; 2]) -> bool {
-        c[1] < 0.0
-    }
-    fn freezes(&self, c: [f64; 2], _touching: bool) -> bool {
-        c[1] < -self.depth
-    }
-    fn carry_velocity(&self, _t: f64) -> [f64; 2] {
-        [0.0, -self.speed]
-    }
-}
-
 /// A continuous feed: an elastic column (3 x 10 elements, 1 x 2 mm) falls at 2 m/s through
 /// a sink, under gravity and a pressure on its top, its bottom rows born again on top. The
 /// mass that passed follows the fall exactly, the column keeps its length and its mass, and
@@ -620,21 +603,12 @@ fn a_column_fed_at_its_top_runs_through_a_sink() {
     let v = linear_elastic();
     let (w, h, ny) = (1e-3, 2e-3, 10);
     let row = h / ny as f64;
-    let mesh = Mesh::rectangle(0.0, w, 0.0, h, 3, ny);
     let sink = Sink {
         depth: 2.0 * row,
         speed: 2.0,
     };
-    let mut p = problem(mesh.clone(), elastic(&v));
-    p.hooks = &sink;
-    p.mass_scaling = 100.0;
-    p.gravity = [0.0, -9.81];
-    p.pressure = 1e4;
-    p.pressure_edges = mesh.top_edges();
-    p.initial_velocity = Some(vec![[0.0, -2.0]; mesh.nodes.len()]);
-    for j in 0..=mesh.ny {
-        p.prescribed.push((mesh.node(0, j), 0, 0.0));
-    }
+    let (mesh, p) = falling_column(&v, &sink);
+    assert_eq!((mesh.ny, mesh.nodes[mesh.nodes.len() - 1]), (ny, [w, h]));
     let mut inflow = explicit_fe::ColumnInflow::new(&mesh, row);
     let mut s = Solver::new(p).unwrap();
     let mass0: f64 = (0..s.num_elements()).map(|e| s.element_mass(e)).sum();

@@ -3,7 +3,7 @@
 
 #![allow(dead_code, clippy::too_many_arguments)]
 
-use explicit_fe::{Material, Vumat};
+use explicit_fe::{Material, Mesh, Problem, Vumat};
 use std::ffi::{c_char, c_int};
 
 /// Bulk modulus (Pa), shear modulus (Pa) and density (kg/m³) of the tests.
@@ -285,4 +285,41 @@ pub fn elastic(v: &Vumat) -> Material<'_> {
         moduli: (K, G),
         integrated_state: Vec::new(),
     }
+}
+
+/// The test column's sink: elements whose centroid is below y = 0 are marked, below
+/// `-depth` frozen; frozen nodes move on at `speed`.
+pub struct Sink {
+    pub depth: f64,
+    pub speed: f64,
+}
+
+impl explicit_fe::Hooks for Sink {
+    fn marks(&self, c: [f64; 2]) -> bool {
+        c[1] < 0.0
+    }
+    fn freezes(&self, c: [f64; 2], _touching: bool) -> bool {
+        c[1] < -self.depth
+    }
+    fn carry_velocity(&self, _t: f64) -> [f64; 2] {
+        [0.0, -self.speed]
+    }
+}
+
+/// An elastic column (3 x 10 elements, 1 x 2 mm, mass scaled 100 times) falling at 2 m/s
+/// through `sink` under gravity and a 10 kPa pressure on its top, held in x on its left.
+#[allow(dead_code)]
+pub fn falling_column<'a>(v: &'a Vumat, sink: &'a Sink) -> (Mesh, Problem<'a>) {
+    let mesh = Mesh::rectangle(0.0, 1e-3, 0.0, 2e-3, 3, 10);
+    let mut p = Problem::new(mesh.clone(), elastic(v));
+    p.hooks = sink;
+    p.mass_scaling = 100.0;
+    p.gravity = [0.0, -9.81];
+    p.pressure = 1e4;
+    p.pressure_edges = mesh.top_edges();
+    p.initial_velocity = Some(vec![[0.0, -2.0]; mesh.nodes.len()]);
+    for j in 0..=mesh.ny {
+        p.prescribed.push((mesh.node(0, j), 0, 0.0));
+    }
+    (mesh, p)
 }
