@@ -769,9 +769,10 @@ pub fn run_kept(
             let stop = keeping
                 .stop
                 .is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed));
-            let wall_due = scene.run.checkpoint_wall > 0.0
-                && last_checkpoint.elapsed().as_secs_f64() >= scene.run.checkpoint_wall;
             if let Some(path) = keeping.checkpoint.as_ref() {
+                // The clock is read only where checkpoints are kept.
+                let wall_due = scene.run.checkpoint_wall > 0.0
+                    && last_checkpoint.elapsed().as_secs_f64() >= scene.run.checkpoint_wall;
                 if stop || wall_due || s.time >= next_checkpoint {
                     let t_ck = std::time::Instant::now();
                     while next_checkpoint <= s.time {
