@@ -59,7 +59,7 @@ fn kinematics(
     }
     let lm = defgrad(&vh, &bm);
     let div_bar = lm[0] + lm[3];
-    let a0 = e.mass_phys / c.material.density;
+    let a0 = e.mass_phys / e.density0;
     let nsv = c.material.state0.len();
     for g in 0..NP {
         let [xi, eta] = GAUSS[g];

@@ -42,6 +42,7 @@
 //! hourglass, stable-step, material and problem modules, and none of those uses `solver`.
 
 pub mod contact;
+pub(crate) mod elem;
 pub mod element;
 pub mod energy;
 pub mod error;
@@ -55,6 +56,7 @@ pub mod nonlocal;
 pub mod params;
 mod pass;
 pub mod problem;
+pub mod remap;
 pub mod solver;
 pub mod stable;
 pub mod team;

@@ -17,8 +17,8 @@
 //! order, by one thread, so the averages are the same bit for bit whatever the number of
 //! threads.
 
+use crate::elem::Elem;
 use crate::element::{point_gradients, shape, GAUSS};
-use crate::pass::Elem;
 use crate::team::Team;
 
 /// Which state variable is averaged into which field variable, over what radius, how often.

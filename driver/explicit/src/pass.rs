@@ -5,6 +5,7 @@
 // Index loops over components and nodes read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub(crate) use crate::elem::{Elem, Point, NCOMP};
 use crate::element::{self, char_length, defgrad, gradients, polar};
 use crate::error::{text, SolveError};
 use crate::hourglass;
@@ -14,72 +15,10 @@ use crate::problem::{Hooks, Problem};
 use crate::stable::{self, MODULUS_CAP};
 use abaqus_host::VumatBlock;
 
-/// Stress components of a plane-strain point: 11, 22, 33, 12.
-pub(crate) const NCOMP: usize = 4;
-
 /// A stress beyond this (Pa), or a non-finite one, is the material's failure: no material
 /// carries it, and a single-precision VUMAT called with double-precision arrays returns
 /// such values.
 pub const IMPLAUSIBLE_STRESS: f64 = 1e20;
-
-/// An element: its nodes, reference gradients, masses, the material's stress and state at
-/// its point, its hourglass stresses, what it showed of the material's stiffness, and the
-/// results of its last update.
-#[derive(Clone, serde::Serialize, serde::Deserialize)]
-pub(crate) struct Elem {
-    pub(crate) n: [usize; 4],
-    pub(crate) b0: [[f64; 4]; 2],
-    pub(crate) mass: f64,
-    pub(crate) mass_phys: f64,
-    pub(crate) stress: [f64; NCOMP],
-    pub(crate) state: Vec<f64>,
-    pub(crate) ener: [f64; 2],
-    /// The hourglass control's own state: the hourglass stress of the rate forms
-    /// (Flanagan–Belytschko, physical), or for the total physical form the element's
-    /// keystone at birth ([`hourglass::keystone`]), the shape it holds no energy in.
-    pub(crate) hg: [f64; 2],
-    /// The points of a fully integrated element (empty for the one-point element): the
-    /// element's `stress`, `state` and `ener` are then their averages, for output.
-    pub(crate) pts: Vec<Point>,
-    /// Their state variables, point after point (empty for the one-point element).
-    pub(crate) pts_state: Vec<f64>,
-    /// Effective dilatational modulus (Pa), and whether the material has shown it yet.
-    pub(crate) modulus: f64,
-    pub(crate) measured: bool,
-    pub(crate) frozen: bool,
-    pub(crate) marked: Option<(f64, f64)>,
-    // Results of the last pass.
-    pub(crate) force: [f64; 8],
-    pub(crate) force_bv: [f64; 8],
-    pub(crate) force_hg: [f64; 8],
-    pub(crate) dt: f64,
-    pub(crate) global_stress: [f64; NCOMP],
-    pub(crate) area: f64,
-    /// The deformation gradient and its polar rotation (cos, sin) at the end of the last
-    /// increment, which start the next one (`None` before the first).
-    pub(crate) f_old: Option<([f64; 4], (f64, f64))>,
-    /// The non-local average at each point (the one-point element's at 0), passed as
-    /// fieldNew, and the one before it, passed as fieldOld ([`crate::nonlocal`]).
-    pub(crate) field: [f64; 4],
-    /// See `field`.
-    pub(crate) field_old: [f64; 4],
-}
-
-/// A material point of a fully integrated element.
-#[derive(Clone, Copy, serde::Serialize, serde::Deserialize)]
-pub(crate) struct Point {
-    /// Gradients `∂N_I/∂X` at the point in the reference configuration (rows x, y).
-    pub b0: [[f64; 4]; 2],
-    /// The point's share of the element's reference area (and mass).
-    pub share: f64,
-    /// Stress (corotational, 11, 22, 33, 12; Pa) and the specific energies (J/kg).
-    pub stress: [f64; NCOMP],
-    /// See `stress`.
-    pub ener: [f64; 2],
-    /// The (mean-dilatation) deformation gradient and its rotation at the end of the last
-    /// increment (`None` before the first).
-    pub f_old: Option<([f64; 4], (f64, f64))>,
-}
 
 /// A point's kinematics of one increment that a fully integrated element's forces need
 /// after the VUMAT call.
@@ -678,6 +617,7 @@ pub(crate) fn fresh_element(
         b0,
         mass: m.density * scale * a0,
         mass_phys: m.density * a0,
+        density0: m.density,
         stress: [0.0; NCOMP],
         state: {
             state.clear();

@@ -8,10 +8,10 @@
 
 use super::{Pending, Solver, Timers};
 use crate::contact::ContactNode;
+use crate::elem::Elem;
 use crate::energy::Energy;
 use crate::error::SolveError;
 use crate::nodal::NodalForces;
-use crate::pass::Elem;
 
 /// The solver's state after a step (see the module's documentation).
 #[derive(Clone, serde::Serialize, serde::Deserialize)]
