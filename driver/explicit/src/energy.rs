@@ -41,6 +41,11 @@ pub struct Energy {
     /// Kinetic energy of the mass that variable mass scaling added
     /// ([`crate::Problem::variable_dt`]): it moves with its nodes.
     pub kinetic_scaled: f64,
+    /// Kinetic energy the ALE remaps changed, net (`crate::Ale`): what the material
+    /// flowing in and out through the open edges carried, and what the remap of the
+    /// momentum smoothed away (ALLAE-like: an artificial term of the account).
+    #[serde(default)]
+    pub remap_kinetic: f64,
 }
 
 impl Energy {
@@ -62,6 +67,7 @@ impl Energy {
             - self.initial_kinetic
             - self.kinetic_in
             - self.kinetic_scaled
+            - self.remap_kinetic
     }
     /// The balance error relative to the largest energy in the account.
     pub fn balance_error(&self) -> f64 {

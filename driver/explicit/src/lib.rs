@@ -41,6 +41,7 @@
 //! The modules form a chain without cycles: `solver` uses the passes, `pass` the element,
 //! hourglass, stable-step, material and problem modules, and none of those uses `solver`.
 
+pub mod ale;
 pub mod contact;
 pub(crate) mod elem;
 pub mod element;
@@ -61,6 +62,7 @@ pub mod solver;
 pub mod stable;
 pub mod team;
 
+pub use ale::{Ale, AleCount};
 pub use contact::{Roller, Wall};
 pub use energy::Energy;
 pub use error::SolveError;

@@ -27,6 +27,11 @@ pub trait Hooks: Sync {
     fn carry_velocity(&self, _t: f64) -> [f64; 2] {
         [0.0; 2]
     }
+    /// Where an ALE step ([`Problem::ale`]) moves the nodes, from their positions `x` now
+    /// and the mesh's reference coordinates `reference`, into `target` (m), which holds the
+    /// reference coordinates when called. Default: there (an Eulerian mesh). A node on a
+    /// wall must stay on it, one on a free surface must keep to the surface.
+    fn relocate(&self, _x: &[[f64; 2]], _reference: &[[f64; 2]], _target: &mut [[f64; 2]]) {}
 }
 
 /// Variable mass scaling raises an element's step to this many times
@@ -87,6 +92,8 @@ pub struct Problem<'a> {
     /// Non-local averaging of a state variable into a field variable, if the material
     /// needs one ([`crate::nonlocal`]).
     pub nonlocal: Option<crate::nonlocal::Averaging>,
+    /// The ALE step, if the mesh is not to travel with the material ([`crate::Ale`]).
+    pub ale: Option<crate::ale::Ale>,
     /// Numerical settings.
     pub params: SolverParams,
     /// What the application adds.
@@ -113,6 +120,7 @@ impl<'a> Problem<'a> {
             contact_nodes: Vec::new(),
             initial_velocity: None,
             nonlocal: None,
+            ale: None,
             params: SolverParams::default(),
             hooks: &NoHooks,
         }
@@ -198,6 +206,42 @@ impl<'a> Problem<'a> {
                 return bad(format!(
                     "nonlocal averages state variable {} of {}",
                     a.state + 1,
+                    m.state0.len()
+                ));
+            }
+        }
+        if let Some(a) = &self.ale {
+            if a.interval == 0 {
+                return bad("ale.interval must be at least 1 step".into());
+            }
+            if p.hourglass == crate::params::HourglassForm::PhysicalTotal
+                && p.element == crate::params::Formulation::Reduced
+            {
+                return bad(
+                    "the ALE step does not take the total physical hourglass form (its energy \
+                     is tied to each element's birth shape): use the rate form (physical) or \
+                     Flanagan-Belytschko"
+                        .into(),
+                );
+            }
+            let edge_ok = |&(p, q): &(usize, usize)| p < n && q < n && p != q;
+            if !a.inflow_edges.iter().chain(&a.outflow_edges).all(edge_ok) {
+                return bad(format!(
+                    "an ALE inflow or outflow edge names a node beyond the {n} nodes"
+                ));
+            }
+            if a.inflow_density.is_some_and(|d| !positive(d)) {
+                return bad(format!(
+                    "ale.inflow_density = {:?} must be positive",
+                    a.inflow_density
+                ));
+            }
+            if a.inflow_state
+                .as_ref()
+                .is_some_and(|s| s.len() != m.state0.len())
+            {
+                return bad(format!(
+                    "ale.inflow_state must give the material's {} state variables",
                     m.state0.len()
                 ));
             }

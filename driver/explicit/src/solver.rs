@@ -19,6 +19,7 @@
 // Index loops over components and nodes read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
+mod ale;
 pub mod checkpoint;
 
 use crate::contact::{self, ContactNode, Surfaces};
@@ -50,6 +51,9 @@ pub struct Timers {
     pub nodal_update: f64,
     /// Non-local averaging ([`crate::nonlocal`]).
     pub averaging: f64,
+    /// ALE remaps ([`crate::Ale`]).
+    #[serde(default)]
+    pub remap: f64,
 }
 /// What the last force evaluation found that the account books with the nodal work of the
 /// same displacement, at the next step.
@@ -149,6 +153,7 @@ pub struct Solver<'a> {
     /// See `material_failures`.
     pub material_message: Option<String>,
     averager: Averager,
+    ale: Option<ale::AleState>,
 }
 
 impl<'a> Solver<'a> {
@@ -284,6 +289,15 @@ impl<'a> Solver<'a> {
             material_message: None,
             averager: Averager::default(),
             field_moved: false,
+            ale: problem.ale.as_ref().map(|a| {
+                ale::AleState::new(
+                    &problem.mesh.elements,
+                    nn,
+                    problem.params.element.points(),
+                    &a.inflow_edges,
+                    &a.outflow_edges,
+                )
+            }),
             problem,
         };
         s.build_incidence();
@@ -668,6 +682,11 @@ impl<'a> Solver<'a> {
                 time: self.time,
                 what: "a velocity became non-finite".into(),
             });
+        }
+        if let Some(a) = &self.problem.ale {
+            if self.steps > 0 && self.steps.is_multiple_of(a.interval) {
+                self.ale_step()?;
+            }
         }
         std::mem::swap(&mut self.f_prev, &mut self.f);
         self.update_positions(dt);

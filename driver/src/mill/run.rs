@@ -352,6 +352,7 @@ pub fn problem<'a>(
     };
     Ok(Problem {
         nonlocal,
+        ale: None,
         pressure_edges: mesh.top_edges(),
         mesh,
         material: Material {

@@ -56,6 +56,7 @@ pub struct Saved {
     averagings: u64,
     averaging_seconds: f64,
     pressure_edges: Vec<(usize, usize)>,
+    ale: Option<crate::ale::AleCount>,
 }
 
 impl Saved {
@@ -114,6 +115,7 @@ impl Solver<'_> {
             averagings: self.averager.count,
             averaging_seconds: self.averager.seconds,
             pressure_edges: self.problem.pressure_edges.clone(),
+            ale: self.ale.as_ref().map(|a| a.count.clone()),
         }
     }
 
@@ -210,6 +212,9 @@ impl Solver<'_> {
         self.averager.count = saved.averagings;
         self.averager.seconds = saved.averaging_seconds;
         self.problem.pressure_edges = saved.pressure_edges;
+        if let (Some(a), Some(count)) = (self.ale.as_mut(), saved.ale) {
+            a.count = count;
+        }
         self.build_incidence();
         Ok(())
     }
