@@ -849,3 +849,48 @@ fn a_mass_scaling_that_is_not_quasi_static_is_warned_of_before_the_run() {
     assert_eq!(w.len(), 1);
     assert!(w[0].contains("U/c = 1.32e-2"), "{w:?}");
 }
+
+/// The ALE window (`mill.frame = "window"`) on a coarse mesh for 12 ms, the roller turning
+/// and the sand flowing through: the window's mass is its first plus what came in less what
+/// went out, to rounding; what left carries a B in [0, 1); the account closes with what the
+/// remaps booked; the report says what the mesh is.
+#[test]
+fn the_window_conserves_mass_and_closes_its_account() {
+    let mut scene = MillScene::builtin_default();
+    for (k, v) in [
+        ("mill.frame", "window"),
+        ("window.across", "4"),
+        ("window.rows", "30"),
+        ("run.end_time", "0.012"),
+    ] {
+        scene.set(k, v).unwrap();
+    }
+    let vumat = Vumat::builtin();
+    let hooks = breakage_driver::mill::run::hooks(&scene);
+    let p = breakage_driver::mill::run::problem(&scene, &vumat, &hooks).unwrap();
+    let first = explicit_fe::Solver::new(p).unwrap();
+    let m0: f64 = (0..first.num_elements())
+        .map(|e| first.element_mass(e))
+        .sum();
+    drop(first);
+    let r = run(&scene, &vumat, &mut |_| {}).unwrap();
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    let a = r.ale.as_ref().expect("the window's remaps");
+    assert!(
+        a.remaps > 100 && a.courant > 0.0 && a.courant < 1.0,
+        "{a:?}"
+    );
+    // The first element result is all that left; the rest is the window now.
+    let now: f64 = r.elements[1..].iter().map(|e| e.mass).sum();
+    let balance = m0 + a.tally.mass_in - a.tally.mass_out;
+    assert!((now - balance).abs() < 1e-12 * m0, "{now} vs {balance}");
+    assert!(a.tally.mass_in > 0.0 && a.tally.mass_out > 0.0);
+    assert!((r.elements[0].mass - a.tally.mass_out).abs() < 1e-15);
+    let last = r.rows.last().unwrap();
+    assert!((last.mass_passed - a.tally.mass_out).abs() < 1e-15);
+    assert!((0.0..1.0).contains(&last.b_passed), "{}", last.b_passed);
+    let s = summarize(&r).unwrap();
+    account_closes(&r.energy, &s);
+    assert!(r.energy.remap_kinetic.is_finite());
+    assert!(report::text(&r, &s).contains("an ALE window fixed in the mill's frame"));
+}

@@ -214,6 +214,29 @@ fn an_interrupted_run_restarted_writes_the_uninterrupted_runs_files() {
     }
 }
 
+/// The ALE window continues as the Lagrangian column does: interrupted after its second
+/// checkpoint and restarted, it writes the uninterrupted run's files (its remaps' counts
+/// and the mesh's places are in the checkpoint).
+#[test]
+fn an_interrupted_window_run_restarted_writes_the_uninterrupted_runs_files() {
+    let window = |dir: &Path| {
+        let mut a = args(2, dir);
+        let out = a.split_off(a.len() - 2);
+        for kv in ["mill.frame=window", "window.across=4", "window.rows=30"] {
+            a.extend(["--set".to_string(), kv.to_string()]);
+        }
+        a.extend(out);
+        a
+    };
+    let whole = out_dir("restart-window-whole");
+    let (code, err) = run(&window(&whole));
+    assert_eq!(code, 0, "{err}");
+    let stopped = out_dir("restart-window-term");
+    interrupt(&window(&stopped), &stopped, 2, libc::SIGTERM);
+    restarted(&stopped);
+    same(&whole, &stopped);
+}
+
 #[test]
 fn a_second_signal_ends_the_run_at_once_and_the_last_checkpoint_stays_whole() {
     // Ctrl-C, then SIGTERM while the run is still stopping: the signal handled second ends

@@ -1,8 +1,10 @@
 //! The ALE settings of a problem: how often the nodes go back to their reference positions
 //! (the application says where through [`crate::Hooks::relocate`]), which boundary edges
-//! let material in or out, what material entering has, and what the remap has counted.
+//! let material in or out, what material entering has, what the remap has counted, and the
+//! remap's cells and buffers that the solver's ALE step works on.
 
-use crate::remap::{Order, Tally};
+use crate::remap::{Cells, Face, Order, Remapper, Tally};
+use std::collections::HashMap;
 
 /// An arbitrary Lagrangian–Eulerian step: every `interval` steps the nodes move to where
 /// [`crate::Hooks::relocate`] puts them (by default back to the mesh's reference
@@ -66,8 +68,9 @@ pub struct AleCount {
 
 /// Quantities per cell before the state variables: the global stress (4), the specific
 /// energies (2), the mass-scaling factor, its product with each velocity component (2),
-/// the hourglass stresses (2).
-pub(crate) const LEADING: usize = 11;
+/// the hourglass stresses (2), the stable step's modulus (the stiffness the material has
+/// shown travels with it).
+pub(crate) const LEADING: usize = 12;
 
 impl AleCount {
     /// Index into the tally's values of state variable `v`.
@@ -85,5 +88,125 @@ impl AleCount {
             .get(Self::state_index(v))
             .copied()
             .unwrap_or(0.0)
+    }
+}
+
+/// The remap's own state: the cells, the point arrays, the buffers.
+pub(crate) struct AleState {
+    pub(crate) cells: Cells,
+    /// Per unique element edge, its two nodes (the midpoints follow the nodes in the point
+    /// arrays, then the element centres).
+    pub(crate) edges: Vec<(usize, usize)>,
+    pub(crate) remapper: Remapper,
+    pub(crate) old: Vec<[f64; 2]>,
+    pub(crate) new: Vec<[f64; 2]>,
+    pub(crate) target: Vec<[f64; 2]>,
+    pub(crate) mass: Vec<f64>,
+    pub(crate) q: Vec<f64>,
+    pub(crate) momentum: Vec<[f64; 2]>,
+    /// What the remaps did (saved with the solver).
+    pub(crate) count: AleCount,
+}
+
+impl AleState {
+    /// The cells of a mesh: elements (one point) or their quarters (`points` = 4).
+    pub(crate) fn new(
+        conn: &[[usize; 4]],
+        nodes: usize,
+        points: usize,
+        inflow: &[(usize, usize)],
+        outflow: &[(usize, usize)],
+    ) -> AleState {
+        let key = |a: usize, b: usize| (a.min(b), a.max(b));
+        let mut edge_ix: HashMap<(usize, usize), usize> = HashMap::new();
+        let mut edges = Vec::new();
+        let elem_edges: Vec<[usize; 4]> = conn
+            .iter()
+            .map(|n| {
+                std::array::from_fn(|k| {
+                    let kk = key(n[k], n[(k + 1) % 4]);
+                    *edge_ix.entry(kk).or_insert_with(|| {
+                        edges.push(kk);
+                        edges.len() - 1
+                    })
+                })
+            })
+            .collect();
+        let kind_of = |a: usize, b: usize| {
+            let k = key(a, b);
+            if inflow.iter().any(|&(p, q)| key(p, q) == k) {
+                Face::Inflow
+            } else if outflow.iter().any(|&(p, q)| key(p, q) == k) {
+                Face::Outflow
+            } else {
+                Face::Wall
+            }
+        };
+        let ne = conn.len();
+        let ned = edges.len();
+        let cells = if points == 1 {
+            Cells::new(conn.to_vec(), kind_of)
+        } else {
+            let mid = |e: usize, k: usize| nodes + elem_edges[e][k];
+            let corners: Vec<[usize; 4]> = (0..ne)
+                .flat_map(|e| {
+                    let n = conn[e];
+                    let c = nodes + ned + e;
+                    let (m01, m12, m23, m30) = (mid(e, 0), mid(e, 1), mid(e, 2), mid(e, 3));
+                    [
+                        [n[0], m01, c, m30],
+                        [m01, n[1], m12, c],
+                        [c, m12, n[2], m23],
+                        [m30, c, m23, n[3]],
+                    ]
+                })
+                .collect();
+            // A boundary sub-face joins a node and the midpoint of the element edge it
+            // lies on: that edge's kind.
+            let edges_c = edges.clone();
+            Cells::new(corners, move |a, b| {
+                let (node, m) = if a < nodes { (a, b) } else { (b, a) };
+                if node >= nodes || m < nodes || m >= nodes + ned {
+                    return Face::Wall;
+                }
+                let (p, q) = edges_c[m - nodes];
+                debug_assert!(p == node || q == node);
+                kind_of(p, q)
+            })
+        };
+        AleState {
+            cells,
+            edges,
+            remapper: Remapper::default(),
+            old: Vec::new(),
+            new: Vec::new(),
+            target: Vec::new(),
+            mass: Vec::new(),
+            q: Vec::new(),
+            momentum: Vec::new(),
+            count: AleCount::default(),
+        }
+    }
+
+    /// The point arrays (nodes, edge midpoints, element centres) at nodal positions `x`.
+    pub(crate) fn points(
+        &self,
+        x: &[[f64; 2]],
+        conn: impl Iterator<Item = [usize; 4]>,
+        out: &mut Vec<[f64; 2]>,
+    ) {
+        out.clear();
+        out.extend_from_slice(x);
+        for &(a, b) in &self.edges {
+            out.push([0.5 * (x[a][0] + x[b][0]), 0.5 * (x[a][1] + x[b][1])]);
+        }
+        for n in conn {
+            let mut c = [0.0; 2];
+            for i in n {
+                c[0] += 0.25 * x[i][0];
+                c[1] += 0.25 * x[i][1];
+            }
+            out.push(c);
+        }
     }
 }

@@ -21,6 +21,9 @@
 //! | module | what |
 //! |---|---|
 //! | [`mesh`] | structured quad meshes |
+//! | `elem` | the elements' own state between steps |
+//! | [`remap`] | the ALE remap of cell quantities between two meshes, knowing no material |
+//! | [`ale`] | the ALE settings of a problem and what its remaps counted |
 //! | [`params`] | every numerical setting, with its unit and default |
 //! | [`problem`] | the problem: mesh, material, loads, surfaces, constraints, hooks |
 //! | [`element`] | the quadrilateral's kinematics: gradients, deformation gradient, rotation, lengths |
@@ -34,7 +37,7 @@
 //! | [`contact`] | rigid roller and wall |
 //! | [`energy`] | the energy account |
 //! | [`inflow`] | a continuous feed: column rows born again at the top |
-//! | [`solver`] | the step: velocities, positions, the passes, freezing, births, the results |
+//! | [`solver`] | the step: velocities, positions, the passes, freezing, births, the ALE step, the results |
 //! | [`error`] | why a run stopped |
 //! | [`team`] | the threads of the parallel passes, awake between passes |
 //!

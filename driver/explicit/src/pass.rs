@@ -1,6 +1,6 @@
 //! The element pass: each block of elements' kinematics, its VUMAT call, the stresses, the
-//! internal, bulk-viscous and hourglass forces and the stable step; the elements' own state;
-//! fresh elements and ABAQUS's packaging call.
+//! internal, bulk-viscous and hourglass forces and the stable step; fresh elements and
+//! ABAQUS's packaging call. The elements' own state is [`crate::elem`]'s.
 
 // Index loops over components and nodes read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]

@@ -48,7 +48,7 @@ pub struct Cells {
 
 impl Cells {
     /// The cells with corners `corners` (indices into the point arrays of
-    /// [`Cells::remap`]); a face two cells share is interior, every other face is what
+    /// [`Remapper::remap`]); a face two cells share is interior, every other face is what
     /// `boundary(a, b)` says of its corner points `a -> b`.
     pub fn new(corners: Vec<[usize; 4]>, boundary: impl Fn(usize, usize) -> Face) -> Cells {
         let mut by_edge: HashMap<(usize, usize), (usize, usize)> = HashMap::new();
@@ -441,8 +441,11 @@ impl Remapper {
             self.new_mass.clear();
             self.new_mass.extend_from_slice(mass);
             self.new_mq.clear();
-            self.new_mq
-                .extend((0..n * nq).map(|i| mass[i / nq.max(1)] * q[i]));
+            for c in 0..n {
+                let m = mass[c];
+                self.new_mq
+                    .extend(q[c * nq..(c + 1) * nq].iter().map(|&v| m * v));
+            }
             for (i, fl) in fluxes.iter().enumerate() {
                 let ord = face_low[i] as usize;
                 let m = self.face_m[2 * i + ord];
@@ -465,17 +468,18 @@ impl Remapper {
                     continue;
                 }
                 let m = self.new_mass[c];
+                // Open faces bring in values of their own: those cells are not checked.
+                let open = cells.faces[c]
+                    .iter()
+                    .any(|f| matches!(f, Face::Inflow | Face::Outflow));
                 let out = m <= 0.0
-                    || (0..nq).any(|v| {
-                        let x = self.new_mq[c * nq + v] / m;
-                        let (lo, hi) = (self.lo[c * nv + v + 1], self.hi[c * nv + v + 1]);
-                        let tol = 1e-12 * (hi.abs().max(lo.abs()));
-                        // Open faces bring in values of their own.
-                        let open = cells.faces[c]
-                            .iter()
-                            .any(|f| matches!(f, Face::Inflow | Face::Outflow));
-                        !open && (x < lo - tol || x > hi + tol)
-                    });
+                    || (!open
+                        && (0..nq).any(|v| {
+                            let x = self.new_mq[c * nq + v] / m;
+                            let (lo, hi) = (self.lo[c * nv + v + 1], self.hi[c * nv + v + 1]);
+                            let tol = 1e-12 * (hi.abs().max(lo.abs()));
+                            x < lo - tol || x > hi + tol
+                        }));
                 if out {
                     self.low[c] = true;
                     again = true;

@@ -153,7 +153,7 @@ pub struct Solver<'a> {
     /// See `material_failures`.
     pub material_message: Option<String>,
     averager: Averager,
-    ale: Option<ale::AleState>,
+    ale: Option<crate::ale::AleState>,
 }
 
 impl<'a> Solver<'a> {
@@ -290,7 +290,7 @@ impl<'a> Solver<'a> {
             averager: Averager::default(),
             field_moved: false,
             ale: problem.ale.as_ref().map(|a| {
-                ale::AleState::new(
+                crate::ale::AleState::new(
                     &problem.mesh.elements,
                     nn,
                     problem.params.element.points(),
@@ -683,11 +683,13 @@ impl<'a> Solver<'a> {
                 what: "a velocity became non-finite".into(),
             });
         }
+        self.timers.nodal_update += t0.elapsed().as_secs_f64();
         if let Some(a) = &self.problem.ale {
             if self.steps > 0 && self.steps.is_multiple_of(a.interval) {
                 self.ale_step()?;
             }
         }
+        let t0 = std::time::Instant::now();
         std::mem::swap(&mut self.f_prev, &mut self.f);
         self.update_positions(dt);
         let p_old = self.roller_power;

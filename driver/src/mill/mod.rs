@@ -13,6 +13,7 @@ pub mod steady;
 pub mod sweep;
 pub mod vtk;
 pub mod vumat;
+pub mod window;
 
 use std::path::{Path, PathBuf};
 

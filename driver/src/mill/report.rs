@@ -607,16 +607,38 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
     );
     let _ = writeln!(
         o,
-        "  material: {}; mesh {} x {} ({} rows, {} elements{}); mass scaling {}; U/c = {:.3e}",
+        "  material: {}; mesh {}; mass scaling {}; U/c = {:.3e}",
         r.vumat,
-        r.scene.mesh.across,
-        r.scene.mesh.along,
-        r.scene.rows(),
-        r.scene.rows() * r.scene.mesh.across,
-        if r.scene.feed.inflow {
-            format!(", continuous feed: {} rows born again", r.births)
-        } else {
-            String::new()
+        match r.scene.mill.frame {
+            super::scene::Frame::Window => {
+                let (w, a) = (&r.scene.window, &r.ale);
+                format!(
+                    "an ALE window fixed in the mill's frame, {} x {} ({} elements, {:.1} mm above to {:.1} mm below the gap line, rows graded {}, columns {}), remapped every {} steps ({} remaps, {} points limited to first order, largest Courant number {:.3})",
+                    w.across,
+                    w.rows,
+                    w.across * w.rows,
+                    1e3 * w.top,
+                    1e3 * w.bottom,
+                    w.row_grading,
+                    w.column_grading,
+                    w.remap_interval,
+                    a.as_ref().map_or(0, |a| a.remaps),
+                    a.as_ref().map_or(0, |a| a.limited),
+                    a.as_ref().map_or(0.0, |a| a.courant)
+                )
+            }
+            super::scene::Frame::Lagrangian => format!(
+                "{} x {} ({} rows, {} elements{})",
+                r.scene.mesh.across,
+                r.scene.mesh.along,
+                r.scene.rows(),
+                r.scene.rows() * r.scene.mesh.across,
+                if r.scene.feed.inflow {
+                    format!(", continuous feed: {} rows born again", r.births)
+                } else {
+                    String::new()
+                }
+            ),
         },
         s.mass_scaling,
         s.speed_over_wave_speed
@@ -649,6 +671,9 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
     ]);
     if r.scene.mass_scaling.variable_dt > 0.0 {
         lines.push(("kinetic of mass scaled in", e.kinetic_scaled));
+    }
+    if r.ale.is_some() {
+        lines.push(("kinetic the remaps moved", e.remap_kinetic));
     }
     lines.extend([
         ("viscous             ALLVD", e.viscous),
@@ -883,14 +908,20 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
         r.timers.contact,
         r.timers.nodal_update,
         r.timers.averaging,
+        r.timers.remap,
     ];
     let total = r.wall.max(1e-12);
     let _ = writeln!(
         o,
-        "  time: element pass (kinematics + VUMAT + forces) {:.1} %, contact {:.1} %, nodal update {:.1} %,{}{} rest (output, freezing) {:.1} %",
+        "  time: element pass (kinematics + VUMAT + forces) {:.1} %, contact {:.1} %, nodal update {:.1} %,{}{}{} rest (output, freezing) {:.1} %",
         100.0 * t[0] / total,
         100.0 * t[1] / total,
         100.0 * t[2] / total,
+        if r.ale.is_some() {
+            format!(" ALE remaps {:.1} %,", 100.0 * t[4] / total)
+        } else {
+            String::new()
+        },
         if r.scene.material.is_nonlocal() {
             format!(" non-local averaging {:.1} %,", 100.0 * t[3] / total)
         } else {

@@ -2,13 +2,14 @@
 //! field snapshots.
 
 use super::fields::eps_v;
-use super::scene::MillScene;
+use super::scene::{Frame, MillScene};
 use super::series::Row;
 use super::vumat::Vumat;
+use super::window::Window;
 use crate::library::BreakageLayout;
 use explicit_fe::{
-    Averaging, ColumnInflow, Energy, Hooks, Material, Mesh, Problem, Roller, SolveError, Solver,
-    Wall,
+    Ale, Averaging, ColumnInflow, Energy, Hooks, Material, Mesh, Problem, Roller, SolveError,
+    Solver, Wall,
 };
 
 /// The mesh and two fields at one time.
@@ -62,7 +63,8 @@ pub struct MillRun {
     pub elements: Vec<ElementResult>,
     /// Rows born again at the top (continuous feed).
     pub births: u64,
-    /// Mass of the column at the start (kg/m).
+    /// Mass of the column at the start (kg/m); in the ALE window, of the crushing zone's
+    /// fill ([`WINDOW_START_UP_HEIGHT`]).
     pub initial_mass: f64,
     /// Final energy account.
     pub energy: Energy,
@@ -118,7 +120,15 @@ pub struct MillRun {
     pub checkpoints: u64,
     /// Wall time spent writing them (s).
     pub checkpoint_seconds: f64,
+    /// What the ALE window's remaps did (`None` for a Lagrangian column).
+    pub ale: Option<explicit_fe::AleCount>,
 }
+
+/// In the ALE window, the start-up's material is what fills the channel below this height
+/// above the gap line at the start (m): the crushing zone (the profiles' wedge, where B
+/// starts to rise on the default scene), which the flow must have replaced before the
+/// steady stretch starts (`run.steady_after` times its mass passed).
+pub const WINDOW_START_UP_HEIGHT: f64 = 6.0e-3;
 
 /// The heights of the profiles across the channel (m above the gap line): the wedge, the
 /// nip, the gap line and the flake.
@@ -264,17 +274,25 @@ pub struct MillHooks {
     pub freeze_below: f64,
     /// The roller, for the conveying speed.
     pub roller: Roller,
+    /// The ALE window, where the mesh stands in the mill's frame (then nothing is marked or
+    /// frozen: the sand leaves through the outflow edge).
+    pub window: Option<Window>,
 }
 
 impl Hooks for MillHooks {
     fn marks(&self, centroid: [f64; 2]) -> bool {
-        centroid[1] < 0.0
+        self.window.is_none() && centroid[1] < 0.0
     }
     fn freezes(&self, centroid: [f64; 2], touching: bool) -> bool {
-        !touching && centroid[1] < self.freeze_below
+        self.window.is_none() && !touching && centroid[1] < self.freeze_below
     }
     fn carry_velocity(&self, t: f64) -> [f64; 2] {
         [0.0, -self.roller.omega(t) * self.roller.radius]
+    }
+    fn relocate(&self, x: &[[f64; 2]], _reference: &[[f64; 2]], target: &mut [[f64; 2]]) {
+        if let Some(w) = &self.window {
+            w.relocate(x, target);
+        }
     }
 }
 
@@ -283,6 +301,7 @@ pub fn hooks(scene: &MillScene) -> MillHooks {
     MillHooks {
         freeze_below: -scene.run.freeze_depth,
         roller: scene.roller(),
+        window: (scene.mill.frame == Frame::Window).then(|| Window::of(scene)),
     }
 }
 
@@ -303,15 +322,18 @@ pub fn problem<'a>(
     let f = &scene.feed;
     let y0 = scene.wall_bottom();
     let yb = scene.feed_bottom();
-    let mut mesh = Mesh::rectangle(
-        0.0,
-        f.half_width,
-        yb,
-        y0 + f.height,
-        scene.mesh.across,
-        scene.rows(),
-    );
-    if yb < y0 {
+    let mut mesh = match &hooks.window {
+        Some(w) => w.mesh(),
+        None => Mesh::rectangle(
+            0.0,
+            f.half_width,
+            yb,
+            y0 + f.height,
+            scene.mesh.across,
+            scene.rows(),
+        ),
+    };
+    if yb < y0 && hooks.window.is_none() {
         // Choke feed: the columns follow the channel down into the wedge.
         for node in mesh.nodes.iter_mut() {
             node[0] *= scene.channel_half_width(node[1]) / f.half_width;
@@ -350,9 +372,17 @@ pub fn problem<'a>(
     } else {
         None
     };
+    let ale = hooks.window.as_ref().map(|w| Ale {
+        inflow_state: Some(vec![0.0; m.nstatev()]),
+        ..Ale::new(
+            scene.window.remap_interval,
+            w.inflow_edges(),
+            w.outflow_edges(),
+        )
+    });
     Ok(Problem {
         nonlocal,
-        ale: None,
+        ale,
         pressure_edges: mesh.top_edges(),
         mesh,
         material: Material {
@@ -389,9 +419,7 @@ pub fn problem<'a>(
 /// high as the column's first rows.
 pub fn inflow(scene: &MillScene, mesh: &Mesh) -> Option<ColumnInflow> {
     let h = scene.column_height();
-    scene
-        .feed
-        .inflow
+    (scene.feed.inflow && scene.mill.frame == Frame::Lagrangian)
         .then(|| ColumnInflow::new(mesh, h / mesh.ny as f64))
 }
 
@@ -429,8 +457,11 @@ fn snapshot(s: &Solver<'_>, layout: Option<BreakageLayout>) -> Snapshot {
 }
 
 fn row(s: &Solver<'_>, layout: Option<BreakageLayout>, left: &Left) -> Row {
-    let mass = s.mass_marked;
+    // The window: what left through its outflow edge.
+    let out = s.ale_count();
+    let mass = out.map_or(s.mass_marked, |c| c.mass_out());
     let mb: f64 = match layout {
+        Some(l) if out.is_some() => out.map_or(0.0, |c| c.state_out(l.b)),
         Some(l) => {
             left.mass_b
                 + (0..s.num_elements())
@@ -575,7 +606,10 @@ pub fn run_kept(
     let p = problem(scene, vumat, &hooks)?;
     // Errors name the element by its place in the column as well (with a continuous feed,
     // the rows' places now: they move up the ring as rows are born).
-    let nx = scene.mesh.across;
+    let (nx, ny) = match scene.mill.frame {
+        Frame::Window => (scene.window.across, scene.window.rows),
+        Frame::Lagrangian => (scene.mesh.across, scene.rows()),
+    };
     let fail = |e: SolveError, feed: Option<&ColumnInflow>| match e {
         SolveError::Inverted { element, .. } | SolveError::Collapsed { element, .. } => {
             let row = feed.map_or(element / nx, |f| f.row_position(element));
@@ -583,7 +617,7 @@ pub fn run_kept(
                 "{e} [element {} is in row {} of {} from the bottom, column {} of {} from the symmetry line]",
                 element + 1,
                 row + 1,
-                scene.rows(),
+                ny,
                 element % nx + 1,
                 nx
             )
@@ -611,7 +645,18 @@ pub fn run_kept(
     let snap_every = end / 400.0;
     let ne = s.num_elements() as f64;
     let feed_mass: f64 = (0..s.num_elements()).map(|e| s.element_mass(e)).sum();
-    let steady_spec = super::steady::SteadySpec::of(scene, feed_mass);
+    // The start-up's material: the column's, or in the window what fills the crushing zone
+    // at the start (below WINDOW_START_UP_HEIGHT): material above it reaches the nip only
+    // once the mill runs, as the feed after it does.
+    let start_up_mass = if hooks.window.is_some() {
+        (0..s.num_elements())
+            .filter(|&e| s.centroid(e)[1] < WINDOW_START_UP_HEIGHT)
+            .map(|e| s.element_mass(e))
+            .sum()
+    } else {
+        feed_mass
+    };
+    let steady_spec = super::steady::SteadySpec::of(scene, start_up_mass);
     let mut last_report = std::time::Instant::now();
     // ParaView frames: at t = 0, every vtk interval and at the end; none at all when off.
     let vtk_every = scene.vtk_every();
@@ -670,8 +715,10 @@ pub fn run_kept(
             if s.time >= c.next_row {
                 c.rows.push(row(&s, layout, &c.left));
                 c.next_row += scene.run.output_interval;
-                // A continuous feed stops once the steady stretch is complete.
-                if c.feed.is_some() && c.rows.len().is_multiple_of(10) {
+                // A continuous feed (a column's or the window's) stops once the steady
+                // stretch is complete.
+                let continuous = c.feed.is_some() || s.ale_count().is_some();
+                if continuous && c.rows.len().is_multiple_of(10) {
                     if let Some(st) = super::steady::detect(&c.rows, &steady_spec).steady {
                         if st.mass_passed_kg_per_m[1] - st.mass_passed_kg_per_m[0]
                             >= scene.run.steady_mass * (1.0 - 1e-9)
@@ -821,6 +868,25 @@ pub fn run_kept(
     });
     let births = feed.as_ref().map_or(0, |f| f.births);
     let mut elements = left.elements;
+    if let Some(out) = s.ale_count() {
+        // The window: all that left through the outflow edge as one product, at the density
+        // the sand has on the gap line now.
+        let (mut m, mut mrho) = (0.0, 0.0);
+        for e in 0..s.num_elements() {
+            let ys = s.connectivity(e).map(|n| s.x[n][1]);
+            if ys.iter().any(|&y| y <= 0.0) && ys.iter().any(|&y| y > 0.0) {
+                let me = s.element_mass(e);
+                m += me;
+                mrho += me * me / s.element_area(e);
+            }
+        }
+        let mass = out.mass_out();
+        elements.push(ElementResult {
+            mass,
+            b: layout.map_or(f64::NAN, |l| out.state_out(l.b) / mass),
+            crossing: (mass > 0.0).then_some((s.time, mrho / m)),
+        });
+    }
     elements.extend((0..s.num_elements()).map(|e| element_result(&s, layout, e)));
     Ok(MillRun {
         scene: scene.clone(),
@@ -829,7 +895,7 @@ pub fn run_kept(
         frames,
         elements,
         births,
-        initial_mass: feed_mass,
+        initial_mass: start_up_mass,
         energy: s.energy,
         steps: s.steps,
         element_updates: s.element_updates,
@@ -853,6 +919,7 @@ pub fn run_kept(
         limiting_element: (s.dt_element(), s.centroid(s.dt_element())),
         banding: banding(&s, layout, scene.feed.density),
         profiles: profiles(&s, layout, scene.feed.density),
+        ale: s.ale_count().cloned(),
     })
 }
 

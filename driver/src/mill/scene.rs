@@ -25,6 +25,21 @@ pub struct MillSpec {
     pub ramp: f64,
     /// Coulomb friction coefficient between sand and roller (-).
     pub friction: f64,
+    /// The discretisation: `"lagrangian"`, a column of feed whose mesh travels with the
+    /// sand (rows born again on top), or `"window"`, a mesh fixed in the mill's own frame
+    /// through which the sand flows (an ALE window with Eulerian inflow and outflow edges,
+    /// `[window]`).
+    pub frame: Frame,
+}
+
+/// The mesh's frame ([`MillSpec::frame`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Frame {
+    /// The mesh travels with the sand.
+    Lagrangian,
+    /// The mesh stands in the mill's frame; the sand flows through it.
+    Window,
 }
 
 impl Default for MillSpec {
@@ -35,6 +50,46 @@ impl Default for MillSpec {
             speed: 0.25,
             ramp: 2.0e-3,
             friction: 0.3,
+            frame: Frame::Lagrangian,
+        }
+    }
+}
+
+/// The ALE window (`mill.frame = "window"`): a mapped mesh of the channel between the
+/// symmetry line and the hopper wall or roller, from an inflow edge above the nip to an
+/// outflow edge below the gap line, fixed in space; the sand enters at the top as fresh
+/// feed under the feed pressure and leaves at the bottom traction free.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WindowSpec {
+    /// Height of the inflow edge above the gap line (m).
+    pub top: f64,
+    /// Depth of the outflow edge below the gap line (m).
+    pub bottom: f64,
+    /// Element rows from the outflow to the inflow edge.
+    pub rows: usize,
+    /// Elements across the channel.
+    pub across: usize,
+    /// The top row's height over the rows' at and below the gap line (-, >= 1): the rows
+    /// grow geometrically above the gap line.
+    pub row_grading: f64,
+    /// The column at the symmetry line over the one at the roller, in width (-, >= 1):
+    /// the columns narrow geometrically towards the roller.
+    pub column_grading: f64,
+    /// Steps between two remaps (the nodes back to their places, the state carried over).
+    pub remap_interval: u64,
+}
+
+impl Default for WindowSpec {
+    fn default() -> Self {
+        WindowSpec {
+            top: 16.0e-3,
+            bottom: 3.0e-3,
+            rows: 80,
+            across: 9,
+            row_grading: 4.0,
+            column_grading: 1.0,
+            remap_interval: 50,
         }
     }
 }
@@ -345,6 +400,8 @@ pub struct MillScene {
     pub gsd: GsdSpec,
     /// Mesh.
     pub mesh: MeshSpec,
+    /// The ALE window (`mill.frame = "window"`).
+    pub window: WindowSpec,
     /// Mass scaling.
     pub mass_scaling: MassScalingSpec,
     /// Solver (the mill's defaults: [`mill_solver_default`]; see [`MillScene::from_toml`]).
@@ -362,6 +419,7 @@ impl Default for MillScene {
             material: MaterialSpec::default(),
             gsd: GsdSpec::default(),
             mesh: MeshSpec::default(),
+            window: WindowSpec::default(),
             mass_scaling: MassScalingSpec::default(),
             solver: mill_solver_default(),
             run: RunSpec::default(),
@@ -677,6 +735,46 @@ impl MillScene {
             },
         )?;
         positive(self.mesh.along_length, "mesh.along_length", "m")?;
+        let w = &self.window;
+        positive(w.top, "window.top", "m above the gap line")?;
+        positive(w.bottom, "window.bottom", "m below the gap line")?;
+        check(w.top < self.wall_bottom() + self.feed.height, || {
+            format!(
+                "window.top = {} m must lie below the feed's top ({:.4} m above the gap line)",
+                w.top,
+                self.wall_bottom() + self.feed.height
+            )
+        })?;
+        check(w.bottom < 0.5 * self.mill.radius, || {
+            format!(
+                "window.bottom = {} m must be below half the roller radius",
+                w.bottom
+            )
+        })?;
+        check(
+            (2..=20_000).contains(&w.rows) && (1..=400).contains(&w.across),
+            || {
+                format!(
+                    "window.rows = {} and window.across = {} must be in 2..=20000 and 1..=400",
+                    w.rows, w.across
+                )
+            },
+        )?;
+        check(
+            w.row_grading.is_finite()
+                && w.row_grading >= 1.0
+                && w.column_grading.is_finite()
+                && w.column_grading >= 1.0,
+            || {
+                format!(
+                    "window.row_grading = {} and window.column_grading = {} must be >= 1",
+                    w.row_grading, w.column_grading
+                )
+            },
+        )?;
+        check(w.remap_interval >= 1, || {
+            "window.remap_interval must be at least 1 step".into()
+        })?;
         check(self.rows() <= 20_000, || {
             format!(
                 "mesh.along = {} per mesh.along_length = {} m makes {} rows over the {:.4} m column: at most 20000",

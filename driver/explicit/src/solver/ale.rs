@@ -19,33 +19,15 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::Solver;
-use crate::ale::{AleCount, LEADING};
+use crate::ale::{AleCount, AleState, LEADING};
 use crate::elem::NCOMP;
 use crate::element::{gradients, point_gradients, shape, GAUSS};
 use crate::error::SolveError;
 use crate::params::HourglassForm;
-use crate::remap::{Cells, Face, Inflow, RemapError, Remapper};
-use std::collections::HashMap;
+use crate::remap::{Inflow, RemapError};
 
 /// Natural coordinates of the centres of the four sub-quadrilaterals, in Gauss-point order.
 const SUB_CENTRES: [[f64; 2]; 4] = [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]];
-
-/// The remap's own state: the cells, the point arrays, the buffers.
-pub(crate) struct AleState {
-    cells: Cells,
-    /// Per unique element edge, its two nodes (the midpoints follow the nodes in the point
-    /// arrays, then the element centres).
-    edges: Vec<(usize, usize)>,
-    remapper: Remapper,
-    old: Vec<[f64; 2]>,
-    new: Vec<[f64; 2]>,
-    target: Vec<[f64; 2]>,
-    mass: Vec<f64>,
-    q: Vec<f64>,
-    momentum: Vec<[f64; 2]>,
-    /// What the remaps did (saved with the solver).
-    pub(crate) count: AleCount,
-}
 
 /// Global stress from the corotational stress `s` in a frame turned by (cos, sin).
 fn to_global(s: &[f64; NCOMP], (c, sn): (f64, f64)) -> [f64; NCOMP] {
@@ -55,109 +37,6 @@ fn to_global(s: &[f64; NCOMP], (c, sn): (f64, f64)) -> [f64; NCOMP] {
         s[2],
         c * sn * (s[0] - s[1]) + (c * c - sn * sn) * s[3],
     ]
-}
-
-impl AleState {
-    /// The cells of a mesh: elements (one point) or their quarters (`points` = 4).
-    pub(crate) fn new(
-        conn: &[[usize; 4]],
-        nodes: usize,
-        points: usize,
-        inflow: &[(usize, usize)],
-        outflow: &[(usize, usize)],
-    ) -> AleState {
-        let key = |a: usize, b: usize| (a.min(b), a.max(b));
-        let mut edge_ix: HashMap<(usize, usize), usize> = HashMap::new();
-        let mut edges = Vec::new();
-        let elem_edges: Vec<[usize; 4]> = conn
-            .iter()
-            .map(|n| {
-                std::array::from_fn(|k| {
-                    let kk = key(n[k], n[(k + 1) % 4]);
-                    *edge_ix.entry(kk).or_insert_with(|| {
-                        edges.push(kk);
-                        edges.len() - 1
-                    })
-                })
-            })
-            .collect();
-        let kind_of = |a: usize, b: usize| {
-            let k = key(a, b);
-            if inflow.iter().any(|&(p, q)| key(p, q) == k) {
-                Face::Inflow
-            } else if outflow.iter().any(|&(p, q)| key(p, q) == k) {
-                Face::Outflow
-            } else {
-                Face::Wall
-            }
-        };
-        let ne = conn.len();
-        let ned = edges.len();
-        let cells = if points == 1 {
-            Cells::new(conn.to_vec(), kind_of)
-        } else {
-            let mid = |e: usize, k: usize| nodes + elem_edges[e][k];
-            let corners: Vec<[usize; 4]> = (0..ne)
-                .flat_map(|e| {
-                    let n = conn[e];
-                    let c = nodes + ned + e;
-                    let (m01, m12, m23, m30) = (mid(e, 0), mid(e, 1), mid(e, 2), mid(e, 3));
-                    [
-                        [n[0], m01, c, m30],
-                        [m01, n[1], m12, c],
-                        [c, m12, n[2], m23],
-                        [m30, c, m23, n[3]],
-                    ]
-                })
-                .collect();
-            // A boundary sub-face joins a node and the midpoint of the element edge it
-            // lies on: that edge's kind.
-            let edges_c = edges.clone();
-            Cells::new(corners, move |a, b| {
-                let (node, m) = if a < nodes { (a, b) } else { (b, a) };
-                if node >= nodes || m < nodes || m >= nodes + ned {
-                    return Face::Wall;
-                }
-                let (p, q) = edges_c[m - nodes];
-                debug_assert!(p == node || q == node);
-                kind_of(p, q)
-            })
-        };
-        AleState {
-            cells,
-            edges,
-            remapper: Remapper::default(),
-            old: Vec::new(),
-            new: Vec::new(),
-            target: Vec::new(),
-            mass: Vec::new(),
-            q: Vec::new(),
-            momentum: Vec::new(),
-            count: AleCount::default(),
-        }
-    }
-
-    /// The point arrays (nodes, edge midpoints, element centres) at nodal positions `x`.
-    fn points(
-        &self,
-        x: &[[f64; 2]],
-        conn: impl Iterator<Item = [usize; 4]>,
-        out: &mut Vec<[f64; 2]>,
-    ) {
-        out.clear();
-        out.extend_from_slice(x);
-        for &(a, b) in &self.edges {
-            out.push([0.5 * (x[a][0] + x[b][0]), 0.5 * (x[a][1] + x[b][1])]);
-        }
-        for n in conn {
-            let mut c = [0.0; 2];
-            for i in n {
-                c[0] += 0.25 * x[i][0];
-                c[1] += 0.25 * x[i][1];
-            }
-            out.push(c);
-        }
-    }
 }
 
 impl Solver<'_> {
@@ -249,6 +128,7 @@ impl Solver<'_> {
                 q[8] = scale * vc[1];
                 q[9] = if np == 1 { e.hg[0] } else { 0.0 };
                 q[10] = if np == 1 { e.hg[1] } else { 0.0 };
+                q[11] = e.modulus;
                 q[LEADING..].copy_from_slice(state);
                 st.momentum[k][0] -= m * q[7];
                 st.momentum[k][1] -= m * q[8];
@@ -305,21 +185,6 @@ impl Solver<'_> {
         st.count.remaps += 1;
         st.count.limited += report.limited_cells as u64;
         st.count.courant = st.count.courant.max(report.courant);
-        // The stable-step modulus: the stiffest of each element and its neighbours, whose
-        // material it may have taken.
-        let moduli: Vec<f64> = (0..ne)
-            .map(|k| {
-                let mut m = self.elems[k].modulus;
-                for g in 0..np {
-                    for f in st.cells.faces(k * np + g) {
-                        if let Face::Cell(o) = f {
-                            m = m.max(self.elems[o / np].modulus);
-                        }
-                    }
-                }
-                m
-            })
-            .collect();
         // Back into the elements, on the moved mesh as their reference.
         let total_hg = self.problem.params.hourglass == HourglassForm::PhysicalTotal;
         for (k, e) in self.elems.iter_mut().enumerate() {
@@ -337,7 +202,10 @@ impl Solver<'_> {
             e.mass = ms;
             e.density0 = mp / area;
             e.f_old = None;
-            e.modulus = moduli[k];
+            // The stable step's modulus: the stiffest of its points' remapped ones.
+            e.modulus = (0..np)
+                .map(|g| st.q[(k * np + g) * nq + 11])
+                .fold(0.0, f64::max);
             if np == 1 {
                 let q = &st.q[k * nq..(k + 1) * nq];
                 e.stress.copy_from_slice(&q[..4]);
@@ -419,6 +287,9 @@ impl Solver<'_> {
         self.element_updates = updates;
         r?;
         self.external_forces();
+        // The next increment starts from remapped stresses, which the material may return
+        // to its yield surface: that change is not its stiffness, so it sets no modulus.
+        self.field_moved = true;
         self.timers.remap += t0.elapsed().as_secs_f64();
         Ok(())
     }
