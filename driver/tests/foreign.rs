@@ -274,3 +274,30 @@ fn breakage_like_props_do_not_make_a_foreign_umat_the_breakage_material() {
     let csv = std::fs::read_to_string(&out.csv).unwrap();
     assert!(csv.lines().next().unwrap().ends_with("statev_9"));
 }
+
+/// The Johnson–Cook VUMAT runs through the ALE window too: its two state variables are
+/// remapped with the rest (the remap reads none by name), the outflow carries them out, the
+/// mass balances and the account closes.
+#[test]
+fn a_johnson_cook_vumat_runs_through_the_window() {
+    let lib = library("jc_vumat");
+    let text =
+        "title = \"Johnson-Cook through the window\"\n[mill]\ngap = 2.0e-3\nframe = \"window\"\n\
+        [material]\nname = \"CLAY_JC\"\n\
+        props = [5.0e8, 0.25, 1.0e6, 4.0e6, 0.5, 0.0, 1.0, 1.0, 1000.0, 293.0, 0.9]\n\
+        nstatev = 2\nK = 3.333e8\nG = 2.0e8\n\
+        [window]\nacross = 4\nrows = 30\n[run]\nend_time = 0.01\n";
+    let scene = MillScene::from_toml(text).unwrap();
+    let v = Vumat::load(&lib, "vumat_").unwrap();
+    let r = breakage_driver::mill::run::run(&scene, &v, &mut |_| {}).unwrap();
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    let s = summarize(&r).unwrap();
+    let a = r.ale.as_ref().unwrap();
+    assert!(a.remaps > 50 && a.tally.mass_out > 0.0, "{a:?}");
+    // Its equivalent plastic strain (STATEV 1) leaves with the flake, never negative.
+    let eqps_out = a.state_out(0) / a.mass_out();
+    assert!(eqps_out > 0.0 && eqps_out.is_finite(), "{eqps_out}");
+    assert!(s.balance_error < 1e-3, "{:?}", r.energy);
+    assert!(r.energy.roller_work > 0.0);
+    assert!(s.product.is_none());
+}

@@ -617,7 +617,7 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
                     w.across,
                     w.rows,
                     w.across * w.rows,
-                    1e3 * w.top,
+                    1e3 * (r.scene.wall_bottom() + w.top),
                     1e3 * w.bottom,
                     w.row_grading,
                     w.column_grading,

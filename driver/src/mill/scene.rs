@@ -62,7 +62,8 @@ impl Default for MillSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WindowSpec {
-    /// Height of the inflow edge above the gap line (m).
+    /// Height of the inflow edge above where the hopper wall meets the roller (m): the edge
+    /// must stand above the wall's foot, or the roller's drag on the upper wedge is lost.
     pub top: f64,
     /// Depth of the outflow edge below the gap line (m).
     pub bottom: f64,
@@ -83,7 +84,7 @@ pub struct WindowSpec {
 impl Default for WindowSpec {
     fn default() -> Self {
         WindowSpec {
-            top: 16.0e-3,
+            top: 2.0e-3,
             bottom: 3.0e-3,
             rows: 80,
             across: 9,
@@ -736,13 +737,16 @@ impl MillScene {
         )?;
         positive(self.mesh.along_length, "mesh.along_length", "m")?;
         let w = &self.window;
-        positive(w.top, "window.top", "m above the gap line")?;
+        positive(
+            w.top,
+            "window.top",
+            "m above where the hopper wall meets the roller",
+        )?;
         positive(w.bottom, "window.bottom", "m below the gap line")?;
-        check(w.top < self.wall_bottom() + self.feed.height, || {
+        check(w.top < self.feed.height, || {
             format!(
-                "window.top = {} m must lie below the feed's top ({:.4} m above the gap line)",
-                w.top,
-                self.wall_bottom() + self.feed.height
+                "window.top = {} m above the hopper wall's foot must lie below the feed's top (feed.height = {} m)",
+                w.top, self.feed.height
             )
         })?;
         check(w.bottom < 0.5 * self.mill.radius, || {

@@ -31,7 +31,7 @@ impl Window {
             nx: w.across,
             ny: w.rows,
             xi: column_fractions(w.across, w.column_grading),
-            y: row_heights(w.rows, w.bottom, w.top, w.row_grading),
+            y: row_heights(w.rows, w.bottom, scene.wall_bottom() + w.top, w.row_grading),
             radius: scene.mill.radius,
             gap: scene.mill.gap,
             half_width: scene.feed.half_width,
