@@ -104,6 +104,10 @@ pub(crate) struct AleState {
     pub(crate) mass: Vec<f64>,
     pub(crate) q: Vec<f64>,
     pub(crate) momentum: Vec<[f64; 2]>,
+    /// Nodal momentum during a remap (a buffer).
+    pub(crate) nodal: Vec<[f64; 2]>,
+    /// What enters through the inflow edges (built at the first remap).
+    pub(crate) inflow: Option<crate::remap::Inflow>,
     /// What the remaps did (saved with the solver).
     pub(crate) count: AleCount,
 }
@@ -184,6 +188,8 @@ impl AleState {
             mass: Vec::new(),
             q: Vec::new(),
             momentum: Vec::new(),
+            nodal: Vec::new(),
+            inflow: None,
             count: AleCount::default(),
         }
     }

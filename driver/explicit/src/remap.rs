@@ -225,7 +225,11 @@ impl Remapper {
     /// Remaps the cells' masses `mass` (kg/m) and quantities `q` (per unit mass, `nq` per
     /// cell, cell after cell) from the corner points `old` to `new`; what passes the open
     /// faces is added to `tally`. Conservative: the sum of the masses and of mass × each
-    /// quantity changes by what the tally counts, to rounding.
+    /// quantity changes by what the tally counts, to rounding. On an error nothing is
+    /// changed but the scratch.
+    ///
+    /// # Panics
+    /// If `mass` does not hold one value per cell, or `q` not `nq` per cell.
     #[allow(clippy::too_many_arguments)]
     pub fn remap(
         &mut self,
@@ -495,20 +499,6 @@ impl Remapper {
         } else {
             self.low.iter().filter(|&&l| l).count()
         };
-        // The open faces' passage, with the fluxes used.
-        for (i, fl) in fluxes.iter().enumerate() {
-            let ord = face_low[i] as usize;
-            let m = self.face_m[2 * i + ord];
-            let qf = &self.face_q[(2 * i + ord) * nq..(2 * i + ord + 1) * nq];
-            let entering = fl.dv > 0.0;
-            match (fl.right, entering) {
-                (Face::Inflow, true) => tally.add(true, m, qf),
-                (Face::Inflow, false) => tally.add(true, -m, qf),
-                (Face::Outflow, false) => tally.add(false, m, qf),
-                (Face::Outflow, true) => tally.add(false, -m, qf),
-                _ => {}
-            }
-        }
         let bad = (0..n).find(|&c| self.new_mass[c].is_nan() || self.new_mass[c] <= 0.0);
         let result = match bad {
             Some(c) => Err(RemapError::Courant {
@@ -516,6 +506,20 @@ impl Remapper {
                 courant: courant_out[c],
             }),
             None => {
+                // The open faces' passage, with the fluxes used.
+                for (i, fl) in fluxes.iter().enumerate() {
+                    let ord = face_low[i] as usize;
+                    let m = self.face_m[2 * i + ord];
+                    let qf = &self.face_q[(2 * i + ord) * nq..(2 * i + ord + 1) * nq];
+                    let entering = fl.dv > 0.0;
+                    match (fl.right, entering) {
+                        (Face::Inflow, true) => tally.add(true, m, qf),
+                        (Face::Inflow, false) => tally.add(true, -m, qf),
+                        (Face::Outflow, false) => tally.add(false, m, qf),
+                        (Face::Outflow, true) => tally.add(false, -m, qf),
+                        _ => {}
+                    }
+                }
                 for c in 0..n {
                     let m = self.new_mass[c];
                     mass[c] = m;

@@ -144,8 +144,9 @@ pub struct Solver<'a> {
     pub penetration: f64,
     /// Time spent per stage.
     pub timers: Timers,
-    /// Whether the field variables moved since the last element pass (an averaging ran):
-    /// then the stress changes of the next pass are not the material's stiffness alone.
+    /// Whether the stress changes of the next pass are not the material's stiffness alone:
+    /// the field variables moved since the last element pass (an averaging ran), or an ALE
+    /// remap carried stresses the material may return to its surface.
     field_moved: bool,
     /// VUMAT blocks in which some point could not be integrated (it kept its old stress and
     /// state), and the first message.

@@ -134,26 +134,30 @@ impl Solver<'_> {
                 st.momentum[k][1] -= m * q[8];
             }
         }
-        let mut values = vec![None; nq];
-        if let Some(s) = ale.inflow_stress {
-            for k in 0..4 {
-                values[k] = Some(s[k]);
+        // What enters through an inflow edge: the same at every remap, built at the first.
+        if st.inflow.is_none() {
+            let mut values = vec![None; nq];
+            if let Some(s) = ale.inflow_stress {
+                for k in 0..4 {
+                    values[k] = Some(s[k]);
+                }
             }
-        }
-        if let Some(s) = &ale.inflow_state {
-            for (v, &x) in s.iter().enumerate().take(nsv) {
-                values[LEADING + v] = Some(x);
+            if let Some(s) = &ale.inflow_state {
+                for (v, &x) in s.iter().enumerate().take(nsv) {
+                    values[LEADING + v] = Some(x);
+                }
             }
+            if ale.inflow_stress.is_some() || ale.inflow_state.is_some() {
+                // Fresh material: no energy yet.
+                values[4] = Some(0.0);
+                values[5] = Some(0.0);
+            }
+            st.inflow = Some(Inflow {
+                density: ale.inflow_density,
+                values,
+            });
         }
-        if ale.inflow_stress.is_some() || ale.inflow_state.is_some() {
-            // Fresh material: no energy yet, the problem's mass scaling.
-            values[4] = Some(0.0);
-            values[5] = Some(0.0);
-        }
-        let inflow = Inflow {
-            density: ale.inflow_density,
-            values,
-        };
+        let inflow = st.inflow.take().unwrap_or_default();
         let report = st.remapper.remap(
             &st.cells,
             &old,
@@ -165,6 +169,7 @@ impl Solver<'_> {
             ale.order,
             &mut st.count.tally,
         );
+        st.inflow = Some(inflow);
         st.old = old;
         st.new = new;
         let report = report.map_err(|e| match e {
@@ -252,9 +257,9 @@ impl Solver<'_> {
         }
         // Nodal masses from the elements, momentum by the elements' increments.
         let ke_before = self.kinetic();
-        let mut p: Vec<[f64; 2]> = (0..nn)
-            .map(|i| [self.mass[i] * self.v[i][0], self.mass[i] * self.v[i][1]])
-            .collect();
+        let mut p = std::mem::take(&mut st.nodal);
+        p.clear();
+        p.extend((0..nn).map(|i| [self.mass[i] * self.v[i][0], self.mass[i] * self.v[i][1]]));
         self.mass.iter_mut().for_each(|m| *m = 0.0);
         self.mass_phys.iter_mut().for_each(|m| *m = 0.0);
         for (k, e) in self.elems.iter().enumerate() {
@@ -275,6 +280,7 @@ impl Solver<'_> {
                 }
             }
         }
+        st.nodal = p;
         self.energy.remap_kinetic += self.kinetic() - ke_before;
         self.x.copy_from_slice(&st.target);
         self.x_old.copy_from_slice(&st.target);
