@@ -110,6 +110,11 @@ pub(crate) struct AleState {
     pub(crate) inflow: Option<crate::remap::Inflow>,
     /// What the remaps did (saved with the solver).
     pub(crate) count: AleCount,
+    /// Per contact node (in the problem's order), the contact nodes it shares a boundary
+    /// edge with: the surface along which its tangential spring is carried.
+    pub(crate) surface: Vec<Vec<usize>>,
+    /// The contact nodes' tangential forces before a remap (a buffer).
+    pub(crate) ft: Vec<f64>,
 }
 
 impl AleState {
@@ -120,6 +125,7 @@ impl AleState {
         points: usize,
         inflow: &[(usize, usize)],
         outflow: &[(usize, usize)],
+        contact: &[usize],
     ) -> AleState {
         let key = |a: usize, b: usize| (a.min(b), a.max(b));
         let mut edge_ix: HashMap<(usize, usize), usize> = HashMap::new();
@@ -178,7 +184,31 @@ impl AleState {
                 kind_of(p, q)
             })
         };
+        // Boundary edges (of one element) between two contact nodes.
+        let mut uses: HashMap<(usize, usize), u32> = HashMap::new();
+        for n in conn {
+            for k in 0..4 {
+                *uses.entry(key(n[k], n[(k + 1) % 4])).or_default() += 1;
+            }
+        }
+        let slot: HashMap<usize, usize> =
+            contact.iter().enumerate().map(|(c, &n)| (n, c)).collect();
+        let mut surface = vec![Vec::new(); contact.len()];
+        let mut boundary: Vec<(usize, usize)> = uses
+            .iter()
+            .filter(|&(_, &u)| u == 1)
+            .map(|(&e, _)| e)
+            .collect();
+        boundary.sort_unstable();
+        for (a, b) in boundary {
+            if let (Some(&ca), Some(&cb)) = (slot.get(&a), slot.get(&b)) {
+                surface[ca].push(cb);
+                surface[cb].push(ca);
+            }
+        }
         AleState {
+            surface,
+            ft: Vec::new(),
             cells,
             edges,
             remapper: Remapper::default(),

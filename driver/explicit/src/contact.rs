@@ -162,9 +162,114 @@ pub(crate) fn pass(
     r
 }
 
+/// The energy in the penalty springs of `nodes` at positions `x`: the normal springs of the
+/// nodes inside a surface and every tangential spring (a spring a node that has opened still
+/// holds is released, as friction, at the next [`pass`]).
+pub(crate) fn penalty_energy(
+    nodes: &[ContactNode],
+    s: &Surfaces<'_>,
+    x: &[[f64; 2]],
+    active: &[bool],
+) -> f64 {
+    let k = s.k;
+    let mut e = 0.0;
+    for cn in nodes.iter().filter(|c| active[c.node]) {
+        let p = x[cn.node];
+        if let Some(ro) = s.roller {
+            let g =
+                ((p[0] - ro.center[0]).powi(2) + (p[1] - ro.center[1]).powi(2)).sqrt() - ro.radius;
+            if g < 0.0 {
+                e += 0.5 * k * g * g;
+            }
+        }
+        if let Some(w) = s.wall {
+            if p[1] >= w.y_min && p[0] > w.x {
+                e += 0.5 * k * (p[0] - w.x).powi(2);
+            }
+        }
+        e += 0.5 * cn.ft * cn.ft / k;
+    }
+    e
+}
+
+/// Carries the tangential springs of `nodes` with the material when the nodes move from `x`
+/// to `target` (an ALE step): a node takes the spring the material at its new place had,
+/// interpolated along the surface edge of the old configuration (to a neighbour in
+/// `surface`) its new position projects onto; with none, its own.
+pub(crate) fn carry_springs(
+    nodes: &mut [ContactNode],
+    surface: &[Vec<usize>],
+    x: &[[f64; 2]],
+    target: &[[f64; 2]],
+    old: &mut Vec<f64>,
+) {
+    old.clear();
+    old.extend(nodes.iter().map(|c| c.ft));
+    for c in 0..nodes.len() {
+        let (a, p) = (x[nodes[c].node], target[nodes[c].node]);
+        let mut best: Option<(f64, f64)> = None;
+        for &d in &surface[c] {
+            let b = x[nodes[d].node];
+            let ab = [b[0] - a[0], b[1] - a[1]];
+            let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+            if len2 <= 0.0 {
+                continue;
+            }
+            let ap = [p[0] - a[0], p[1] - a[1]];
+            let t = (ap[0] * ab[0] + ap[1] * ab[1]) / len2;
+            if !(0.0..=1.0).contains(&t) {
+                continue;
+            }
+            let dist = (ap[0] * ab[1] - ap[1] * ab[0]).abs() / len2.sqrt();
+            let nearer = match best {
+                Some((d0, _)) => dist < d0,
+                None => true,
+            };
+            if nearer {
+                best = Some((dist, (1.0 - t) * old[c] + t * old[d]));
+            }
+        }
+        if let Some((_, ft)) = best {
+            nodes[c].ft = ft;
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn springs_go_with_the_material_along_the_surface() {
+        // Three nodes on a line (a surface), springs 0, 1, 2 N/m; a fourth alone.
+        let x = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [5.0, 5.0]];
+        let mut nodes: Vec<ContactNode> = (0..4)
+            .map(|n| ContactNode {
+                node: n,
+                ft: n as f64,
+                ..Default::default()
+            })
+            .collect();
+        let surface = vec![vec![1], vec![0, 2], vec![1], vec![]];
+        // The middle node goes a quarter of the way towards node 2, the first half way to
+        // the middle, the last past its end: the springs of the material there.
+        let target = [[0.5, 0.0], [1.25, 0.0], [2.5, 0.0], [6.0, 5.0]];
+        let mut buf = Vec::new();
+        carry_springs(&mut nodes, &surface, &x, &target, &mut buf);
+        let ft: Vec<f64> = nodes.iter().map(|c| c.ft).collect();
+        assert_eq!(ft, [0.5, 1.25, 2.0, 3.0]);
+        // The energy of the springs: the tangential ones, and the normal one of a node
+        // inside the wall.
+        let wall = Wall { x: 5.5, y_min: 0.0 };
+        let s = Surfaces {
+            roller: None,
+            wall: Some(&wall),
+            k: 2.0,
+        };
+        let e = penalty_energy(&nodes, &s, &target, &[true; 4]);
+        let want = (0.25 + 1.5625 + 4.0 + 9.0) / 4.0 + 0.5 * 2.0 * 0.25;
+        assert!((e - want).abs() < 1e-12, "{e} against {want}");
+    }
 
     #[test]
     fn the_angle_is_the_integral_of_omega() {

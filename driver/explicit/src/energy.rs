@@ -46,6 +46,11 @@ pub struct Energy {
     /// momentum smoothed away (ALLAE-like: an artificial term of the account).
     #[serde(default)]
     pub remap_kinetic: f64,
+    /// Energy of the contact's penalty springs the ALE remaps changed, net: the tangential
+    /// springs carried with the material along the surface, and the normal ones at the
+    /// relocated nodes (an artificial term of the account, as `remap_kinetic`).
+    #[serde(default)]
+    pub remap_contact: f64,
 }
 
 impl Energy {
@@ -68,6 +73,7 @@ impl Energy {
             - self.kinetic_in
             - self.kinetic_scaled
             - self.remap_kinetic
+            - self.remap_contact
     }
     /// The balance error relative to the largest energy in the account.
     pub fn balance_error(&self) -> f64 {

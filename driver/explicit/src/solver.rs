@@ -297,6 +297,7 @@ impl<'a> Solver<'a> {
                     problem.params.element.points(),
                     &a.inflow_edges,
                     &a.outflow_edges,
+                    &problem.contact_nodes,
                 )
             }),
             problem,

@@ -674,6 +674,7 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
     }
     if r.ale.is_some() {
         lines.push(("kinetic the remaps moved", e.remap_kinetic));
+        lines.push(("penalty the remaps moved", e.remap_contact));
     }
     lines.extend([
         ("viscous             ALLVD", e.viscous),

@@ -20,6 +20,7 @@
 
 use super::Solver;
 use crate::ale::{AleCount, AleState, LEADING};
+use crate::contact::{carry_springs, penalty_energy, Surfaces};
 use crate::elem::NCOMP;
 use crate::element::{gradients, point_gradients, shape, GAUSS};
 use crate::error::SolveError;
@@ -282,6 +283,24 @@ impl Solver<'_> {
         }
         st.nodal = p;
         self.energy.remap_kinetic += self.kinetic() - ke_before;
+        // The contact's tangential springs go with the material they hold, as the state
+        // does: a spring left at a node the mesh holds in place would stand for no
+        // material (in a stick zone it would never change again).
+        let surfaces = Surfaces {
+            roller: self.problem.roller.as_ref(),
+            wall: self.problem.wall.as_ref(),
+            k: self.k_contact,
+        };
+        let before = penalty_energy(&self.contact, &surfaces, &self.x, &self.node_active);
+        carry_springs(
+            &mut self.contact,
+            &st.surface,
+            &self.x,
+            &st.target,
+            &mut st.ft,
+        );
+        let after = penalty_energy(&self.contact, &surfaces, &st.target, &self.node_active);
+        self.energy.remap_contact += after - before;
         self.x.copy_from_slice(&st.target);
         self.x_old.copy_from_slice(&st.target);
         // The remapped state's forces on the moved mesh (no increment: the material is not
