@@ -31,7 +31,10 @@ impl Window {
             nx: w.across,
             ny: w.rows,
             xi: column_fractions(w.across, w.column_grading),
-            y: row_heights(w.rows, w.bottom, scene.wall_bottom() + w.top, w.row_grading),
+            y: centre_on(
+                row_heights(w.rows, w.bottom, scene.wall_bottom() + w.top, w.row_grading),
+                scene.wall_bottom(),
+            ),
             radius: scene.mill.radius,
             gap: scene.mill.gap,
             half_width: scene.feed.half_width,
@@ -79,34 +82,28 @@ impl Window {
             .collect()
     }
 
-    /// Where the nodes go from `x` (see the module's documentation). An outer node in
-    /// contact with the wall keeps its own offset from it (its penetration); a free one
-    /// slides along the boundary the outer nodes form now: it takes, at its row's height,
-    /// the offset that boundary has there, interpolated between the outer nodes where they
-    /// are (the flake's free surface, which a node moved only in height would drift off).
+    /// Where the nodes go from `x` (see the module's documentation). An outer node goes back
+    /// to its row's height along the line through it parallel to the chord of its two
+    /// neighbours on the boundary (its own segment at the ends): the area the boundary
+    /// encloses stays what it was, so the remap (which lets nothing through a wall) keeps
+    /// the boundary elements' density. A node sliding along the true wall instead (its own
+    /// offset from the roller or the hopper wall kept) gains or trims, at every remap, the
+    /// corner its Lagrangian travel cut off: where the hopper wall meets the roller that
+    /// was a fifth of the outer column's throughput, its density off by 25 %, and the
+    /// figures hung on whether a node row lay at the wall's foot. The contact puts the
+    /// boundary back onto the surfaces in the Lagrangian steps between.
     pub fn relocate(&self, x: &[[f64; 2]], target: &mut [[f64; 2]]) {
-        let outer = |k: usize| {
-            let p = x[self.node(self.nx, k)];
-            (p[1], p[0] - self.channel(p[1]))
-        };
-        let mut k = 0;
+        let outer = |k: usize| x[self.node(self.nx, k)];
         for j in 0..=self.ny {
             let yj = self.y[j];
-            // The segment of the boundary that spans yj (the end ones extrapolated).
-            while k + 1 < self.ny && outer(k + 1).0 < yj {
-                k += 1;
-            }
-            let ((y0, o0), (y1, o1)) = (outer(k), outer(k + 1));
-            let t = if y1 > y0 { (yj - y0) / (y1 - y0) } else { 0.0 };
-            // A node in contact keeps its own penetration (the penalty spring's energy is
-            // the account's); a free one goes onto the surface, never into the wall.
-            let own = outer(j).1;
-            let offset = if own >= 0.0 {
-                own
+            let (a, b) = (outer(j.saturating_sub(1)), outer((j + 1).min(self.ny)));
+            let p = outer(j);
+            let slope = if b[1] != a[1] {
+                (b[0] - a[0]) / (b[1] - a[1])
             } else {
-                (o0 + t * (o1 - o0)).min(0.0)
+                0.0
             };
-            let width = (self.channel(yj) + offset).max(1e-3 * self.channel(yj));
+            let width = (p[0] + (yj - p[1]) * slope).max(1e-3 * self.channel(yj));
             for i in 0..=self.nx {
                 target[self.node(i, j)] = [self.xi[i] * width, yj];
             }
@@ -117,6 +114,36 @@ impl Window {
     pub fn heights(&self) -> &[f64] {
         &self.y
     }
+}
+
+/// The node heights `y` (gap line at 0) moved smoothly (a hat over the rows above the gap
+/// line, its peak at the row that holds `corner`) so that `corner` lies in the middle of a
+/// row: a node near the corner where the hopper wall meets the roller would pass it between
+/// two remaps, and a boundary that bends at a node it cannot follow (the chord of its
+/// neighbours cuts or fills the corner by the node's travel at every remap). Heights
+/// outside the rows above the gap line, or a corner outside them, are left as they are.
+fn centre_on(mut y: Vec<f64>, corner: f64) -> Vec<f64> {
+    let top = y[y.len() - 1];
+    for _ in 0..4 {
+        let Some(k) = y.windows(2).position(|p| p[0] <= corner && corner < p[1]) else {
+            return y;
+        };
+        let (lo, hi) = (y[k], y[k + 1]);
+        if lo < 0.0 || hi >= top {
+            return y;
+        }
+        let m = 0.5 * (lo + hi);
+        let shift = corner - m;
+        for v in y.iter_mut().filter(|v| **v > 0.0 && **v < top) {
+            let hat = if *v <= m {
+                *v / m
+            } else {
+                (top - *v) / (top - m)
+            };
+            *v += shift * hat;
+        }
+    }
+    y
 }
 
 /// Node fractions across: `n` columns whose widths shrink geometrically towards the roller,
@@ -203,5 +230,77 @@ mod tests {
         let last = xi[9] - xi[8];
         assert!((first / last - 3.0).abs() < 1e-12);
         assert_eq!(column_fractions(4, 1.0)[2], 0.5);
+        // The corner in the middle of its row, the rows still growing.
+        for rows in [36, 80, 81, 120] {
+            let y = centre_on(row_heights(rows, 3e-3, 16.1e-3, 4.0), 14.1e-3);
+            let k = y.windows(2).position(|p| p[0] <= 14.1e-3 && 14.1e-3 < p[1]);
+            let k = k.unwrap();
+            let mid = 0.5 * (y[k] + y[k + 1]);
+            assert!(
+                (mid - 14.1e-3).abs() < 0.02 * (y[k + 1] - y[k]),
+                "{rows} rows"
+            );
+            assert!(y.windows(2).all(|w| w[1] > w[0]));
+            assert!(y.contains(&0.0) && y[rows] == 16.1e-3);
+        }
+    }
+
+    /// The mesh's area (shoelace over the elements).
+    fn area(m: &Mesh, x: &[[f64; 2]]) -> f64 {
+        m.elements
+            .iter()
+            .map(|e| {
+                (0..4)
+                    .map(|k| {
+                        let (a, b) = (x[e[k]], x[e[(k + 1) % 4]]);
+                        0.5 * (a[0] * b[1] - b[0] * a[1])
+                    })
+                    .sum::<f64>()
+            })
+            .sum()
+    }
+
+    #[test]
+    fn relocation_keeps_the_area_the_boundary_encloses() {
+        // Every node carried down the channel by d, the outer ones along the roller and the
+        // hopper wall (around the corner where they meet), as material flowing along them
+        // carries a Lagrangian mesh between two remaps.
+        let scene = MillScene::builtin_default();
+        let mut w = Window::of(&scene);
+        // Rows not centred on the corner: on 80 rows a node lies 7 um below it, and passes
+        // it in the travel d.
+        let foot = scene.wall_bottom();
+        w.y = row_heights(80, scene.window.bottom, foot + scene.window.top, 4.0);
+        w.ny = 80;
+        let d = 10e-6;
+        assert!(w.y.iter().any(|&y| y < foot && y > foot - d));
+        let m = w.mesh();
+        let moved: Vec<[f64; 2]> = m
+            .nodes
+            .iter()
+            .map(|&[x, y]| {
+                let f = x / w.channel(y);
+                [f * w.channel(y - d), y - d]
+            })
+            .collect();
+        let mut target = moved.clone();
+        w.relocate(&moved, &mut target);
+        // Back at the rows' heights.
+        for (t, p) in target.iter().zip(&m.nodes) {
+            assert_eq!(t[1], p[1]);
+        }
+        // What the corner costs a node that slides along the true walls: the triangle of
+        // its travel and its segment, opened by the angle between the wall and the roller.
+        let slope = foot / (scene.mill.radius.powi(2) - foot * foot).sqrt();
+        let h = w.y.windows(2).map(|p| p[1] - p[0]).fold(0.0, f64::max);
+        let corner = 0.5 * d * h * slope.atan().sin();
+        // What passed the open edges: the strips the top and the bottom row swept.
+        let (top, bottom) = (w.y[w.ny], w.y[0]);
+        let open = d * (w.channel(top - 0.5 * d) - w.channel(bottom - 0.5 * d));
+        let change = (area(&m, &target) - area(&m, &moved) - open).abs();
+        assert!(
+            change < 0.05 * corner,
+            "the relocation changed the area by {change:e} m2 (the corner: {corner:e})"
+        );
     }
 }
