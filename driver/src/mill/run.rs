@@ -63,8 +63,7 @@ pub struct MillRun {
     pub elements: Vec<ElementResult>,
     /// Rows born again at the top (continuous feed).
     pub births: u64,
-    /// Mass of the column at the start (kg/m); in the ALE window, of the crushing zone's
-    /// fill ([`WINDOW_START_UP_HEIGHT`]).
+    /// Mass of the column, or of the ALE window, at the start (kg/m).
     pub initial_mass: f64,
     /// Final energy account.
     pub energy: Energy,
@@ -123,12 +122,6 @@ pub struct MillRun {
     /// What the ALE window's remaps did (`None` for a Lagrangian column).
     pub ale: Option<explicit_fe::AleCount>,
 }
-
-/// In the ALE window, the start-up's material is what fills the channel below this height
-/// above the gap line at the start (m): the crushing zone (the profiles' wedge, where B
-/// starts to rise on the default scene), which the flow must have replaced before the
-/// steady stretch starts (`run.steady_after` times its mass passed).
-pub const WINDOW_START_UP_HEIGHT: f64 = 6.0e-3;
 
 /// The heights of the profiles across the channel (m above the gap line): the wedge, the
 /// nip, the gap line and the flake.
@@ -645,17 +638,13 @@ pub fn run_kept(
     let snap_every = end / 400.0;
     let ne = s.num_elements() as f64;
     let feed_mass: f64 = (0..s.num_elements()).map(|e| s.element_mass(e)).sum();
-    // The start-up's material: the column's, or in the window what fills the crushing zone
-    // at the start (below WINDOW_START_UP_HEIGHT): material above it reaches the nip only
-    // once the mill runs, as the feed after it does.
-    let start_up_mass = if hooks.window.is_some() {
-        (0..s.num_elements())
-            .filter(|&e| s.centroid(e)[1] < WINDOW_START_UP_HEIGHT)
-            .map(|e| s.element_mass(e))
-            .sum()
-    } else {
-        feed_mass
-    };
+    // The start-up's material: what the column, or the window, held at the start. In the
+    // window all of it matters, the upper wedge's too: the roller drags on it at full slip,
+    // and the moment and the throughput settle only once the material that started there
+    // at rest has left (default scene: steady from 25 g/m passed, the window's 25.9 g/m;
+    // the crushing zone's fill below 6 mm, 7.8 g/m, let a stretch start at 14.7 g/m whose
+    // throughput was 7 % high).
+    let start_up_mass = feed_mass;
     let steady_spec = super::steady::SteadySpec::of(scene, start_up_mass);
     let mut last_report = std::time::Instant::now();
     // ParaView frames: at t = 0, every vtk interval and at the end; none at all when off.
