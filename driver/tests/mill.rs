@@ -156,8 +156,9 @@ fn account_closes(e: &explicit_fe::Energy, s: &report::Summary) {
     assert!(e.stored() > -1e-9 * e.internal, "{e:?}");
     // The contact's own account: what the roller put in, less what the contact forces did
     // on the sand, is the friction dissipated (from the slip) plus the penalty energy
-    // (measured 8e-5 of the roller work).
-    let contact = e.roller_work - e.contact_on_material - e.friction - e.penalty;
+    // (measured 8e-5 of the roller work), less what the ALE remaps changed in its springs.
+    let contact =
+        e.roller_work + e.remap_contact - e.contact_on_material - e.friction - e.penalty;
     assert!(
         contact.abs() < 1e-3 * e.roller_work,
         "contact account {contact} of {e:?}"
