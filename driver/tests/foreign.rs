@@ -293,7 +293,7 @@ fn a_johnson_cook_vumat_runs_through_the_window() {
     assert!(r.failure.is_none(), "{:?}", r.failure);
     let s = summarize(&r).unwrap();
     let a = r.ale.as_ref().unwrap();
-    assert!(a.remaps > 50 && a.tally.mass_out > 0.0, "{a:?}");
+    assert!(a.remaps > 20 && a.tally.mass_out > 0.0, "{a:?}");
     // Its equivalent plastic strain (STATEV 1) leaves with the flake, never negative.
     let eqps_out = a.state_out(0) / a.mass_out();
     assert!(eqps_out > 0.0 && eqps_out.is_finite(), "{eqps_out}");

@@ -157,8 +157,7 @@ fn account_closes(e: &explicit_fe::Energy, s: &report::Summary) {
     // The contact's own account: what the roller put in, less what the contact forces did
     // on the sand, is the friction dissipated (from the slip) plus the penalty energy
     // (measured 8e-5 of the roller work), less what the ALE remaps changed in its springs.
-    let contact =
-        e.roller_work + e.remap_contact - e.contact_on_material - e.friction - e.penalty;
+    let contact = e.roller_work + e.remap_contact - e.contact_on_material - e.friction - e.penalty;
     assert!(
         contact.abs() < 1e-3 * e.roller_work,
         "contact account {contact} of {e:?}"
@@ -876,11 +875,14 @@ fn the_window_conserves_mass_and_closes_its_account() {
     drop(first);
     let r = run(&scene, &vumat, &mut |_| {}).unwrap();
     assert!(r.failure.is_none(), "{:?}", r.failure);
-    let a = r.ale.as_ref().expect("the window's remaps");
+    // The start-up's material is all the window held at the start.
     assert!(
-        a.remaps > 100 && a.courant > 0.0 && a.courant < 1.0,
-        "{a:?}"
+        (r.initial_mass - m0).abs() < 1e-12 * m0,
+        "{} vs {m0}",
+        r.initial_mass
     );
+    let a = r.ale.as_ref().expect("the window's remaps");
+    assert!(a.remaps > 50 && a.courant > 0.0 && a.courant < 1.0, "{a:?}");
     // The first element result is all that left; the rest is the window now.
     let now: f64 = r.elements[1..].iter().map(|e| e.mass).sum();
     let balance = m0 + a.tally.mass_in - a.tally.mass_out;

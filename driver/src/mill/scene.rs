@@ -71,8 +71,9 @@ pub struct WindowSpec {
     pub rows: usize,
     /// Elements across the channel.
     pub across: usize,
-    /// The top row's height over the rows' at and below the gap line (-, >= 1): the rows
-    /// grow geometrically above the gap line.
+    /// The top row's height over the rows' at and below the gap line (-, >= 1): above 1 the
+    /// rows grow geometrically above the gap line; 1 (the default) gives rows of one height,
+    /// which resolve the upper wedge, where the roller's drag makes the moment.
     pub row_grading: f64,
     /// The column at the symmetry line over the one at the roller, in width (-, >= 1):
     /// the columns narrow geometrically towards the roller.
@@ -88,7 +89,7 @@ impl Default for WindowSpec {
             bottom: 3.0e-3,
             rows: 80,
             across: 9,
-            row_grading: 4.0,
+            row_grading: 1.0,
             column_grading: 1.0,
             remap_interval: 50,
         }
@@ -331,8 +332,9 @@ pub struct RunSpec {
     /// once that much has passed.
     pub steady_mass: f64,
     /// With a continuous feed, no steady stretch starts before this many times the mass the
-    /// start-up column held has passed (-, at least 1): the separating force and the flake
-    /// keep settling for half a column after the start-up's material is through.
+    /// start-up column (or the ALE window) held has passed (-, at least 1): the separating
+    /// force and the flake keep settling for half a column after the start-up's material is
+    /// through.
     pub steady_after: f64,
     /// Write the field history for ParaView (`vtk/mill.pvd` and its `.vtu`/`.vtp` files).
     pub vtk: bool,
@@ -838,7 +840,7 @@ impl MillScene {
         })?;
         check(r.steady_after >= 1.0 && r.steady_after <= 100.0, || {
             format!(
-                "run.steady_after = {} must be in [1, 100] (times the start-up column's mass)",
+                "run.steady_after = {} must be in [1, 100] (times the start-up column's or window's mass)",
                 r.steady_after
             )
         })?;

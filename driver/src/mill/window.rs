@@ -1,10 +1,10 @@
 //! The ALE window of a mill scene (`mill.frame = "window"`): a mapped mesh of the channel
-//! between the symmetry line and the hopper wall or roller, fixed in the mill's frame, graded
-//! in rows (fine at and below the gap line, coarser above) and in columns (finer towards the
-//! roller), and where each ALE step puts its nodes back: every row at its height, the
-//! symmetry line's nodes on it, the outer nodes on the channel's wall at the offset from it
-//! they have (on the roller or the hopper wall they touch it; the flake's free surface keeps
-//! its own), the interior nodes at their fractions of the width between.
+//! between the symmetry line and the hopper wall or roller, fixed in the mill's frame, its
+//! rows of one height or graded (fine at and below the gap line, coarser above), its columns
+//! optionally finer towards the roller, and where each ALE step puts its nodes back: every
+//! row at its height, the symmetry line's nodes on it, the outer nodes along the boundary
+//! so that the area it encloses stays (see [`Window::relocate`]), the interior nodes at
+//! their fractions of the width between.
 
 use super::scene::MillScene;
 use explicit_fe::Mesh;
