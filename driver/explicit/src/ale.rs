@@ -185,22 +185,16 @@ impl AleState {
             })
         };
         // Boundary edges (of one element) between two contact nodes.
-        let mut uses: HashMap<(usize, usize), u32> = HashMap::new();
-        for n in conn {
-            for k in 0..4 {
-                *uses.entry(key(n[k], n[(k + 1) % 4])).or_default() += 1;
+        let mut uses = vec![0u32; edges.len()];
+        for ee in &elem_edges {
+            for &i in ee {
+                uses[i] += 1;
             }
         }
         let slot: HashMap<usize, usize> =
             contact.iter().enumerate().map(|(c, &n)| (n, c)).collect();
         let mut surface = vec![Vec::new(); contact.len()];
-        let mut boundary: Vec<(usize, usize)> = uses
-            .iter()
-            .filter(|&(_, &u)| u == 1)
-            .map(|(&e, _)| e)
-            .collect();
-        boundary.sort_unstable();
-        for (a, b) in boundary {
+        for (&(a, b), _) in edges.iter().zip(&uses).filter(|&(_, &u)| u == 1) {
             if let (Some(&ca), Some(&cb)) = (slot.get(&a), slot.get(&b)) {
                 surface[ca].push(cb);
                 surface[cb].push(ca);

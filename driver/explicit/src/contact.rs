@@ -27,6 +27,14 @@ impl Roller {
         f * self.speed / self.radius
     }
 
+    /// The offset of point `p` from the centre, its distance and its gap to the surface (m;
+    /// negative inside the roller).
+    pub(crate) fn gap(&self, p: [f64; 2]) -> ([f64; 2], f64, f64) {
+        let d = [p[0] - self.center[0], p[1] - self.center[1]];
+        let dist = (d[0] * d[0] + d[1] * d[1]).sqrt();
+        (d, dist, dist - self.radius)
+    }
+
     /// Angle turned by time `t` (rad, counter-clockwise positive): the integral of
     /// [`Roller::omega`] from 0, in closed form (quadratic over the ramp, then linear).
     pub fn angle(&self, t: f64) -> f64 {
@@ -48,6 +56,13 @@ pub struct Wall {
     pub x: f64,
     /// Lower end (m).
     pub y_min: f64,
+}
+
+impl Wall {
+    /// How far point `p` lies inside the wall (m), if it does.
+    pub(crate) fn penetration(&self, p: [f64; 2]) -> Option<f64> {
+        (p[1] >= self.y_min && p[0] > self.x).then(|| p[0] - self.x)
+    }
 }
 
 /// A node checked for contact, with its tangential (stick) spring.
@@ -116,9 +131,7 @@ pub(crate) fn pass(
         let reach = margin + 2.0 * reach_dt * (v[n][0] * v[n][0] + v[n][1] * v[n][1]).sqrt();
         let mut gap = f64::INFINITY;
         if let Some(ro) = s.roller {
-            let d = [p[0] - ro.center[0], p[1] - ro.center[1]];
-            let dist = (d[0] * d[0] + d[1] * d[1]).sqrt();
-            let g = dist - ro.radius;
+            let (d, dist, g) = ro.gap(p);
             gap = gap.min(g);
             if g < 0.0 && dist > 0.0 {
                 let nrm = [d[0] / dist, d[1] / dist];
@@ -148,8 +161,7 @@ pub(crate) fn pass(
             if p[1] >= w.y_min {
                 gap = gap.min(w.x - p[0]);
             }
-            if p[1] >= w.y_min && p[0] > w.x {
-                let g = p[0] - w.x;
+            if let Some(g) = w.penetration(p) {
                 f[0] -= k * g;
                 r.penalty += 0.5 * k * g * g;
                 r.penetration = r.penetration.max(g);
@@ -175,17 +187,11 @@ pub(crate) fn penalty_energy(
     let mut e = 0.0;
     for cn in nodes.iter().filter(|c| active[c.node]) {
         let p = x[cn.node];
-        if let Some(ro) = s.roller {
-            let g =
-                ((p[0] - ro.center[0]).powi(2) + (p[1] - ro.center[1]).powi(2)).sqrt() - ro.radius;
-            if g < 0.0 {
-                e += 0.5 * k * g * g;
-            }
+        if let Some(g) = s.roller.map(|ro| ro.gap(p).2).filter(|&g| g < 0.0) {
+            e += 0.5 * k * g * g;
         }
-        if let Some(w) = s.wall {
-            if p[1] >= w.y_min && p[0] > w.x {
-                e += 0.5 * k * (p[0] - w.x).powi(2);
-            }
+        if let Some(g) = s.wall.and_then(|w| w.penetration(p)) {
+            e += 0.5 * k * g * g;
         }
         e += 0.5 * cn.ft * cn.ft / k;
     }

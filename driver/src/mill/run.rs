@@ -644,8 +644,7 @@ pub fn run_kept(
     // at rest has left (default scene: steady from 25 g/m passed, the window's 25.9 g/m;
     // the crushing zone's fill below 6 mm, 7.8 g/m, let a stretch start at 14.7 g/m whose
     // throughput was 7 % high).
-    let start_up_mass = feed_mass;
-    let steady_spec = super::steady::SteadySpec::of(scene, start_up_mass);
+    let steady_spec = super::steady::SteadySpec::of(scene, feed_mass);
     let mut last_report = std::time::Instant::now();
     // ParaView frames: at t = 0, every vtk interval and at the end; none at all when off.
     let vtk_every = scene.vtk_every();
@@ -884,7 +883,7 @@ pub fn run_kept(
         frames,
         elements,
         births,
-        initial_mass: start_up_mass,
+        initial_mass: feed_mass,
         energy: s.energy,
         steps: s.steps,
         element_updates: s.element_updates,
