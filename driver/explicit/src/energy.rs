@@ -51,6 +51,10 @@ pub struct Energy {
     /// relocated nodes (an artificial term of the account, as `remap_kinetic`).
     #[serde(default)]
     pub remap_contact: f64,
+    /// Energy in the contact's penalty springs at time 0: zero from rest, that of the
+    /// mapped contact of a run started from another's state ([`crate::Solver::start_from`]).
+    #[serde(default)]
+    pub initial_penalty: f64,
 }
 
 impl Energy {
@@ -70,6 +74,7 @@ impl Energy {
             - self.roller_work
             - self.external_work
             - self.initial_kinetic
+            - self.initial_penalty
             - self.kinetic_in
             - self.kinetic_scaled
             - self.remap_kinetic

@@ -21,6 +21,8 @@
 
 mod ale;
 pub mod checkpoint;
+mod start;
+pub use start::StartReport;
 
 use crate::contact::{self, ContactNode, Surfaces};
 use crate::element::char_length;
