@@ -72,6 +72,12 @@ enum Command {
         /// and the outputs go to DIR.
         #[arg(long, value_name = "DIR")]
         restart: Option<PathBuf>,
+        /// Start the ALE window from another window run's last state (DIR/end_state.bin,
+        /// which every window run writes; the scene key run.start_from): a coarser mesh of
+        /// the same scene, or a neighbouring gap or speed. The steady stretch may then start
+        /// after run.start_after windows' mass instead of run.steady_after.
+        #[arg(long, value_name = "DIR", conflicts_with = "restart")]
+        start_from: Option<PathBuf>,
     },
     /// Run a mill scene for several values of one key, in parallel, and compare: the gap
     /// sweep marks the gap with the most new surface per unit work; the speed sweep runs
@@ -107,6 +113,10 @@ enum Command {
         /// DIR/sweep.csv and the sweep's pictures.
         #[arg(long, value_name = "DIR")]
         collect: Option<PathBuf>,
+        /// Start every run's ALE window from the last state of the window run in DIR
+        /// (DIR/end_state.bin; the scene key run.start_from): e.g. the default gap's.
+        #[arg(long, value_name = "DIR")]
+        start_from: Option<PathBuf>,
     },
     /// Identify material parameters from laboratory test curves (CSV) by weighted least
     /// squares, each test replayed through the material-point driver (any UMAT): values,
@@ -182,6 +192,7 @@ fn main() {
             vtk_interval,
             print_default,
             restart,
+            start_from,
         } => {
             if print_default {
                 print!("{}", mill::scene::DEFAULT_SCENE);
@@ -194,6 +205,7 @@ fn main() {
             if let Some(dt) = vtk_interval {
                 set.push(format!("run.vtk_interval={dt}"));
             }
+            let set = with_start_from(set, start_from);
             run_mill(scene, out, &set, vumat, &symbol, !no_plots, restart)
         }
         Command::Sweep {
@@ -206,6 +218,7 @@ fn main() {
             no_plots,
             export,
             collect,
+            start_from,
         } => match collect {
             Some(dir) => collect_sweep(&dir),
             None => run_sweep(
@@ -213,7 +226,7 @@ fn main() {
                 &param,
                 values,
                 out,
-                &set,
+                &with_start_from(set, start_from),
                 keep_mass_scaling,
                 !no_plots,
                 export,
@@ -416,6 +429,17 @@ fn load_vumat(vumat: Option<PathBuf>, symbol: &str) -> Result<mill::vumat::Vumat
 /// The exit status of a run that was interrupted (SIGINT, SIGTERM) and wrote its
 /// checkpoint: 75, EX_TEMPFAIL of sysexits.h ("try again later"): `--restart` continues it.
 const EXIT_INTERRUPTED: i32 = 75;
+
+/// `set` with `--start-from DIR` as the scene key run.start_from, the path made absolute so
+/// that the scene as run (scene.toml, an exported sweep's files) names it from anywhere.
+fn with_start_from(mut set: Vec<String>, start_from: Option<PathBuf>) -> Vec<String> {
+    if let Some(dir) = start_from {
+        let dir = std::fs::canonicalize(&dir).unwrap_or(dir);
+        let quoted = toml::Value::String(dir.display().to_string()).to_string();
+        set.push(format!("run.start_from={quoted}"));
+    }
+    set
+}
 
 /// The flag the first SIGINT or SIGTERM sets; a second one ends the process at once (status
 /// 130 or 143, as a shell reports a process killed by the signal).

@@ -157,7 +157,10 @@ fn account_closes(e: &explicit_fe::Energy, s: &report::Summary) {
     // The contact's own account: what the roller put in, less what the contact forces did
     // on the sand, is the friction dissipated (from the slip) plus the penalty energy
     // (measured 8e-5 of the roller work), less what the ALE remaps changed in its springs.
-    let contact = e.roller_work + e.remap_contact - e.contact_on_material - e.friction - e.penalty;
+    let contact = e.roller_work + e.remap_contact + e.initial_penalty
+        - e.contact_on_material
+        - e.friction
+        - e.penalty;
     assert!(
         contact.abs() < 1e-3 * e.roller_work,
         "contact account {contact} of {e:?}"
@@ -896,4 +899,86 @@ fn the_window_conserves_mass_and_closes_its_account() {
     account_closes(&r.energy, &s);
     assert!(r.energy.remap_kinetic.is_finite());
     assert!(report::text(&r, &s).contains("an ALE window fixed in the mill's frame"));
+}
+
+/// A window run started from another's last state (`run.start_from`) on a finer mesh: the
+/// first run leaves `end_state.bin`; the second maps it (every point found in the saved
+/// mesh or beside it, the mass within 5 % of the saved), turns its roller at full speed and
+/// holds the nip from its first steps (the moment over its first 2 ms at least half the
+/// first run's over its last 2 ms: a roller ramped from rest let go of the nip), and closes
+/// its account; the report says where it started from. A column cannot start so, and a
+/// directory without the file is named in the error.
+#[test]
+fn a_window_starts_from_another_runs_state() {
+    let mut scene = MillScene::builtin_default();
+    for (k, v) in [
+        ("mill.frame", "window"),
+        ("window.across", "4"),
+        ("window.rows", "30"),
+        ("run.end_time", "0.012"),
+    ] {
+        scene.set(k, v).unwrap();
+    }
+    let vumat = Vumat::builtin();
+    let a = run(&scene, &vumat, &mut |_| {}).unwrap();
+    assert!(a.failure.is_none(), "{:?}", a.failure);
+    let dir = out_dir("window_start_from");
+    let w = breakage_driver::mill::write_outputs(&dir, &a, false).unwrap();
+    assert!(w.files.iter().any(|f| f.ends_with("end_state.bin")));
+    let mean_moment = |r: &breakage_driver::mill::run::MillRun, t0: f64, t1: f64| {
+        let m: Vec<f64> = r
+            .rows
+            .iter()
+            .filter(|x| x.time >= t0 && x.time <= t1)
+            .map(|x| x.moment)
+            .collect();
+        m.iter().sum::<f64>() / m.len() as f64
+    };
+    let before = mean_moment(&a, 0.010, 0.012);
+    assert!(before > 100.0, "{before}");
+
+    let mut b = scene.clone();
+    b.set("window.across", "5").unwrap();
+    b.set("window.rows", "36").unwrap();
+    b.set("run.end_time", "0.002").unwrap();
+    b.set(
+        "run.start_from",
+        &format!("{:?}", dir.display().to_string()),
+    )
+    .unwrap();
+    let r = run(&b, &vumat, &mut |_| {}).unwrap();
+    assert!(r.failure.is_none(), "{:?}", r.failure);
+    let st = r.started.as_ref().expect("started from the saved state");
+    assert!(st.file.ends_with("end_state.bin"), "{st:?}");
+    let m = &st.report;
+    assert_eq!(m.located + m.nearest, 4 * 5 * 36, "{m:?}");
+    assert!(m.nearest < m.located / 20, "{m:?}");
+    assert!((m.mass / m.saved_mass - 1.0).abs() < 0.05, "{m:?}");
+    let omega = b.mill.speed / b.mill.radius;
+    assert!(
+        (r.rows[1].omega - omega).abs() < 1e-12 * omega,
+        "{}",
+        r.rows[1].omega
+    );
+    let after = mean_moment(&r, 0.0, 0.002);
+    assert!(after > 0.5 * before, "{after} against {before}");
+    let s = summarize(&r).unwrap();
+    account_closes(&r.energy, &s);
+    assert!(report::text(&r, &s).contains("started from"));
+    assert!(serde_json::to_string(&s).unwrap().contains("started_from"));
+
+    let mut column = MillScene::builtin_default();
+    let e = column
+        .set(
+            "run.start_from",
+            &format!("{:?}", dir.display().to_string()),
+        )
+        .unwrap_err();
+    assert!(e.contains("run.start_from") && e.contains("window"), "{e}");
+    let mut missing = b.clone();
+    missing
+        .set("run.start_from", "\"/nonexistent/run\"")
+        .unwrap();
+    let e = run(&missing, &vumat, &mut |_| {}).expect_err("no such state");
+    assert!(e.contains("end_state.bin"), "{e}");
 }

@@ -16,7 +16,7 @@ pub const MAGIC: &[u8; 20] = b"BREAKAGE-CHECKPOINT\n";
 
 /// The format this build writes and reads. Raise it whenever what a checkpoint holds
 /// changes (a field of the solver's or the run's state).
-pub const FORMAT: u32 = 1;
+pub const FORMAT: u32 = 2;
 
 /// The checkpoint's name in a run's output directory.
 pub const FILE: &str = "checkpoint.bin";

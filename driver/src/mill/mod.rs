@@ -28,7 +28,8 @@ pub struct Written {
 }
 
 /// Writes `mill.csv` (time series), `summary.json`, `report.txt`, the scene as run
-/// (`scene.toml`), if asked the pictures, and the ParaView frames (`vtk/mill.pvd` and its
+/// (`scene.toml`), a window's last state (`end_state.bin`, for `run.start_from`), if asked
+/// the pictures, and the ParaView frames (`vtk/mill.pvd` and its
 /// files) where the run kept any, into `dir`.
 pub fn write_outputs(dir: &Path, r: &run::MillRun, pictures: bool) -> Result<Written, String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
@@ -53,6 +54,11 @@ pub fn write_outputs(dir: &Path, r: &run::MillRun, pictures: bool) -> Result<Wri
     }
     if pictures {
         files.extend(plots::write_run(dir, r, &summary)?);
+    }
+    if let Some((header, bytes)) = &r.end_state {
+        let p = dir.join(run::END_STATE);
+        checkpoint::write(&p, header, bytes)?;
+        files.push(p);
     }
     if !r.frames.is_empty() {
         files.extend(vtk::write_series(&dir.join("vtk"), &r.scene, &r.frames)?);

@@ -82,6 +82,13 @@ pub struct Summary {
     /// The steady-state search (two consecutive windows of `run.steady_window` passed mass
     /// that agree), and the steady stretch when found.
     pub steady_state: super::steady::SteadyState,
+    /// The window's fields' change over the last transit at the end (the steady search's
+    /// field criterion; absent for a column).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub field_change: Option<super::run::FieldChange>,
+    /// The other run's state this one started from (`run.start_from`), if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub started_from: Option<super::run::Started>,
     /// Row-to-row banding along the symmetry line through the nip at the end (the element,
     /// not the material, when the field alternates row by row).
     pub banding: super::run::Banding,
@@ -381,7 +388,12 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
         }
         _ => None,
     };
-    let steady_spec = super::steady::SteadySpec::of(sc, r.initial_mass);
+    let mut steady_spec = super::steady::SteadySpec::of(sc, r.initial_mass);
+    if let Some(from) = r.steady_from {
+        // The stretch the run stopped on (in the window, within the transit its fields
+        // held over).
+        steady_spec.from = steady_spec.from.max(from);
+    }
     let mut steady_state = super::steady::detect(&r.rows, &steady_spec);
     // An interrupted run claims no steady state it had not held for run.steady_mass.
     if r.interrupted.is_some()
@@ -532,6 +544,8 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
         marginal_specific_energy_kwh_per_t: steady,
         milled,
         steady_state,
+        field_change: r.field_change,
+        started_from: r.started.clone(),
         banding: r.banding,
         profiles: r.profiles.clone(),
         steady_product,
@@ -644,6 +658,33 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
         s.speed_over_wave_speed
     );
     let _ = writeln!(o, "  ended: {}", s.ended);
+    if let Some(st) = &s.started_from {
+        let m = &st.report;
+        let _ = writeln!(
+            o,
+            "  started from {} (\"{}\" at t = {:.4} s): {} points in its mesh, {} outside it (the nearest taken), {} nodes outside; it held {:.3} g/m, this window {:.3} g/m",
+            st.file,
+            st.title,
+            m.saved_time,
+            m.located,
+            m.nearest,
+            m.nodes_nearest,
+            1e3 * m.saved_mass,
+            1e3 * m.mass
+        );
+    }
+    if let Some(f) = &s.field_change {
+        let _ = writeln!(
+            o,
+            "  the window's fields over the last {:.2} g/m passed (a transit: {:.2} g/m): B changed by {:.4} (RMS), the mean stress by {:.1} % (RMS; tolerances {} and {:.0} %)",
+            1e3 * f.over_kg_per_m,
+            1e3 * f.transit_kg_per_m,
+            f.b_rms,
+            100.0 * f.p_rms,
+            r.scene.run.steady_b_tolerance,
+            100.0 * r.scene.run.steady_tolerance
+        );
+    }
     let _ = writeln!(o);
     let _ = writeln!(
         o,
@@ -675,6 +716,10 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
     if r.ale.is_some() {
         lines.push(("kinetic the remaps moved", e.remap_kinetic));
         lines.push(("penalty the remaps moved", e.remap_contact));
+    }
+    if r.started.is_some() {
+        lines.push(("kinetic at the start", e.initial_kinetic));
+        lines.push(("penalty at the start", e.initial_penalty));
     }
     lines.extend([
         ("viscous             ALLVD", e.viscous),

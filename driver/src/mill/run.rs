@@ -38,6 +38,92 @@ pub struct ElementResult {
     pub crossing: Option<(f64, f64)>,
 }
 
+/// The window's element fields at one passed mass: what the steady search compares over
+/// one transit of the window ([`FieldChange`]).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+struct FieldSnap {
+    /// Passed mass then (kg/m).
+    mass_passed: f64,
+    /// Per element: physical mass (kg/m), B (NaN without it), mean stress (Pa).
+    mass: Vec<f64>,
+    b: Vec<f64>,
+    p: Vec<f64>,
+}
+
+fn field_snap(s: &Solver<'_>, layout: Option<BreakageLayout>, mass_passed: f64) -> FieldSnap {
+    let n = s.num_elements();
+    FieldSnap {
+        mass_passed,
+        mass: (0..n).map(|e| s.element_mass(e)).collect(),
+        b: (0..n)
+            .map(|e| layout.map_or(f64::NAN, |l| s.state(e)[l.b]))
+            .collect(),
+        p: (0..n)
+            .map(|e| {
+                let st = s.stress(e);
+                -(st[0] + st[1] + st[2]) / 3.0
+            })
+            .collect(),
+    }
+}
+
+/// How much the window's fields changed over the last transit: from the latest field
+/// snapshot at least one transit (the mass the window holds now) before, to now.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FieldChange {
+    /// Passed mass the change is over (kg/m): one transit once the run has passed that
+    /// much, less before.
+    pub over_kg_per_m: f64,
+    /// One transit: the mass the window holds now (kg/m).
+    pub transit_kg_per_m: f64,
+    /// Mass-weighted RMS of the elements' change of B (-; NaN without B).
+    pub b_rms: f64,
+    /// Mass-weighted RMS of the elements' change of the mean stress over the
+    /// mass-weighted RMS of the mean stress now (-).
+    pub p_rms: f64,
+}
+
+impl FieldChange {
+    fn between(old: &FieldSnap, now: &FieldSnap) -> FieldChange {
+        let m: f64 = now.mass.iter().sum();
+        let rms = |f: &dyn Fn(usize) -> f64| {
+            ((0..now.mass.len())
+                .map(|e| now.mass[e] * f(e).powi(2))
+                .sum::<f64>()
+                / m)
+                .sqrt()
+        };
+        FieldChange {
+            over_kg_per_m: now.mass_passed - old.mass_passed,
+            transit_kg_per_m: m,
+            b_rms: rms(&|e| now.b[e] - old.b[e]),
+            p_rms: rms(&|e| now.p[e] - old.p[e]) / rms(&|e| now.p[e]).max(f64::MIN_POSITIVE),
+        }
+    }
+
+    /// Whether it spans a transit and stays within the steady search's tolerances (B's
+    /// absolute, the mean stress's relative).
+    pub fn steady(&self, tolerance: f64, b_tolerance: f64) -> bool {
+        self.over_kg_per_m >= self.transit_kg_per_m * (1.0 - 1e-9)
+            && self.p_rms <= tolerance
+            && (self.b_rms.is_nan() || self.b_rms <= b_tolerance)
+    }
+}
+
+/// The state another run left that this one started from (`run.start_from`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Started {
+    /// The file read (`DIR/end_state.bin`).
+    pub file: String,
+    /// The title of that run's scene.
+    pub title: String,
+    /// What the mapping did.
+    pub report: explicit_fe::StartReport,
+}
+
+/// The name of the file a window run leaves its last state in, for `run.start_from`.
+pub const END_STATE: &str = "end_state.bin";
+
 /// Progress of a run, for a progress bar.
 #[derive(Debug, Clone, Copy)]
 pub struct Progress {
@@ -121,6 +207,18 @@ pub struct MillRun {
     pub checkpoint_seconds: f64,
     /// What the ALE window's remaps did (`None` for a Lagrangian column).
     pub ale: Option<explicit_fe::AleCount>,
+    /// The window's fields' change over the last transit at the end (`None` for a column).
+    pub field_change: Option<FieldChange>,
+    /// Where the run found its steady stretch and stopped, the passed mass before which
+    /// the stretch could not start (kg/m): `run.steady_after` (or `run.start_after`) times
+    /// the start-up's mass, and in the window no earlier than the transit over which the
+    /// fields held. `None` where the run did not stop on its steady state.
+    pub steady_from: Option<f64>,
+    /// The state the run started from (`run.start_from`), if any.
+    pub started: Option<Started>,
+    /// The window's last state, for another run's `run.start_from`: the header and the
+    /// payload of [`END_STATE`] (`None` for a column).
+    pub end_state: Option<(super::checkpoint::Header, Vec<u8>)>,
 }
 
 /// The heights of the profiles across the channel (m above the gap line): the wedge, the
@@ -395,7 +493,12 @@ pub fn problem<'a>(
         gravity: [0.0, -f.gravity],
         prescribed,
         pressure: f.pressure,
-        pressure_ramp: f.pressure_ramp,
+        // Started from another run's steady state: the feed pressure is on from the start.
+        pressure_ramp: if scene.run.start_from.is_empty() {
+            f.pressure_ramp
+        } else {
+            0.0
+        },
         roller: Some(hooks.roller),
         wall: Some(Wall {
             x: f.half_width,
@@ -524,6 +627,10 @@ struct Carried {
     frames: Vec<super::vtk::Frame>,
     next_frame: f64,
     next_checkpoint: f64,
+    /// The window's field snapshots, every half window of passed mass, back to one transit.
+    fields: Vec<FieldSnap>,
+    next_field: f64,
+    started: Option<Started>,
 }
 
 /// A checkpoint's payload: the solver's state, the run's, the wall time spent so far, the
@@ -619,6 +726,15 @@ pub fn run_kept(
     };
     let feed = inflow(scene, &p.mesh);
     let mut s = Solver::new(p).map_err(|e| fail(e, None))?;
+    // The start-up's material: what the column, or the window, held at the start (at the
+    // feed density, also where the run starts from another run's state).
+    let feed_mass: f64 = (0..s.num_elements()).map(|e| s.element_mass(e)).sum();
+    let started = match scene.run.start_from.as_str() {
+        dir if !dir.is_empty() && keeping.resume.is_none() => {
+            Some(start_from(&mut s, vumat, std::path::Path::new(dir))?)
+        }
+        _ => None,
+    };
     let kept: Option<Payload<explicit_fe::Saved, Carried>> = match &keeping.resume {
         Some(bytes) => Some(
             postcard::from_bytes(bytes)
@@ -637,9 +753,7 @@ pub fn run_kept(
     let want_snaps = !scene.run.snapshots.is_empty();
     let snap_every = end / 400.0;
     let ne = s.num_elements() as f64;
-    let feed_mass: f64 = (0..s.num_elements()).map(|e| s.element_mass(e)).sum();
-    // The start-up's material: what the column, or the window, held at the start. In the
-    // window all of it matters, the upper wedge's too: the roller drags on it at full slip,
+    // In the window all of the start-up's material matters, the upper wedge's too: the roller drags on it at full slip,
     // and the moment and the throughput settle only once the material that started there
     // at rest has left (default scene: steady from 25 g/m passed, the window's 25.9 g/m;
     // the crushing zone's fill below 6 mm, 7.8 g/m, let a stretch start at 14.7 g/m whose
@@ -673,7 +787,11 @@ pub fn run_kept(
         } else {
             f64::INFINITY
         },
+        fields: Vec::new(),
+        next_field: 0.0,
+        started,
     };
+    let window = s.ale_count().is_some();
     let (mut c, wall_before, mut checkpoints, mut checkpoint_seconds) = match kept {
         Some((solver, c, wall, n, seconds)) => {
             s.restore(solver).map_err(|e| fail(e, None))?;
@@ -686,6 +804,7 @@ pub fn run_kept(
     };
     let mut last_checkpoint = std::time::Instant::now();
     let mut interrupted = None;
+    let mut steady_from = None;
     let outcome = (|| -> Result<String, String> {
         loop {
             s.step().map_err(|e| fail(e, c.feed.as_ref()))?;
@@ -701,16 +820,45 @@ pub fn run_kept(
                 .map_err(|e| fail(e, None))?;
             }
             if s.time >= c.next_row {
-                c.rows.push(row(&s, layout, &c.left));
+                let r = row(&s, layout, &c.left);
+                let passed = r.mass_passed;
+                c.rows.push(r);
                 c.next_row += scene.run.output_interval;
+                if window && passed >= c.next_field {
+                    c.next_field = passed + 0.5 * scene.run.steady_window;
+                    keep_fields(&mut c.fields, field_snap(&s, layout, passed));
+                }
                 // A continuous feed (a column's or the window's) stops once the steady
-                // stretch is complete.
-                let continuous = c.feed.is_some() || s.ale_count().is_some();
-                if continuous && c.rows.len().is_multiple_of(10) {
-                    if let Some(st) = super::steady::detect(&c.rows, &steady_spec).steady {
+                // stretch is complete, and in the window once its fields have held over
+                // the last transit.
+                let continuous = c.feed.is_some() || window;
+                // In the window the stretch lies within the last transit, over which the
+                // fields held, and is the latest one (no earlier than a window before the
+                // last run.steady_mass): a run from rest stops as its first stretch ends, so
+                // that is the same; one started from another run's state stops on its
+                // fields, a transit on, and the stretch is then the most settled.
+                let held_from = || {
+                    if !window {
+                        return Some(steady_spec.from);
+                    }
+                    let late = passed - scene.run.steady_mass - scene.run.steady_window;
+                    c.fields.first().and_then(|old| {
+                        FieldChange::between(old, &field_snap(&s, layout, passed))
+                            .steady(scene.run.steady_tolerance, scene.run.steady_b_tolerance)
+                            .then_some(old.mass_passed.max(late))
+                    })
+                };
+                let due = continuous && c.rows.len().is_multiple_of(10);
+                if let Some(from) = due.then(held_from).flatten() {
+                    let spec = super::steady::SteadySpec {
+                        from: steady_spec.from.max(from),
+                        ..steady_spec
+                    };
+                    if let Some(st) = super::steady::detect(&c.rows, &spec).steady {
                         if st.mass_passed_kg_per_m[1] - st.mass_passed_kg_per_m[0]
                             >= scene.run.steady_mass * (1.0 - 1e-9)
                         {
+                            steady_from = Some(spec.from);
                             return Ok(format!(
                                 "steady state from {:.2} g/m passed, held for run.steady_mass = {} g/m, at t = {:.4} s ({:.0} % of run.end_time = {} s)",
                                 1e3 * st.mass_passed_kg_per_m[0],
@@ -820,9 +968,23 @@ pub fn run_kept(
         mut rows,
         mut snaps,
         mut frames,
+        fields,
+        started,
         ..
     } = c;
     rows.push(row(&s, layout, &left));
+    let field_change = fields.first().map(|old| {
+        let passed = rows.last().map_or(0.0, |r| r.mass_passed);
+        FieldChange::between(old, &field_snap(&s, layout, passed))
+    });
+    let end_state = if window {
+        let mut header = checkpoint_header(scene, vumat, s.time, s.steps)?;
+        header.pictures = false;
+        let bytes = postcard::to_stdvec(&s.save()).map_err(|e| e.to_string())?;
+        Some((header, bytes))
+    } else {
+        None
+    };
     let modulus_ratio = {
         let m0 = s.initial_modulus();
         let mut r: Vec<f64> = (0..s.num_elements()).map(|e| s.modulus(e) / m0).collect();
@@ -908,6 +1070,55 @@ pub fn run_kept(
         banding: banding(&s, layout, scene.feed.density),
         profiles: profiles(&s, layout, scene.feed.density),
         ale: s.ale_count().cloned(),
+        field_change,
+        steady_from,
+        started,
+        end_state,
+    })
+}
+
+/// Adds `now` to the window's field snapshots and drops those the next comparison no longer
+/// needs: it compares with the latest one at least a transit (the mass the window holds)
+/// back.
+fn keep_fields(fields: &mut Vec<FieldSnap>, now: FieldSnap) {
+    let transit: f64 = now.mass.iter().sum();
+    let back = now.mass_passed - transit;
+    fields.push(now);
+    let drop = fields
+        .iter()
+        .skip(1)
+        .take_while(|f| f.mass_passed <= back)
+        .count();
+    fields.drain(..drop);
+}
+
+/// Maps the state `dir` holds ([`END_STATE`], another window run's last) onto the window
+/// of `s`, which has not stepped yet.
+fn start_from(s: &mut Solver<'_>, vumat: &Vumat, dir: &std::path::Path) -> Result<Started, String> {
+    let path = dir.join(END_STATE);
+    let (header, payload) = super::checkpoint::read(&path).map_err(|e| {
+        format!("run.start_from: {e} (a window run's output directory holds its {END_STATE})")
+    })?;
+    if header.library != vumat.origin {
+        return Err(format!(
+            "run.start_from: {} was written with the material {}, this run calls {}",
+            path.display(),
+            header.library,
+            vumat.origin
+        ));
+    }
+    let saved: explicit_fe::Saved = postcard::from_bytes(&payload)
+        .map_err(|e| format!("run.start_from: {} does not read: {e}", path.display()))?;
+    let report = s
+        .start_from(&saved)
+        .map_err(|e| format!("run.start_from: {}: {e}", path.display()))?;
+    let title = MillScene::from_toml(&header.scene)
+        .map(|sc| sc.title)
+        .unwrap_or_default();
+    Ok(Started {
+        file: path.display().to_string(),
+        title,
+        report,
     })
 }
 

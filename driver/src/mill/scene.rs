@@ -336,6 +336,15 @@ pub struct RunSpec {
     /// force and the flake keep settling for half a column after the start-up's material is
     /// through.
     pub steady_after: f64,
+    /// Start the window from another window run's steady state instead of rest: that run's
+    /// output directory, which holds its `end_state.bin` (a coarser mesh of the same scene,
+    /// or the neighbouring value of a sweep; empty: from rest). `breakage mill
+    /// --start-from DIR` sets it.
+    pub start_from: String,
+    /// Started from another run's state, no steady stretch starts before this many times
+    /// the mass the window holds at the feed density has passed (-, in [0, 100]; replaces
+    /// `steady_after`).
+    pub start_after: f64,
     /// Write the field history for ParaView (`vtk/mill.pvd` and its `.vtu`/`.vtp` files).
     pub vtk: bool,
     /// Interval of the ParaView frames (s); 0 takes a hundredth of `end_time`.
@@ -361,6 +370,8 @@ impl Default for RunSpec {
             steady_b_tolerance: 0.01,
             steady_mass: 6.0e-3,
             steady_after: 1.5,
+            start_from: String::new(),
+            start_after: 0.5,
             vtk: false,
             vtk_interval: 0.0,
             checkpoint_interval: 0.0,
@@ -625,14 +636,20 @@ impl MillScene {
     }
 
     /// The rigid roller of the half model: centred at (s/2 + R, 0), with the scene's speed,
-    /// ramp and friction.
+    /// ramp and friction; no ramp where the run starts from another's steady state (a
+    /// roller at rest for the ramp would let go of the nip: on the 6 x 54 window the moment
+    /// then fell to nothing for 2 ms and took some 20 ms to come back).
     pub fn roller(&self) -> explicit_fe::Roller {
         let m = &self.mill;
         explicit_fe::Roller {
             center: [0.5 * m.gap + m.radius, 0.0],
             radius: m.radius,
             speed: m.speed,
-            ramp: m.ramp,
+            ramp: if self.run.start_from.is_empty() {
+                m.ramp
+            } else {
+                0.0
+            },
             friction: m.friction,
         }
     }
@@ -844,6 +861,21 @@ impl MillScene {
                 r.steady_after
             )
         })?;
+        check(r.start_after >= 0.0 && r.start_after <= 100.0, || {
+            format!(
+                "run.start_after = {} must be in [0, 100] (times the window's mass)",
+                r.start_after
+            )
+        })?;
+        check(
+            r.start_from.is_empty() || self.mill.frame == Frame::Window,
+            || {
+                format!(
+                    "run.start_from = {:?}: only the ALE window (mill.frame = \"window\") starts from another run's state",
+                    r.start_from
+                )
+            },
+        )?;
         check(r.stop_fraction > 0.0 && r.stop_fraction <= 1.0, || {
             format!("run.stop_fraction = {} must be in (0, 1]", r.stop_fraction)
         })?;

@@ -31,16 +31,21 @@ pub struct SteadySpec {
 impl SteadySpec {
     /// The search a scene asks for, its column having held `initial_mass` kg/m at the start:
     /// with a continuous feed no stretch starts before `run.steady_after` times that much
-    /// has passed.
+    /// has passed (`run.start_after` times, started from another run's state).
     pub fn of(scene: &super::scene::MillScene, initial_mass: f64) -> Self {
         let run = &scene.run;
+        let after = if run.start_from.is_empty() {
+            run.steady_after
+        } else {
+            run.start_after
+        };
         SteadySpec {
             window: run.steady_window,
             tolerance: run.steady_tolerance,
             b_tolerance: run.steady_b_tolerance,
             mass: run.steady_mass,
             from: if scene.feed.inflow {
-                run.steady_after * initial_mass
+                after * initial_mass
             } else {
                 0.0
             },
