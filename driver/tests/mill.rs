@@ -906,8 +906,9 @@ fn the_window_conserves_mass_and_closes_its_account() {
 /// mesh or beside it, the mass within 5 % of the saved), turns its roller at full speed and
 /// holds the nip from its first steps (the moment over its first 2 ms at least half the
 /// first run's over its last 2 ms: a roller ramped from rest let go of the nip), and closes
-/// its account; the report says where it started from. A column cannot start so, and a
-/// directory without the file is named in the error.
+/// its account; the report says where it started from. A column cannot start so, a state
+/// that covers less than half of the window is refused, and a directory without the file
+/// is named in the error.
 #[test]
 fn a_window_starts_from_another_runs_state() {
     let mut scene = MillScene::builtin_default();
@@ -975,6 +976,11 @@ fn a_window_starts_from_another_runs_state() {
         )
         .unwrap_err();
     assert!(e.contains("run.start_from") && e.contains("window"), "{e}");
+    // A state that covers less than half of the window is refused: 2.5 mm from 1 mm's.
+    let mut far = b.clone();
+    far.set("mill.gap", "2.5e-3").unwrap();
+    let e = run(&far, &vumat, &mut |_| {}).expect_err("too far");
+    assert!(e.contains("covers only"), "{e}");
     let mut missing = b.clone();
     missing
         .set("run.start_from", "\"/nonexistent/run\"")

@@ -22,7 +22,7 @@
 mod ale;
 pub mod checkpoint;
 mod start;
-pub use start::StartReport;
+pub use start::{SavedSurfaces, StartReport};
 
 use crate::contact::{self, ContactNode, Surfaces};
 use crate::element::char_length;

@@ -10,7 +10,7 @@
 mod common;
 
 use common::{probe, probe_value, G, K, RHO};
-use explicit_fe::{Formulation, Material, Mesh, Problem, Saved, Solver, Vumat};
+use explicit_fe::{Formulation, Material, Mesh, Problem, Saved, SavedSurfaces, Solver, Vumat};
 
 /// STATEV(1) = 1 + 400 x + 900 y (x, y in m): a linear field the probe writes at every
 /// point from its position.
@@ -62,7 +62,7 @@ fn a_state_started_on_its_own_mesh_is_that_state() {
         // The new mesh is the block's reference; the saved one moved by 3 steps of the
         // velocity, far less than a quarter of an element, so each cell finds its own.
         let mut b = block(&v, 8, 4, element, 1);
-        let r = b.start_from(&saved).unwrap();
+        let r = b.start_from(&saved, SavedSurfaces::default()).unwrap();
         let np = if element == Formulation::Reduced {
             1
         } else {
@@ -98,7 +98,7 @@ fn a_coarse_state_maps_onto_a_finer_mesh_within_its_bounds() {
         let saved = saved_after_steps(&v, 5, 3, element);
         let coarse = {
             let mut s = block(&v, 5, 3, element, 1);
-            s.start_from(&saved).unwrap();
+            s.start_from(&saved, SavedSurfaces::default()).unwrap();
             s
         };
         // The saved values' range: the one-point element's are its elements'; a fully
@@ -114,7 +114,7 @@ fn a_coarse_state_maps_onto_a_finer_mesh_within_its_bounds() {
             )
         };
         let mut fine = block(&v, 13, 9, element, 1);
-        let r = fine.start_from(&saved).unwrap();
+        let r = fine.start_from(&saved, SavedSurfaces::default()).unwrap();
         assert_eq!(r.nearest, 0, "{element:?}: {r:?}");
         assert!(
             (r.mass / r.saved_mass - 1.0).abs() < 1e-12,
@@ -178,13 +178,19 @@ fn a_state_that_does_not_fit_is_refused_and_the_solver_kept() {
     // Another number of state variables.
     let mut s = block(&v, 7, 4, Formulation::Reduced, 2);
     let before: Vec<f64> = (0..s.num_elements()).map(|e| s.element_mass(e)).collect();
-    let e = s.start_from(&saved).unwrap_err().to_string();
+    let e = s
+        .start_from(&saved, SavedSurfaces::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("1 state variables, this material 2"), "{e}");
     let after: Vec<f64> = (0..s.num_elements()).map(|e| s.element_mass(e)).collect();
     assert_eq!(before, after);
     // A solver that has stepped.
     let mut s = block(&v, 7, 4, Formulation::Reduced, 1);
     s.step().unwrap();
-    let e = s.start_from(&saved).unwrap_err().to_string();
+    let e = s
+        .start_from(&saved, SavedSurfaces::default())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("already stepped"), "{e}");
 }

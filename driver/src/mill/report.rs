@@ -204,6 +204,10 @@ pub struct Headline {
     pub new_surface_per_work_m2_per_j: f64,
 }
 
+/// The report warns when more of a started window's points than this lay outside the saved
+/// mesh (the start is then far from the scene's steady state).
+pub const START_OUTSIDE_WARNING: f64 = 0.1;
+
 /// For serde: a figure a run has not (NaN) is left out of summary.json.
 fn is_nan(v: &f64) -> bool {
     v.is_nan()
@@ -455,6 +459,29 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
         warnings.push(format!(
             "the run was interrupted at t = {t:.4} s: these are the figures so far \
              (`breakage mill --restart DIR` continues it)"
+        ));
+    }
+    if let Some(st) = &r.started {
+        let m = &st.report;
+        let outside = m.nearest as f64 / (m.located + m.nearest).max(1) as f64;
+        if outside > START_OUTSIDE_WARNING {
+            warnings.push(format!(
+                "{:.0} % of this window's points lay outside the mesh of the state it started from ({}) and took the nearest saved cell: the start is far from this scene's steady state",
+                100.0 * outside,
+                st.file
+            ));
+        }
+    }
+    if let Some(f) = r
+        .field_change
+        .filter(|f| !f.steady(sc.run.steady_tolerance, sc.run.steady_b_tolerance))
+    {
+        warnings.push(format!(
+            "the window's fields did not hold over the last transit ({:.2} of {:.2} g/m passed: B changed by {:.4}, the mean stress by {:.1} %): not steady",
+            1e3 * f.over_kg_per_m,
+            1e3 * f.transit_kg_per_m,
+            f.b_rms,
+            100.0 * f.p_rms
         ));
     }
     if e.artificial > 0.05 * e.internal {

@@ -9,7 +9,7 @@ use super::window::Window;
 use crate::library::BreakageLayout;
 use explicit_fe::{
     Ale, Averaging, ColumnInflow, Energy, Hooks, Material, Mesh, Problem, Roller, SolveError,
-    Solver, Wall,
+    Solver,
 };
 
 /// The mesh and two fields at one time.
@@ -500,10 +500,7 @@ pub fn problem<'a>(
             0.0
         },
         roller: Some(hooks.roller),
-        wall: Some(Wall {
-            x: f.half_width,
-            y_min: y0,
-        }),
+        wall: Some(scene.wall()),
         contact_nodes,
         initial_velocity: None,
         params: scene.solver_params(),
@@ -980,7 +977,8 @@ pub fn run_kept(
     let end_state = if window {
         let mut header = checkpoint_header(scene, vumat, s.time, s.steps)?;
         header.pictures = false;
-        let bytes = postcard::to_stdvec(&s.save()).map_err(|e| e.to_string())?;
+        // The same run leaves the same bytes: no wall times in it.
+        let bytes = postcard::to_stdvec(&s.save().without_timers()).map_err(|e| e.to_string())?;
         Some((header, bytes))
     } else {
         None
@@ -1109,12 +1107,29 @@ fn start_from(s: &mut Solver<'_>, vumat: &Vumat, dir: &std::path::Path) -> Resul
     }
     let saved: explicit_fe::Saved = postcard::from_bytes(&payload)
         .map_err(|e| format!("run.start_from: {} does not read: {e}", path.display()))?;
+    // Its penetrations are measured against its own roller and wall (another gap's).
+    let theirs = MillScene::from_toml(&header.scene)
+        .map_err(|e| format!("run.start_from: {}: its scene: {e}", path.display()))?;
+    let surfaces = explicit_fe::SavedSurfaces {
+        roller: Some(theirs.roller()),
+        wall: Some(theirs.wall()),
+    };
     let report = s
-        .start_from(&saved)
+        .start_from(&saved, surfaces)
         .map_err(|e| format!("run.start_from: {}: {e}", path.display()))?;
-    let title = MillScene::from_toml(&header.scene)
-        .map(|sc| sc.title)
-        .unwrap_or_default();
+    // A state that covers less than half of the window is no start: the nearest saved cells
+    // stand for too much of it (a gap of 2.5 mm from 1 mm's state: 55 % outside, and the
+    // first remap failed).
+    let cells = report.located + report.nearest;
+    if 2 * report.nearest > cells {
+        return Err(format!(
+            "run.start_from: {} covers only {} of this window's {cells} points ({} lie outside its mesh): start from rest or from a state closer to this scene",
+            path.display(),
+            report.located,
+            report.nearest
+        ));
+    }
+    let title = theirs.title;
     Ok(Started {
         file: path.display().to_string(),
         title,
@@ -1124,7 +1139,40 @@ fn start_from(s: &mut Solver<'_>, vumat: &Vumat, dir: &std::path::Path) -> Resul
 
 #[cfg(test)]
 mod tests {
-    use super::row_steps;
+    use super::{keep_fields, row_steps, FieldChange, FieldSnap};
+
+    fn snap(passed: f64, b: f64, p: f64) -> FieldSnap {
+        // Two elements of 1 and 3 kg/m: a window of 4 (round numbers, exact in binary).
+        FieldSnap {
+            mass_passed: passed,
+            mass: vec![1.0, 3.0],
+            b: vec![b, b + 0.1],
+            p: vec![p, 2.0 * p],
+        }
+    }
+
+    #[test]
+    fn the_fields_are_compared_over_one_transit_back() {
+        let mut fields = Vec::new();
+        for k in 0..12 {
+            keep_fields(&mut fields, snap(k as f64, 0.5, 1e6));
+        }
+        // Passed 11, a transit of 4: the latest snapshot at or before 7 first.
+        assert_eq!(fields.first().unwrap().mass_passed, 7.0);
+        assert_eq!(fields.len(), 5);
+        // The change is the mass-weighted RMS: B up 0.02 everywhere, the mean stress 3 %.
+        let old = fields.first().unwrap();
+        let now = snap(11.0, 0.52, 1.03e6);
+        let c = FieldChange::between(old, &now);
+        assert!(c.over_kg_per_m == 4.0 && c.transit_kg_per_m == 4.0, "{c:?}");
+        assert!((c.b_rms - 0.02).abs() < 1e-12, "{c:?}");
+        assert!((c.p_rms - 0.03 / 1.03).abs() < 1e-12, "{c:?}");
+        assert!(c.steady(0.05, 0.03));
+        assert!(!c.steady(0.02, 0.03) && !c.steady(0.05, 0.01));
+        // Less than a transit back is not enough, however still.
+        let short = FieldChange::between(&snap(8.0, 0.52, 1.03e6), &now);
+        assert!(!short.steady(0.05, 0.03), "{short:?}");
+    }
 
     #[test]
     fn row_steps_tell_an_alternation_from_a_gradient() {

@@ -654,6 +654,14 @@ impl MillScene {
         }
     }
 
+    /// The hopper wall of the half model: x = w0 from where it meets the roller up.
+    pub fn wall(&self) -> explicit_fe::Wall {
+        explicit_fe::Wall {
+            x: self.feed.half_width,
+            y_min: self.wall_bottom(),
+        }
+    }
+
     /// Height where the hopper wall x = w0 meets the roller (m).
     pub fn wall_bottom(&self) -> f64 {
         let (r, w0, s) = (self.mill.radius, self.feed.half_width, self.mill.gap);

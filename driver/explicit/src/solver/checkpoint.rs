@@ -69,6 +69,15 @@ impl Saved {
     pub fn steps(&self) -> u64 {
         self.steps
     }
+
+    /// The same state with the wall times of its steps' stages ([`Timers`]) set to zero:
+    /// what depends on the machine taken out, so that the same run saves the same bytes
+    /// (a state kept for another run to start from, [`Solver::start_from`]).
+    pub fn without_timers(mut self) -> Saved {
+        self.timers = Timers::default();
+        self.averaging_seconds = 0.0;
+        self
+    }
 }
 
 impl Solver<'_> {

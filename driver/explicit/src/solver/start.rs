@@ -28,6 +28,17 @@ use crate::error::SolveError;
 /// Natural coordinates of the centres of the four sub-quadrilaterals, in Gauss-point order.
 const SUB_CENTRES: [[f64; 2]; 4] = [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]];
 
+/// The rigid surfaces of the run whose state is saved, which its contact nodes'
+/// penetrations are measured against (another gap's roller, say); none: the contact nodes
+/// are not moved.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SavedSurfaces {
+    /// The saved run's roller.
+    pub roller: Option<crate::Roller>,
+    /// The saved run's wall.
+    pub wall: Option<crate::Wall>,
+}
+
 /// What [`Solver::start_from`] mapped.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StartReport {
@@ -194,9 +205,9 @@ fn share(x: &[[f64; 2]], nodes: impl Iterator<Item = usize>, me: usize) -> Optio
 
 impl Solver<'_> {
     /// The node positions with each contact node moved into the roller or the wall by the
-    /// saved penetration there, scaled by the ratio of the node's surface share to the
+    /// saved penetration there (into the saved run's surfaces), scaled by the ratio of the node's surface share to the
     /// saved node's (see [`Solver::start_from`]).
-    fn contact_penetrations(&self, saved: &Saved) -> Vec<[f64; 2]> {
+    fn contact_penetrations(&self, saved: &Saved, surfaces: SavedSurfaces) -> Vec<[f64; 2]> {
         let mut x = self.x.clone();
         let saved_nodes = || {
             saved
@@ -224,8 +235,8 @@ impl Solver<'_> {
             };
             let scale = mine / theirs.max(f64::MIN_POSITIVE);
             let q = saved.x[j];
-            if let Some(r) = self.problem.roller.as_ref() {
-                let (_, _, gap_saved) = r.gap(q);
+            if let (Some(r), Some(r_saved)) = (self.problem.roller.as_ref(), surfaces.roller) {
+                let (_, _, gap_saved) = r_saved.gap(q);
                 let (d, dist, gap) = r.gap(p);
                 // On the surface (to a thousandth of its share) and the saved node in it.
                 if gap_saved < 0.0 && gap.abs() <= 1e-3 * mine && dist > 0.0 {
@@ -237,8 +248,8 @@ impl Solver<'_> {
                     continue;
                 }
             }
-            if let Some(w) = self.problem.wall.as_ref() {
-                if let Some(pen) = w.penetration(q) {
+            if let (Some(w), Some(w_saved)) = (self.problem.wall.as_ref(), surfaces.wall) {
+                if let Some(pen) = w_saved.penetration(q) {
                     if p[1] >= w.y_min && (p[0] - w.x).abs() <= 1e-3 * mine {
                         x[i][0] = w.x + pen * scale;
                     }
@@ -249,11 +260,16 @@ impl Solver<'_> {
     }
 
     /// Takes the state of `saved`, another run's, possibly on another mesh of the same
-    /// region (see the module's documentation), as this run's initial state. Only a solver
+    /// region (see the module's documentation), as this run's initial state; `surfaces`
+    /// are that run's rigid surfaces. Only a solver
     /// that has not stepped yet, without frozen material, can start so; the saved state
     /// must have this material's number of state variables. Returns what it mapped; on an
     /// error the solver is as it was.
-    pub fn start_from(&mut self, saved: &Saved) -> Result<StartReport, SolveError> {
+    pub fn start_from(
+        &mut self,
+        saved: &Saved,
+        surfaces: SavedSurfaces,
+    ) -> Result<StartReport, SolveError> {
         let bad = |why: String| SolveError::Invalid(format!("start from a saved state: {why}"));
         if self.steps > 0 || self.frozen_count > 0 {
             return Err(bad("the run has already stepped".into()));
@@ -290,7 +306,7 @@ impl Solver<'_> {
         // penetration and stands for the traction over its share of the surface, so the
         // penetration scales with that share (half the distance to its two nearest
         // neighbours on the surface).
-        let moved = self.contact_penetrations(saved);
+        let moved = self.contact_penetrations(saved, surfaces);
         let old_xs: Vec<[[f64; 2]; 4]> = saved
             .elems
             .iter()
