@@ -77,5 +77,6 @@ pub use params::{Formulation, HourglassForm, SolverParams};
 pub use pass::IMPLAUSIBLE_STRESS;
 pub use problem::{Hooks, NoHooks, Problem, FREEZE_INTERVAL, VARIABLE_CAP, VARIABLE_MARGIN};
 pub use solver::checkpoint::Saved;
-pub use solver::{SavedSurfaces, Solver, StartReport, Timers};
+pub use solver::start::{SavedSurfaces, StartReport};
+pub use solver::{Solver, Timers};
 pub use stable::MODULUS_CAP;

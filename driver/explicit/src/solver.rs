@@ -21,8 +21,7 @@
 
 mod ale;
 pub mod checkpoint;
-mod start;
-pub use start::{SavedSurfaces, StartReport};
+pub mod start;
 
 use crate::contact::{self, ContactNode, Surfaces};
 use crate::element::char_length;
