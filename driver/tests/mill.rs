@@ -853,12 +853,8 @@ fn a_mass_scaling_that_is_not_quasi_static_is_warned_of_before_the_run() {
     assert!(w[0].contains("U/c = 1.32e-2"), "{w:?}");
 }
 
-/// The ALE window (`mill.frame = "window"`) on a coarse mesh for 12 ms, the roller turning
-/// and the sand flowing through: the window's mass is its first plus what came in less what
-/// went out, to rounding; what left carries a B in [0, 1); the account closes with what the
-/// remaps booked; the report says what the mesh is.
-#[test]
-fn the_window_conserves_mass_and_closes_its_account() {
+/// The default scene in the ALE window on a coarse mesh (4 x 30) for 12 ms.
+fn coarse_window() -> MillScene {
     let mut scene = MillScene::builtin_default();
     for (k, v) in [
         ("mill.frame", "window"),
@@ -868,6 +864,16 @@ fn the_window_conserves_mass_and_closes_its_account() {
     ] {
         scene.set(k, v).unwrap();
     }
+    scene
+}
+
+/// The ALE window (`mill.frame = "window"`) on a coarse mesh for 12 ms, the roller turning
+/// and the sand flowing through: the window's mass is its first plus what came in less what
+/// went out, to rounding; what left carries a B in [0, 1); the account closes with what the
+/// remaps booked; the report says what the mesh is.
+#[test]
+fn the_window_conserves_mass_and_closes_its_account() {
+    let scene = coarse_window();
     let vumat = Vumat::builtin();
     let hooks = breakage_driver::mill::run::hooks(&scene);
     let p = breakage_driver::mill::run::problem(&scene, &vumat, &hooks).unwrap();
@@ -911,15 +917,7 @@ fn the_window_conserves_mass_and_closes_its_account() {
 /// is named in the error.
 #[test]
 fn a_window_starts_from_another_runs_state() {
-    let mut scene = MillScene::builtin_default();
-    for (k, v) in [
-        ("mill.frame", "window"),
-        ("window.across", "4"),
-        ("window.rows", "30"),
-        ("run.end_time", "0.012"),
-    ] {
-        scene.set(k, v).unwrap();
-    }
+    let scene = coarse_window();
     let vumat = Vumat::builtin();
     let a = run(&scene, &vumat, &mut |_| {}).unwrap();
     assert!(a.failure.is_none(), "{:?}", a.failure);

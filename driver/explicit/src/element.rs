@@ -101,13 +101,19 @@ pub fn shape(xi: f64, eta: f64) -> [f64; 4] {
     std::array::from_fn(|i| 0.25 * (1.0 + NODES[i][0] * xi) * (1.0 + NODES[i][1] * eta))
 }
 
-/// Gradients `∂N_I/∂x` (rows x, y) of the bilinear shape functions at natural coordinates
-/// (ξ, η) of a quadrilateral at `x`, and det J (m²: with Gauss weight 1, the area the point
-/// stands for; the four 2 x 2 points' sum to the area exactly).
+/// The derivatives `∂N_I/∂ξ` and `∂N_I/∂η` of the bilinear shape functions at (ξ, η).
 #[inline]
-pub fn point_gradients(x: &[[f64; 2]; 4], xi: f64, eta: f64) -> ([[f64; 4]; 2], f64) {
-    let dxi: [f64; 4] = std::array::from_fn(|i| 0.25 * NODES[i][0] * (1.0 + NODES[i][1] * eta));
-    let deta: [f64; 4] = std::array::from_fn(|i| 0.25 * NODES[i][1] * (1.0 + NODES[i][0] * xi));
+pub fn shape_derivatives(xi: f64, eta: f64) -> ([f64; 4], [f64; 4]) {
+    (
+        std::array::from_fn(|i| 0.25 * NODES[i][0] * (1.0 + NODES[i][1] * eta)),
+        std::array::from_fn(|i| 0.25 * NODES[i][1] * (1.0 + NODES[i][0] * xi)),
+    )
+}
+
+/// The Jacobian (x_ξ, x_η, y_ξ, y_η) of the bilinear map of the quadrilateral `x`, from the
+/// shape functions' derivatives at a point ([`shape_derivatives`]).
+#[inline]
+pub fn jacobian(x: &[[f64; 2]; 4], dxi: &[f64; 4], deta: &[f64; 4]) -> [f64; 4] {
     let (mut j11, mut j12, mut j21, mut j22) = (0.0, 0.0, 0.0, 0.0);
     for i in 0..4 {
         j11 += x[i][0] * dxi[i];
@@ -115,6 +121,16 @@ pub fn point_gradients(x: &[[f64; 2]; 4], xi: f64, eta: f64) -> ([[f64; 4]; 2], 
         j21 += x[i][1] * dxi[i];
         j22 += x[i][1] * deta[i];
     }
+    [j11, j12, j21, j22]
+}
+
+/// Gradients `∂N_I/∂x` (rows x, y) of the bilinear shape functions at natural coordinates
+/// (ξ, η) of a quadrilateral at `x`, and det J (m²: with Gauss weight 1, the area the point
+/// stands for; the four 2 x 2 points' sum to the area exactly).
+#[inline]
+pub fn point_gradients(x: &[[f64; 2]; 4], xi: f64, eta: f64) -> ([[f64; 4]; 2], f64) {
+    let (dxi, deta) = shape_derivatives(xi, eta);
+    let [j11, j12, j21, j22] = jacobian(x, &dxi, &deta);
     let det = j11 * j22 - j12 * j21;
     let f = 1.0 / det;
     // ∇N = J⁻ᵀ (∂N/∂ξ, ∂N/∂η) with J = [[x_ξ, x_η], [y_ξ, y_η]].

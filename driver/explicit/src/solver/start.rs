@@ -102,19 +102,8 @@ fn locate(xs: &[[f64; 2]; 4], p: [f64; 2]) -> Option<[f64; 2]> {
     for _ in 0..20 {
         let q = at(xs, xi, eta);
         let r = [q[0] - p[0], q[1] - p[1]];
-        let dxi: [f64; 4] = std::array::from_fn(|i| {
-            0.25 * crate::element::NODES[i][0] * (1.0 + crate::element::NODES[i][1] * eta)
-        });
-        let deta: [f64; 4] = std::array::from_fn(|i| {
-            0.25 * crate::element::NODES[i][1] * (1.0 + crate::element::NODES[i][0] * xi)
-        });
-        let (mut a, mut b, mut c, mut d) = (0.0, 0.0, 0.0, 0.0);
-        for i in 0..4 {
-            a += xs[i][0] * dxi[i];
-            b += xs[i][0] * deta[i];
-            c += xs[i][1] * dxi[i];
-            d += xs[i][1] * deta[i];
-        }
+        let (dxi, deta) = crate::element::shape_derivatives(xi, eta);
+        let [a, b, c, d] = crate::element::jacobian(xs, &dxi, &deta);
         let det = a * d - b * c;
         if det.abs() < f64::MIN_POSITIVE || !det.is_finite() {
             return None;
