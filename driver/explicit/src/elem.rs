@@ -7,6 +7,18 @@
 /// Stress components of a plane-strain point: 11, 22, 33, 12.
 pub(crate) const NCOMP: usize = 4;
 
+/// Global stress from the corotational stress `s` in a frame turned by (cos, sin): what the
+/// ALE remap and a start from another run's state carry (the moved mesh is the new
+/// reference).
+pub(crate) fn to_global(s: &[f64; NCOMP], (c, sn): (f64, f64)) -> [f64; NCOMP] {
+    [
+        c * c * s[0] - 2.0 * c * sn * s[3] + sn * sn * s[1],
+        sn * sn * s[0] + 2.0 * c * sn * s[3] + c * c * s[1],
+        s[2],
+        c * sn * (s[0] - s[1]) + (c * c - sn * sn) * s[3],
+    ]
+}
+
 /// An element: its nodes, reference gradients, masses, the material's stress and state at
 /// its point, its hourglass stresses, what it showed of the material's stiffness, and the
 /// results of its last update.

@@ -95,6 +95,11 @@ pub const GAUSS: [[f64; 2]; 4] = {
     [[-g, -g], [g, -g], [g, g], [-g, g]]
 };
 
+/// Natural coordinates of the centres of the four sub-quadrilaterals (the quarter of the
+/// element around each 2 x 2 point, from a node to the edges' midpoints and the centre), in
+/// Gauss-point order: the cells the ALE remap and a start from another run's state see.
+pub const SUB_CENTRES: [[f64; 2]; 4] = [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]];
+
 /// Bilinear shape functions N_I at natural coordinates (ξ, η).
 #[inline]
 pub fn shape(xi: f64, eta: f64) -> [f64; 4] {

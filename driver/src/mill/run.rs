@@ -44,26 +44,38 @@ pub struct ElementResult {
 struct FieldSnap {
     /// Passed mass then (kg/m).
     mass_passed: f64,
-    /// Per element: physical mass (kg/m), B (NaN without it), mean stress (Pa).
-    mass: Vec<f64>,
+    /// The mass the window held then (kg/m): one transit.
+    held: f64,
+    /// Per element: B (NaN without it) and the mean stress (Pa).
     b: Vec<f64>,
     p: Vec<f64>,
 }
 
-fn field_snap(s: &Solver<'_>, layout: Option<BreakageLayout>, mass_passed: f64) -> FieldSnap {
+/// Mean stress of element `e`, compression positive (Pa).
+fn mean_stress(s: &Solver<'_>, e: usize) -> f64 {
+    let st = s.stress(e);
+    -(st[0] + st[1] + st[2]) / 3.0
+}
+
+/// The element masses now (kg/m), which weigh a [`FieldChange`].
+fn element_masses(s: &Solver<'_>) -> Vec<f64> {
+    (0..s.num_elements()).map(|e| s.element_mass(e)).collect()
+}
+
+fn field_snap(
+    s: &Solver<'_>,
+    layout: Option<BreakageLayout>,
+    mass_passed: f64,
+    mass: &[f64],
+) -> FieldSnap {
     let n = s.num_elements();
     FieldSnap {
         mass_passed,
-        mass: (0..n).map(|e| s.element_mass(e)).collect(),
+        held: mass.iter().sum(),
         b: (0..n)
             .map(|e| layout.map_or(f64::NAN, |l| s.state(e)[l.b]))
             .collect(),
-        p: (0..n)
-            .map(|e| {
-                let st = s.stress(e);
-                -(st[0] + st[1] + st[2]) / 3.0
-            })
-            .collect(),
+        p: (0..n).map(|e| mean_stress(s, e)).collect(),
     }
 }
 
@@ -84,18 +96,14 @@ pub struct FieldChange {
 }
 
 impl FieldChange {
-    fn between(old: &FieldSnap, now: &FieldSnap) -> FieldChange {
-        let m: f64 = now.mass.iter().sum();
+    /// From `old` to `now`, weighed by the element masses now, `mass`.
+    fn between(old: &FieldSnap, now: &FieldSnap, mass: &[f64]) -> FieldChange {
         let rms = |f: &dyn Fn(usize) -> f64| {
-            ((0..now.mass.len())
-                .map(|e| now.mass[e] * f(e).powi(2))
-                .sum::<f64>()
-                / m)
-                .sqrt()
+            ((0..mass.len()).map(|e| mass[e] * f(e).powi(2)).sum::<f64>() / now.held).sqrt()
         };
         FieldChange {
             over_kg_per_m: now.mass_passed - old.mass_passed,
-            transit_kg_per_m: m,
+            transit_kg_per_m: now.held,
             b_rms: rms(&|e| now.b[e] - old.b[e]),
             p_rms: rms(&|e| now.p[e] - old.p[e]) / rms(&|e| now.p[e]).max(f64::MIN_POSITIVE),
         }
@@ -494,10 +502,10 @@ pub fn problem<'a>(
         prescribed,
         pressure: f.pressure,
         // Started from another run's steady state: the feed pressure is on from the start.
-        pressure_ramp: if scene.run.start_from.is_empty() {
-            f.pressure_ramp
-        } else {
+        pressure_ramp: if scene.starts_from_state() {
             0.0
+        } else {
+            f.pressure_ramp
         },
         roller: Some(hooks.roller),
         wall: Some(scene.wall()),
@@ -540,12 +548,7 @@ fn snapshot(s: &Solver<'_>, layout: Option<BreakageLayout>) -> Snapshot {
         x: s.x.clone(),
         connectivity: (0..n).map(|e| s.connectivity(e)).collect(),
         b: layout.map_or_else(Vec::new, |l| (0..n).map(|e| s.state(e)[l.b]).collect()),
-        p: (0..n)
-            .map(|e| {
-                let st = s.stress(e);
-                -(st[0] + st[1] + st[2]) / 3.0
-            })
-            .collect(),
+        p: (0..n).map(|e| mean_stress(s, e)).collect(),
     }
 }
 
@@ -726,11 +729,11 @@ pub fn run_kept(
     // The start-up's material: what the column, or the window, held at the start (at the
     // feed density, also where the run starts from another run's state).
     let feed_mass: f64 = (0..s.num_elements()).map(|e| s.element_mass(e)).sum();
-    let started = match scene.run.start_from.as_str() {
-        dir if !dir.is_empty() && keeping.resume.is_none() => {
-            Some(start_from(&mut s, vumat, std::path::Path::new(dir))?)
-        }
-        _ => None,
+    let started = if scene.starts_from_state() && keeping.resume.is_none() {
+        let dir = std::path::Path::new(&scene.run.start_from);
+        Some(start_from(&mut s, vumat, dir)?)
+    } else {
+        None
     };
     let kept: Option<Payload<explicit_fe::Saved, Carried>> = match &keeping.resume {
         Some(bytes) => Some(
@@ -823,7 +826,8 @@ pub fn run_kept(
                 c.next_row += scene.run.output_interval;
                 if window && passed >= c.next_field {
                     c.next_field = passed + 0.5 * scene.run.steady_window;
-                    keep_fields(&mut c.fields, field_snap(&s, layout, passed));
+                    let mass = element_masses(&s);
+                    keep_fields(&mut c.fields, field_snap(&s, layout, passed, &mass));
                 }
                 // A continuous feed (a column's or the window's) stops once the steady
                 // stretch is complete, and in the window once its fields have held over
@@ -840,12 +844,16 @@ pub fn run_kept(
                     }
                     let late = passed - scene.run.steady_mass - scene.run.steady_window;
                     c.fields.first().and_then(|old| {
-                        FieldChange::between(old, &field_snap(&s, layout, passed))
+                        let mass = element_masses(&s);
+                        FieldChange::between(old, &field_snap(&s, layout, passed, &mass), &mass)
                             .steady(scene.run.steady_tolerance, scene.run.steady_b_tolerance)
                             .then_some(old.mass_passed.max(late))
                     })
                 };
-                let due = continuous && c.rows.len().is_multiple_of(10);
+                // No stretch before two windows past the start-up's: nothing to look at yet.
+                let due = continuous
+                    && c.rows.len().is_multiple_of(10)
+                    && passed >= steady_spec.from + 2.0 * steady_spec.window;
                 if let Some(from) = due.then(held_from).flatten() {
                     let spec = super::steady::SteadySpec {
                         from: steady_spec.from.max(from),
@@ -972,7 +980,8 @@ pub fn run_kept(
     rows.push(row(&s, layout, &left));
     let field_change = fields.first().map(|old| {
         let passed = rows.last().map_or(0.0, |r| r.mass_passed);
-        FieldChange::between(old, &field_snap(&s, layout, passed))
+        let mass = element_masses(&s);
+        FieldChange::between(old, &field_snap(&s, layout, passed, &mass), &mass)
     });
     let end_state = if window {
         let mut header = checkpoint_header(scene, vumat, s.time, s.steps)?;
@@ -1079,8 +1088,7 @@ pub fn run_kept(
 /// needs: it compares with the latest one at least a transit (the mass the window holds)
 /// back.
 fn keep_fields(fields: &mut Vec<FieldSnap>, now: FieldSnap) {
-    let transit: f64 = now.mass.iter().sum();
-    let back = now.mass_passed - transit;
+    let back = now.mass_passed - now.held;
     fields.push(now);
     let drop = fields
         .iter()
@@ -1141,11 +1149,13 @@ fn start_from(s: &mut Solver<'_>, vumat: &Vumat, dir: &std::path::Path) -> Resul
 mod tests {
     use super::{keep_fields, row_steps, FieldChange, FieldSnap};
 
+    /// Two elements of 1 and 3 kg/m: a window of 4 (round numbers, exact in binary).
+    const MASS: [f64; 2] = [1.0, 3.0];
+
     fn snap(passed: f64, b: f64, p: f64) -> FieldSnap {
-        // Two elements of 1 and 3 kg/m: a window of 4 (round numbers, exact in binary).
         FieldSnap {
             mass_passed: passed,
-            mass: vec![1.0, 3.0],
+            held: 4.0,
             b: vec![b, b + 0.1],
             p: vec![p, 2.0 * p],
         }
@@ -1163,14 +1173,14 @@ mod tests {
         // The change is the mass-weighted RMS: B up 0.02 everywhere, the mean stress 3 %.
         let old = fields.first().unwrap();
         let now = snap(11.0, 0.52, 1.03e6);
-        let c = FieldChange::between(old, &now);
+        let c = FieldChange::between(old, &now, &MASS);
         assert!(c.over_kg_per_m == 4.0 && c.transit_kg_per_m == 4.0, "{c:?}");
         assert!((c.b_rms - 0.02).abs() < 1e-12, "{c:?}");
         assert!((c.p_rms - 0.03 / 1.03).abs() < 1e-12, "{c:?}");
         assert!(c.steady(0.05, 0.03));
         assert!(!c.steady(0.02, 0.03) && !c.steady(0.05, 0.01));
         // Less than a transit back is not enough, however still.
-        let short = FieldChange::between(&snap(8.0, 0.52, 1.03e6), &now);
+        let short = FieldChange::between(&snap(8.0, 0.52, 1.03e6), &now, &MASS);
         assert!(!short.steady(0.05, 0.03), "{short:?}");
     }
 

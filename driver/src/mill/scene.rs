@@ -635,6 +635,13 @@ impl MillScene {
         self.wall_bottom() + self.feed.height - self.feed_bottom()
     }
 
+    /// Whether the run starts from another run's state (`run.start_from`) rather than from
+    /// rest: then the roller turns at its speed and the feed pressure is on from the start,
+    /// and the steady stretch may start after `run.start_after`.
+    pub fn starts_from_state(&self) -> bool {
+        !self.run.start_from.is_empty()
+    }
+
     /// The rigid roller of the half model: centred at (s/2 + R, 0), with the scene's speed,
     /// ramp and friction; no ramp where the run starts from another's steady state (a
     /// roller at rest for the ramp would let go of the nip: on the 6 x 54 window the moment
@@ -645,10 +652,10 @@ impl MillScene {
             center: [0.5 * m.gap + m.radius, 0.0],
             radius: m.radius,
             speed: m.speed,
-            ramp: if self.run.start_from.is_empty() {
-                m.ramp
-            } else {
+            ramp: if self.starts_from_state() {
                 0.0
+            } else {
+                m.ramp
             },
             friction: m.friction,
         }
@@ -876,7 +883,7 @@ impl MillScene {
             )
         })?;
         check(
-            r.start_from.is_empty() || self.mill.frame == Frame::Window,
+            !self.starts_from_state() || self.mill.frame == Frame::Window,
             || {
                 format!(
                     "run.start_from = {:?}: only the ALE window (mill.frame = \"window\") starts from another run's state",

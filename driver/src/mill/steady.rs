@@ -34,10 +34,10 @@ impl SteadySpec {
     /// has passed (`run.start_after` times, started from another run's state).
     pub fn of(scene: &super::scene::MillScene, initial_mass: f64) -> Self {
         let run = &scene.run;
-        let after = if run.start_from.is_empty() {
-            run.steady_after
-        } else {
+        let after = if scene.starts_from_state() {
             run.start_after
+        } else {
+            run.steady_after
         };
         SteadySpec {
             window: run.steady_window,

@@ -21,24 +21,11 @@
 use super::Solver;
 use crate::ale::{AleCount, AleState, LEADING};
 use crate::contact::{carry_springs, penalty_energy, Surfaces};
-use crate::elem::NCOMP;
-use crate::element::{gradients, point_gradients, shape, GAUSS};
+use crate::elem::{to_global, NCOMP};
+use crate::element::{gradients, point_gradients, shape, GAUSS, SUB_CENTRES};
 use crate::error::SolveError;
 use crate::params::HourglassForm;
 use crate::remap::{Inflow, RemapError};
-
-/// Natural coordinates of the centres of the four sub-quadrilaterals, in Gauss-point order.
-const SUB_CENTRES: [[f64; 2]; 4] = [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]];
-
-/// Global stress from the corotational stress `s` in a frame turned by (cos, sin).
-fn to_global(s: &[f64; NCOMP], (c, sn): (f64, f64)) -> [f64; NCOMP] {
-    [
-        c * c * s[0] - 2.0 * c * sn * s[3] + sn * sn * s[1],
-        sn * sn * s[0] + 2.0 * c * sn * s[3] + c * c * s[1],
-        s[2],
-        c * sn * (s[0] - s[1]) + (c * c - sn * sn) * s[3],
-    ]
-}
 
 impl Solver<'_> {
     /// What the remaps did so far (`None` without [`crate::Problem::ale`]).

@@ -21,12 +21,9 @@
 
 use super::checkpoint::Saved;
 use super::Solver;
-use crate::elem::{Elem, NCOMP};
-use crate::element::shape;
+use crate::elem::{to_global, Elem, NCOMP};
+use crate::element::{shape, SUB_CENTRES};
 use crate::error::SolveError;
-
-/// Natural coordinates of the centres of the four sub-quadrilaterals, in Gauss-point order.
-const SUB_CENTRES: [[f64; 2]; 4] = [[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]];
 
 /// The rigid surfaces of the run whose state is saved, which its contact nodes'
 /// penetrations are measured against (another gap's roller, say); none: the contact nodes
@@ -54,16 +51,6 @@ pub struct StartReport {
     pub mass: f64,
     /// Time of the saved state (s).
     pub saved_time: f64,
-}
-
-/// Global stress from the corotational stress `s` in a frame turned by (cos, sin).
-fn to_global(s: &[f64; NCOMP], (c, sn): (f64, f64)) -> [f64; NCOMP] {
-    [
-        c * c * s[0] - 2.0 * c * sn * s[3] + sn * sn * s[1],
-        sn * sn * s[0] + 2.0 * c * sn * s[3] + c * c * s[1],
-        s[2],
-        c * sn * (s[0] - s[1]) + (c * c - sn * sn) * s[3],
-    ]
 }
 
 /// The physical point at natural coordinates (ξ, η) of the quadrilateral `xs`.
@@ -210,8 +197,11 @@ impl Solver<'_> {
             let i = c.node;
             let p = self.x[i];
             let d2 = |q: [f64; 2]| (q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2);
-            let Some(j) = saved_nodes()
-                .filter(|&j| saved.contact.iter().any(|s| s.node == j && s.touching))
+            let Some(j) = saved
+                .contact
+                .iter()
+                .filter(|s| s.touching && s.node < saved.x.len())
+                .map(|s| s.node)
                 .min_by(|&a, &b| d2(saved.x[a]).total_cmp(&d2(saved.x[b])))
             else {
                 continue;
