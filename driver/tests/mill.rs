@@ -911,7 +911,8 @@ fn the_window_conserves_mass_and_closes_its_account() {
 /// first run leaves `end_state.bin`; the second maps it (every point found in the saved
 /// mesh or beside it, the mass within 5 % of the saved), turns its roller at full speed and
 /// holds the nip from its first steps (the moment over its first 2 ms at least half the
-/// first run's over its last 2 ms: a roller ramped from rest let go of the nip), and closes
+/// first run's over its last 2 ms: a roller ramped from rest let go of the nip) without a
+/// shock (the bulk viscosity below 1 % of the roller's work), and closes
 /// its account; the report says where it started from. A column cannot start so, a state
 /// that covers less than half of the window is refused, and a directory without the file
 /// is named in the error.
@@ -961,6 +962,16 @@ fn a_window_starts_from_another_runs_state() {
     );
     let after = mean_moment(&r, 0.0, 0.002);
     assert!(after > 0.5 * before, "{after} against {before}");
+    // No shock at the start: the contact nodes took the saved penetrations, so the mapped
+    // stress is held from the first step (nodes left on the surface let it push them in:
+    // the bulk viscosity then took 11 % of the roller's work over these 2 ms, against
+    // 0.14 %).
+    assert!(
+        r.energy.viscous < 0.01 * r.energy.roller_work,
+        "viscous {} of roller work {}",
+        r.energy.viscous,
+        r.energy.roller_work
+    );
     let s = summarize(&r).unwrap();
     account_closes(&r.energy, &s);
     assert!(report::text(&r, &s).contains("started from"));

@@ -10,6 +10,7 @@ pub(crate) const NCOMP: usize = 4;
 /// Global stress from the corotational stress `s` in a frame turned by (cos, sin): what the
 /// ALE remap and a start from another run's state carry (the moved mesh is the new
 /// reference).
+#[inline]
 pub(crate) fn to_global(s: &[f64; NCOMP], (c, sn): (f64, f64)) -> [f64; NCOMP] {
     [
         c * c * s[0] - 2.0 * c * sn * s[3] + sn * sn * s[1],

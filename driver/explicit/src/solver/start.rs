@@ -242,8 +242,8 @@ impl Solver<'_> {
     /// region (see the module's documentation), as this run's initial state; `surfaces`
     /// are that run's rigid surfaces. Only a solver
     /// that has not stepped yet, without frozen material, can start so; the saved state
-    /// must have this material's number of state variables. Returns what it mapped; on an
-    /// error the solver is as it was.
+    /// must have this material's number of state variables. Returns what it mapped; a
+    /// saved state that does not fit is refused with the solver as it was.
     pub fn start_from(
         &mut self,
         saved: &Saved,
