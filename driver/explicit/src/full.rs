@@ -61,6 +61,7 @@ fn kinematics(
     let div_bar = lm[0] + lm[3];
     let a0 = e.mass_phys / e.density0;
     let nsv = c.material.state0.len();
+    let char_len = am.sqrt();
     for g in 0..NP {
         let [xi, eta] = GAUSS[g];
         let (bgm, det_mid) = point_gradients(&xm, xi, eta);
@@ -89,20 +90,25 @@ fn kinematics(
             f_new = defgrad(&xn, &pt.b0);
         }
         let motion = PointMotion { l, f_old, f_new };
-        let n = shape(xi, eta);
-        let coord = [
-            (0..4).map(|i| n[i] * xm[i][0]).sum::<f64>(),
-            (0..4).map(|i| n[i] * xm[i][1]).sum::<f64>(),
-        ];
+        // The point's coordinates only for a material that reads them.
+        let coord = if c.contract.kinematics {
+            let n = shape(xi, eta);
+            [
+                (0..4).map(|i| n[i] * xm[i][0]).sum::<f64>(),
+                (0..4).map(|i| n[i] * xm[i][1]).sum::<f64>(),
+            ]
+        } else {
+            [0.0; 2]
+        };
         // The point's own density by the area it stands for, so that a state variable per
         // unit volume times that area is the same integral as a specific energy times the
         // point's mass.
-        let point = (e.mass_phys * pt.share / det_mid, coord, am.sqrt());
+        let point = (e.mass_phys * pt.share / det_mid, coord, char_len);
         let state = &e.pts_state[g * nsv..(g + 1) * nsv];
         let rot = point_inputs(
             b,
             NP * j + g,
-            c.dt,
+            (c.dt, c.contract.kinematics),
             &motion,
             point,
             &pt.stress,

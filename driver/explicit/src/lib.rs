@@ -70,7 +70,7 @@ pub use contact::{Roller, Wall};
 pub use energy::Energy;
 pub use error::SolveError;
 pub use inflow::ColumnInflow;
-pub use material::{CallStatus, Material, Vumat, VumatEntry, MAX_INTEGRATED};
+pub use material::{CallStatus, Contract, Material, Vumat, VumatEntry, MAX_INTEGRATED};
 pub use mesh::Mesh;
 pub use nonlocal::{Averaging, STIFFNESS_PROBE};
 pub use params::{Formulation, HourglassForm, SolverParams};

@@ -17,12 +17,41 @@ pub enum CallStatus {
     Fatal,
 }
 
+/// What a VUMAT reads of a block and writes back, so that a host can leave out what it does
+/// not need. ABAQUS passes every argument and assumes nothing of what a VUMAT writes; that
+/// is the default ([`Contract::ABAQUS`]), and every VUMAT loaded from a library gets it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Contract {
+    /// Whether it reads the kinematic inputs beyond the strain increment: coordMp,
+    /// charLength, relSpinInc, stretchOld/New and defgradOld/New. Without them the solver
+    /// leaves those arrays as they were and skips what it computes only for them (the
+    /// stretches, the frame's spin).
+    pub kinematics: bool,
+    /// Whether every call that does not fail writes stressNew, every state variable of
+    /// stateNew and both energies of every point in use. Then the solver does not first copy
+    /// the old values into the new arrays (for what a VUMAT leaves unwritten).
+    pub writes_all: bool,
+}
+
+impl Contract {
+    /// ABAQUS's: every input passed, nothing assumed of the outputs.
+    pub const ABAQUS: Contract = Contract {
+        kinematics: true,
+        writes_all: false,
+    };
+}
+
 /// A VUMAT entry point the solver calls once per block of elements, from several threads at
 /// once. Implementations hold no mutable state.
 pub trait VumatEntry: Send + Sync {
     /// Calls the material for the points in use of `block`. `message` takes a NUL-terminated
     /// reason when the status is not [`CallStatus::Ok`].
     fn call(&self, block: &mut VumatBlock, message: &mut [u8]) -> CallStatus;
+
+    /// What it reads and writes ([`Contract::ABAQUS`] unless it says less).
+    fn contract(&self) -> Contract {
+        Contract::ABAQUS
+    }
 }
 
 /// A plain ABAQUS/Explicit VUMAT (double precision): the 33 arguments and the hidden length.

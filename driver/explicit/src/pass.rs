@@ -9,7 +9,7 @@ pub(crate) use crate::elem::{Elem, Point, NCOMP};
 use crate::element::{self, char_length, defgrad, gradients, polar};
 use crate::error::{text, SolveError};
 use crate::hourglass;
-use crate::material::{CallStatus, Material, MAX_INTEGRATED};
+use crate::material::{CallStatus, Contract, Material, MAX_INTEGRATED};
 use crate::params::{HourglassForm, SolverParams};
 use crate::problem::{Hooks, Problem};
 use crate::stable::{self, MODULUS_CAP};
@@ -86,6 +86,8 @@ pub(crate) struct Ctx<'s, 'a> {
     /// Whether the field variables are those of the increment before (no averaging since):
     /// only then does a stress change show the material's stiffness alone.
     pub(crate) field_held: bool,
+    /// What the material reads and writes.
+    pub(crate) contract: Contract,
 }
 
 /// Writes the non-local averages of the block's elements (`idx`, `points` each) into
@@ -204,7 +206,7 @@ pub(crate) struct Corotated {
 pub(crate) fn point_inputs(
     b: &mut VumatBlock,
     j: usize,
-    dt: f64,
+    (dt, kinematics): (f64, bool),
     m: &PointMotion,
     (density, coord, char_length): (f64, [f64; 2], f64),
     stress: &[f64; NCOMP],
@@ -224,18 +226,35 @@ pub(crate) fn point_inputs(
     let e12 = ((cm * cm - sm * sm) * d[2] + cm * sm * (d[1] - d[0])) * dt;
     // Rotation of the corotational frame over the increment.
     let (cd, sd) = (cn * co + sn * so, sn * co - cn * so);
-    let dphi = element::small_angle(sd, cd);
     // VUMAT inputs, component-major with stride nblock.
     let nb = b.len();
     let at = |c: usize| j + c * nb;
     b.density[j] = density;
+    for (comp, v) in [e11, e22, 0.0, e12].into_iter().enumerate() {
+        b.strain_inc[at(comp)] = v;
+    }
+    for comp in 0..NCOMP {
+        b.stress_old[at(comp)] = stress[comp];
+    }
+    for (v, &value) in state.iter().enumerate() {
+        b.state_old[at(v)] = value;
+    }
+    b.ener_intern_old[j] = ener[0];
+    b.ener_inelas_old[j] = ener[1];
+    let rotated = Corotated {
+        deps: [e11, e22, 0.0, e12],
+        drot: (cd, sd),
+        rot_new: (cn, sn),
+        f_new: fnew,
+    };
+    if !kinematics {
+        return rotated;
+    }
+    let dphi = element::small_angle(sd, cd);
     b.coord_mp[at(0)] = coord[0];
     b.coord_mp[at(1)] = coord[1];
     b.coord_mp[at(2)] = 0.0;
     b.char_length[j] = char_length;
-    for (comp, v) in [e11, e22, 0.0, e12].into_iter().enumerate() {
-        b.strain_inc[at(comp)] = v;
-    }
     b.rel_spin_inc[j] = -(spin * dt - dphi);
     let stretch = |f: &[f64; 4], (cp, sp): (f64, f64)| {
         [
@@ -249,7 +268,6 @@ pub(crate) fn point_inputs(
     for comp in 0..NCOMP {
         b.stretch_old[at(comp)] = uo[comp];
         b.stretch_new[at(comp)] = un[comp];
-        b.stress_old[at(comp)] = stress[comp];
     }
     let (go, gn) = (
         [fo[0], fo[3], 1.0, fo[1], fo[2]],
@@ -259,17 +277,7 @@ pub(crate) fn point_inputs(
         b.defgrad_old[at(comp)] = go[comp];
         b.defgrad_new[at(comp)] = gn[comp];
     }
-    for (v, &value) in state.iter().enumerate() {
-        b.state_old[at(v)] = value;
-    }
-    b.ener_intern_old[j] = ener[0];
-    b.ener_inelas_old[j] = ener[1];
-    Corotated {
-        deps: [e11, e22, 0.0, e12],
-        drot: (cd, sd),
-        rot_new: (cn, sn),
-        f_new: fnew,
-    }
+    rotated
 }
 
 /// The strain increment, spin and stretches of one element over the increment, and the
@@ -311,7 +319,16 @@ fn kinematics(e: &Elem, j: usize, b: &mut VumatBlock, c: &Ctx<'_, '_>) -> Result
     let cx: f64 = xm.iter().map(|p| p[0]).sum::<f64>() * 0.25;
     let cy: f64 = xm.iter().map(|p| p[1]).sum::<f64>() * 0.25;
     let point = (e.mass_phys / am, [cx, cy], am.sqrt());
-    let r = point_inputs(b, j, c.dt, &motion, point, &e.stress, &e.state, e.ener);
+    let r = point_inputs(
+        b,
+        j,
+        (c.dt, c.contract.kinematics),
+        &motion,
+        point,
+        &e.stress,
+        &e.state,
+        e.ener,
+    );
     Ok(Kin {
         area_mid: am,
         area_new: an,
@@ -403,10 +420,12 @@ pub(crate) fn call_material(s: &mut Scratch, c: &Ctx<'_, '_>, st: &mut PassStats
     (b.step_time, b.total_time, b.dt) = (c.time, c.time, c.dt);
     // What a VUMAT leaves unwritten keeps its old value (many leave unchanged state
     // variables, or enerInelasNew, alone), never another element's from the last call.
-    let (n, ns) = (b.len(), b.len() * b.shape().nstatev);
-    b.state_new[..ns].copy_from_slice(&b.state_old[..ns]);
-    b.ener_intern_new[..n].copy_from_slice(&b.ener_intern_old[..n]);
-    b.ener_inelas_new[..n].copy_from_slice(&b.ener_inelas_old[..n]);
+    if !c.contract.writes_all {
+        let (n, ns) = (b.len(), b.len() * b.shape().nstatev);
+        b.state_new[..ns].copy_from_slice(&b.state_old[..ns]);
+        b.ener_intern_new[..n].copy_from_slice(&b.ener_intern_old[..n]);
+        b.ener_inelas_new[..n].copy_from_slice(&b.ener_inelas_old[..n]);
+    }
     let mut msg = [0u8; 256];
     match c.material.vumat.call(b, &mut msg) {
         CallStatus::Ok => true,

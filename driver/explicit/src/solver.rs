@@ -342,6 +342,7 @@ impl<'a> Solver<'a> {
             initial,
             field: self.problem.nonlocal.map(|a| a.field),
             field_held: !self.field_moved,
+            contract: self.problem.material.vumat.contract(),
         };
         self.field_moved = false;
         self.team.for_chunks(

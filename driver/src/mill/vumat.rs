@@ -5,7 +5,7 @@
 use crate::library::BreakageInfo;
 use abaqus_host::{call_vumat, Library, VumatBlock, VumatFn};
 use breakage::ffi::BreakageStatus;
-use explicit_fe::{CallStatus, VumatEntry};
+use explicit_fe::{CallStatus, Contract, VumatEntry};
 use std::ffi::c_int;
 use std::path::Path;
 
@@ -30,6 +30,16 @@ impl VumatEntry for StatusEntry {
             BreakageStatus::BreakageOk => CallStatus::Ok,
             BreakageStatus::BreakageCutBack => CallStatus::Warned,
             _ => CallStatus::Fatal,
+        }
+    }
+
+    /// The breakage material reads the strain increment, the stress, state and energies,
+    /// the density and the field variables (no kinematics: its state is scalar), and writes
+    /// every output of every point of a call that is not fatal (`explicit_update`).
+    fn contract(&self) -> Contract {
+        Contract {
+            kinematics: false,
+            writes_all: true,
         }
     }
 }
