@@ -129,6 +129,22 @@ pub fn jacobian(x: &[[f64; 2]; 4], dxi: &[f64; 4], deta: &[f64; 4]) -> [f64; 4] 
     [j11, j12, j21, j22]
 }
 
+/// The gradients of [`point_gradients`] times det J, and det J: the adjugate of the
+/// Jacobian applied to the shape functions' derivatives, without a division (what the
+/// nodal forces `det J σ ∇N_I` need).
+#[inline]
+pub fn point_gradients_det(x: &[[f64; 2]; 4], xi: f64, eta: f64) -> ([[f64; 4]; 2], f64) {
+    let (dxi, deta) = shape_derivatives(xi, eta);
+    let [j11, j12, j21, j22] = jacobian(x, &dxi, &deta);
+    (
+        [
+            std::array::from_fn(|i| j22 * dxi[i] - j21 * deta[i]),
+            std::array::from_fn(|i| -j12 * dxi[i] + j11 * deta[i]),
+        ],
+        j11 * j22 - j12 * j21,
+    )
+}
+
 /// Gradients `∂N_I/∂x` (rows x, y) of the bilinear shape functions at natural coordinates
 /// (ξ, η) of a quadrilateral at `x`, and det J (m²: with Gauss weight 1, the area the point
 /// stands for; the four 2 x 2 points' sum to the area exactly).

@@ -16,7 +16,10 @@
 // Index loops over components and nodes read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
-use crate::element::{char_length, defgrad, gradients, point_gradients, polar, shape, GAUSS};
+use crate::element::{
+    char_length, defgrad, gradients, point_gradients, point_gradients_det, polar, shape, GAUSS,
+};
+use crate::material::MAX_INTEGRATED;
 use crate::pass::{
     active, call_material, element_rates, point_inputs, shown_modulus, write_fields, Ctx, Elem,
     Kin, PassStats, PointKin, PointMotion, Scratch, IMPLAUSIBLE_STRESS, NCOMP,
@@ -25,6 +28,9 @@ use abaqus_host::VumatBlock;
 
 /// Points per element.
 const NP: usize = 4;
+
+/// State variables whose element means are summed in registers (more are summed in place).
+const MAX_MEAN_STATE: usize = 16;
 
 /// F-bar: `f` scaled to the determinant `jbar`, and its rotation.
 fn f_bar(f: [f64; 4], jbar: f64) -> ([f64; 4], (f64, f64)) {
@@ -65,7 +71,7 @@ fn kinematics(
     for g in 0..NP {
         let [xi, eta] = GAUSS[g];
         let (bgm, det_mid) = point_gradients(&xm, xi, eta);
-        let (bgn, det_new) = point_gradients(&xn, xi, eta);
+        let (bgn, det_new) = point_gradients_det(&xn, xi, eta);
         if det_new <= 0.0 || det_mid <= 0.0 || !det_new.is_finite() {
             return Err(det_new);
         }
@@ -117,7 +123,7 @@ fn kinematics(
         );
         let p = &mut pk[g];
         p.rot = rot;
-        p.b_new = bgn;
+        p.b_new_det = bgn;
         p.det_new = det_new;
         p.det_mid = det_mid;
     }
@@ -165,14 +171,23 @@ pub(crate) fn element_block(
     }
     let nsv = s.block.shape().nstatev;
     let b = &s.block;
+    let nb = b.len();
+    // The outputs, column by column (component c of point i at [c][i]).
+    let sig_cols: [&[f64]; NCOMP] = std::array::from_fn(|c| &b.stress_new[c * nb..(c + 1) * nb]);
+    let state_new = &b.state_new[..nsv * nb];
+    let (ener_i, ener_d) = (&b.ener_intern_new[..nb], &b.ener_inelas_new[..nb]);
+    let integrated = &c.material.integrated_state;
+    // The block's sums, in registers rather than through `st`.
+    let (mut internal, mut inelastic) = (0.0, 0.0);
+    let mut integrals = [0.0; MAX_INTEGRATED];
     'elements: for (j, &k) in s.idx.iter().enumerate() {
         let kin = &s.kin[j];
         let e = &mut elems[k];
         // Every point's stress first: an element with one failed point keeps all four.
         for g in 0..NP {
             let slot = NP * j + g;
-            if (0..NCOMP).any(|comp| {
-                let v = b.stress_new[b.at(slot, comp)];
+            if sig_cols.iter().any(|col| {
+                let v = col[slot];
                 v.is_nan() || v.abs() > IMPLAUSIBLE_STRESS
             }) {
                 st.nonfinite = Some(st.nonfinite.map_or(first + k, |o| o.min(first + k)));
@@ -180,62 +195,90 @@ pub(crate) fn element_block(
             }
         }
         let an = kin.area_new;
+        let inv_an = 1.0 / an;
         let mut force = [0.0; 8];
         let mut mean_global = [0.0; NCOMP];
         let mut mean_stress = [0.0; NCOMP];
         let mut mean_ener = [0.0; 2];
-        e.state.iter_mut().for_each(|v| *v = 0.0);
+        let mut mean_state = [0.0; MAX_MEAN_STATE];
+        let nmean = nsv.min(MAX_MEAN_STATE);
         for g in 0..NP {
             let slot = NP * j + g;
             let pk = &s.pkin[slot];
             let pt = &mut e.pts[g];
-            let mut sig = [0.0; NCOMP];
+            let sig: [f64; NCOMP] = std::array::from_fn(|comp| sig_cols[comp][slot]);
             let mut dsig = [0.0; NCOMP];
             let mut work = 0.0;
             for comp in 0..NCOMP {
-                sig[comp] = b.stress_new[b.at(slot, comp)];
                 dsig[comp] = sig[comp] - pt.stress[comp];
                 let w = if comp == 3 { 2.0 } else { 1.0 };
                 work += w * 0.5 * (pt.stress[comp] + sig[comp]) * pk.rot.deps[comp];
             }
-            st.internal += work * pk.det_mid;
+            internal += work * pk.det_mid;
             let state = &mut e.pts_state[g * nsv..(g + 1) * nsv];
-            for (slot_i, &v) in c.material.integrated_state.iter().enumerate() {
-                st.state[slot_i] += (b.state_new[b.at(slot, v)] - state[v]) * pk.det_mid;
+            for (acc, &v) in integrals.iter_mut().zip(integrated) {
+                *acc += (state_new[v * nb + slot] - state[v]) * pk.det_mid;
             }
-            st.inelastic += (b.ener_inelas_new[slot] - pt.ener[1]) * e.mass_phys * pt.share;
-            if let Some(m) = shown_modulus(&sig, &dsig, &pt.stress, &pk.rot.deps, c) {
-                e.modulus = if e.measured { e.modulus.max(m) } else { m };
-                e.measured = true;
-            }
+            let (ei, ed) = (ener_i[slot], ener_d[slot]);
+            inelastic += (ed - pt.ener[1]) * e.mass_phys * pt.share;
+            shown_modulus(
+                (&mut e.modulus, &mut e.measured),
+                &sig,
+                &dsig,
+                &pt.stress,
+                &pk.rot.deps,
+                c,
+            );
             pt.stress = sig;
             pt.f_old = Some((pk.rot.f_new, pk.rot.rot_new));
-            pt.ener = [b.ener_intern_new[slot], b.ener_inelas_new[slot]];
-            for v in 0..nsv {
-                state[v] = b.state_new[b.at(slot, v)];
-                e.state[v] += pt.share * state[v];
+            pt.ener = [ei, ed];
+            for (v, x) in state.iter_mut().enumerate() {
+                *x = state_new[v * nb + slot];
+            }
+            for (m, &x) in mean_state[..nmean].iter_mut().zip(state.iter()) {
+                *m += pt.share * x;
             }
             for comp in 0..NCOMP {
                 mean_stress[comp] += pt.share * sig[comp];
             }
-            mean_ener[0] += pt.share * pt.ener[0];
-            mean_ener[1] += pt.share * pt.ener[1];
+            mean_ener[0] += pt.share * ei;
+            mean_ener[1] += pt.share * ed;
             // Cauchy stress in the global frame, and the point's forces with the mean
             // dilatation.
             let (cr, sr) = pk.rot.rot_new;
             let g11 = cr * cr * sig[0] - 2.0 * cr * sr * sig[3] + sr * sr * sig[1];
             let g22 = sr * sr * sig[0] + 2.0 * cr * sr * sig[3] + cr * cr * sig[1];
             let g12 = cr * sr * (sig[0] - sig[1]) + (cr * cr - sr * sr) * sig[3];
-            let half_tr = if bar { 0.5 * (g11 + g22) } else { 0.0 };
             let w = pk.det_new;
+            // f_I -= det J [σ ∇N_I + ½ tr σ (b̄_I - ∇N_I)], with det J ∇N_I formed without a
+            // division.
             for i in 0..4 {
-                let (bx, by) = (pk.b_new[0][i], pk.b_new[1][i]);
-                let (dx, dy) = (kin.b_new[0][i] - bx, kin.b_new[1][i] - by);
-                force[2 * i] -= w * (g11 * bx + g12 * by + half_tr * dx);
-                force[2 * i + 1] -= w * (g12 * bx + g22 * by + half_tr * dy);
+                let (bx, by) = (pk.b_new_det[0][i], pk.b_new_det[1][i]);
+                force[2 * i] -= g11 * bx + g12 * by;
+                force[2 * i + 1] -= g12 * bx + g22 * by;
             }
+            if bar {
+                let half_tr = 0.5 * (g11 + g22);
+                for i in 0..4 {
+                    let (bx, by) = (pk.b_new_det[0][i], pk.b_new_det[1][i]);
+                    force[2 * i] -= half_tr * (w * kin.b_new[0][i] - bx);
+                    force[2 * i + 1] -= half_tr * (w * kin.b_new[1][i] - by);
+                }
+            }
+            let share = w * inv_an;
             for (m, v) in mean_global.iter_mut().zip([g11, g22, sig[2], g12]) {
-                *m += w / an * v;
+                *m += share * v;
+            }
+        }
+        if nsv <= MAX_MEAN_STATE {
+            e.state.copy_from_slice(&mean_state[..nsv]);
+        } else {
+            // More state variables than the array holds: the mean of each, in place.
+            e.state.iter_mut().for_each(|v| *v = 0.0);
+            for (g, pt) in e.pts.iter().enumerate() {
+                for (m, x) in e.state.iter_mut().zip(&e.pts_state[g * nsv..(g + 1) * nsv]) {
+                    *m += pt.share * x;
+                }
             }
         }
         e.stress = mean_stress;
@@ -247,6 +290,11 @@ pub(crate) fn element_block(
             e.force_bv[2 * i] = -an * sbv * kin.b_new[0][i];
             e.force_bv[2 * i + 1] = -an * sbv * kin.b_new[1][i];
         }
+    }
+    st.internal += internal;
+    st.inelastic += inelastic;
+    for (acc, v) in st.state.iter_mut().zip(integrals) {
+        *acc += v;
     }
     st
 }

@@ -26,12 +26,12 @@ pub const IMPLAUSIBLE_STRESS: f64 = 1e20;
 pub(crate) struct PointKin {
     /// Its corotational update.
     pub rot: Corotated,
-    /// Gradients at the point at the end of the increment, and det J there and at
-    /// mid-increment (m²: the area the point stands for).
-    pub b_new: [[f64; 4]; 2],
-    /// See `b_new`.
+    /// Gradients at the point at the end of the increment times det J there, det J there
+    /// and at mid-increment (m²: the area the point stands for).
+    pub b_new_det: [[f64; 4]; 2],
+    /// See `b_new_det`.
     pub det_new: f64,
-    /// See `b_new`.
+    /// See `b_new_det`.
     pub det_mid: f64,
 }
 
@@ -219,11 +219,16 @@ pub(crate) fn point_inputs(
     let (fo, (co, so)) = m.f_old;
     let fnew = m.f_new;
     let fm: [f64; 4] = std::array::from_fn(|i| 0.5 * (fo[i] + fnew[i]));
-    let ((cn, sn), (cm, sm)) = (polar(&fnew), polar(&fm));
-    // Green–Naghdi: strainInc = R_midᵀ D R_mid dt.
-    let e11 = (cm * cm * d[0] + 2.0 * cm * sm * d[2] + sm * sm * d[1]) * dt;
-    let e22 = (sm * sm * d[0] - 2.0 * cm * sm * d[2] + cm * cm * d[1]) * dt;
-    let e12 = ((cm * cm - sm * sm) * d[2] + cm * sm * (d[1] - d[0])) * dt;
+    let (cn, sn) = polar(&fnew);
+    // Green–Naghdi: strainInc = R_midᵀ D R_mid dt, with R_mid = (a, b) / |(a, b)| of the
+    // mid-increment gradient (see `polar`): only its squares and product appear, so they
+    // are taken over |(a, b)|² with one division and no square root.
+    let (a, bm) = (fm[0] + fm[3], fm[2] - fm[1]);
+    let over = dt / (a * a + bm * bm);
+    let (cc, ss, cs) = (a * a * over, bm * bm * over, a * bm * over);
+    let e11 = cc * d[0] + 2.0 * cs * d[2] + ss * d[1];
+    let e22 = ss * d[0] - 2.0 * cs * d[2] + cc * d[1];
+    let e12 = (cc - ss) * d[2] + cs * (d[1] - d[0]);
     // Rotation of the corotational frame over the increment.
     let (cd, sd) = (cn * co + sn * so, sn * co - cn * so);
     // VUMAT inputs, component-major with stride nblock.
@@ -382,25 +387,41 @@ pub(crate) fn element_rates(
     (rho, cw, sbv)
 }
 
-/// The dilatational modulus (Pa) that one point's increment showed, if it showed one: its
-/// stiffness along the increment's direction relative to the first elastic one, times the
-/// first modulus. The element keeps the stiffest (never softer than it has shown, so that
-/// unloading after softening stays stable). An increment that ends stress free (an opening,
-/// a fracture) shows no stiffness, nor does one over which the field variables moved (see
-/// [`STIFFNESS_PROBE`](crate::nonlocal::STIFFNESS_PROBE)); one estimate counts up to
-/// [`MODULUS_CAP`] times the first modulus.
+/// Keeps in `modulus` the dilatational modulus (Pa) that one point's increment showed, if
+/// it showed one and it is the stiffest yet (`measured`: whether `modulus` is one already):
+/// its stiffness along the increment's direction relative to the first elastic one, times
+/// the first modulus. The element keeps the stiffest (never softer than it has shown, so
+/// that unloading after softening stays stable). An increment that ends stress free (an
+/// opening, a fracture) shows no stiffness, nor does one over which the field variables
+/// moved (see [`STIFFNESS_PROBE`](crate::nonlocal::STIFFNESS_PROBE)); one estimate counts up
+/// to [`MODULUS_CAP`] times the first modulus.
+#[inline]
 pub(crate) fn shown_modulus(
+    (modulus, measured): (&mut f64, &mut bool),
     sig: &[f64; NCOMP],
     dsig: &[f64; NCOMP],
     old: &[f64; NCOMP],
     deps: &[f64; NCOMP],
     c: &Ctx<'_, '_>,
-) -> Option<f64> {
+) {
     let norm = |v: &[f64; NCOMP]| v[0].abs().max(v[1].abs()).max(v[2].abs()).max(v[3].abs());
     if c.initial || !c.field_held || norm(sig) <= 1e-9 * norm(old) {
-        return None;
+        return;
     }
-    stable::stiffness_ratio(dsig, deps, c.moduli0).map(|r| r.min(MODULUS_CAP) * c.modulus0)
+    let Some((work, elastic)) = stable::stiffness_terms(dsig, deps, c.moduli0) else {
+        return;
+    };
+    // An estimate surely below the one kept (by far more than the rounding of the ratio)
+    // changes nothing: its division is skipped.
+    if *measured && work * c.modulus0 < (1.0 - 1e-9) * *modulus * elastic {
+        return;
+    }
+    let r = work / elastic;
+    if elastic > 0.0 && r.is_finite() {
+        let m = r.min(MODULUS_CAP) * c.modulus0;
+        *modulus = if *measured { modulus.max(m) } else { m };
+        *measured = true;
+    }
 }
 
 /// Calls the VUMAT for the block's points in use; `false` if the run must stop.
@@ -509,10 +530,14 @@ pub(crate) fn element_block(
         }
         st.inelastic += (b.ener_inelas_new[j] - e.ener[1]) * e.mass_phys;
         // The material's dilatational modulus: the stiffest response it has shown.
-        if let Some(m) = shown_modulus(&sig, &dsig, &e.stress, &kin.deps, c) {
-            e.modulus = if e.measured { e.modulus.max(m) } else { m };
-            e.measured = true;
-        }
+        shown_modulus(
+            (&mut e.modulus, &mut e.measured),
+            &sig,
+            &dsig,
+            &e.stress,
+            &kin.deps,
+            c,
+        );
         e.stress = sig;
         e.f_old = Some((kin.f_new, kin.rot_new));
         for v in 0..nsv {

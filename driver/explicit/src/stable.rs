@@ -62,7 +62,20 @@ pub fn effective_moduli(dsig: &[f64; 4], deps: &[f64; 4], previous: (f64, f64)) 
 /// elastic law itself, `1 - ϑB` for an elastic increment of a material degraded by that
 /// factor, below 1 for a plastic increment; a negative value is taken as 0. `None` for an
 /// increment too small to tell (below 1e-14).
-pub fn stiffness_ratio(dsig: &[f64; 4], deps: &[f64; 4], (k0, g0): (f64, f64)) -> Option<f64> {
+pub fn stiffness_ratio(dsig: &[f64; 4], deps: &[f64; 4], moduli0: (f64, f64)) -> Option<f64> {
+    let (work, elastic) = stiffness_terms(dsig, deps, moduli0)?;
+    let r = work / elastic;
+    (elastic > 0.0 && r.is_finite()).then_some(r)
+}
+
+/// The two sides of [`stiffness_ratio`]: the material's `max(Δσ : Δε, 0)` and the elastic
+/// law's `Δε : C Δε` (`None` for an increment too small to tell).
+#[inline]
+pub fn stiffness_terms(
+    dsig: &[f64; 4],
+    deps: &[f64; 4],
+    (k0, g0): (f64, f64),
+) -> Option<(f64, f64)> {
     let norm2 = deps[0] * deps[0] + deps[1] * deps[1] + deps[2] * deps[2] + 2.0 * deps[3] * deps[3];
     if norm2.is_nan() || norm2 <= 1e-28 {
         return None;
@@ -71,8 +84,7 @@ pub fn stiffness_ratio(dsig: &[f64; 4], deps: &[f64; 4], (k0, g0): (f64, f64)) -
     let tr = deps[0] + deps[1] + deps[2];
     let vol = tr * tr / 3.0;
     let elastic = 3.0 * k0 * vol + 2.0 * g0 * (norm2 - vol);
-    let r = work.max(0.0) / elastic;
-    (elastic > 0.0 && r.is_finite()).then_some(r)
+    Some((work.max(0.0), elastic))
 }
 
 #[cfg(test)]
