@@ -3,7 +3,6 @@
 //! [`crate::model`] for the equations. The composite schemes built from these steps are in
 //! [`super::scheme`], which depends on this module (never the reverse).
 
-use super::energy::elastic_strain;
 use super::lanes::{Lanes, F4};
 use super::params::{ParamError, Params};
 use super::state::{IntegrationError, Outcome, Settings, State, StepJacobian, Update};
@@ -29,6 +28,7 @@ pub(crate) const FAST_PATH_ITERATIONS: usize = 20;
 
 const R23: f64 = 0.816_496_580_927_726; // sqrt(2/3)
 const R32: f64 = 1.224_744_871_391_589; // sqrt(3/2)
+const THIRD: f64 = 1.0 / 3.0;
 
 /// One backward-Euler step: integrates the strain increment `dstrain` (compression
 /// positive, Mandel) from `state`.
@@ -211,6 +211,7 @@ pub struct StepBatch<'a> {
     trials: [Option<(Trial, State)>; BATCH],
     tags: [usize; BATCH],
     len: usize,
+    consts: LocalConstants,
 }
 
 impl<'a> StepBatch<'a> {
@@ -222,6 +223,7 @@ impl<'a> StepBatch<'a> {
             trials: [None; BATCH],
             tags: [0; BATCH],
             len: 0,
+            consts: LocalConstants::of(par),
         }
     }
 
@@ -272,12 +274,13 @@ impl<'a> StepBatch<'a> {
         }
         self.len = 0;
         let par = self.par;
+        let consts = &self.consts;
         let trials = &self.trials;
         let kept = |i: usize| trials[i].as_ref().expect("a kept step in each slot used");
         // Slots past the last step repeat it (never solved).
         let locals: [Local<'_>; BATCH] = std::array::from_fn(|i| {
             let (t, state) = kept(i.min(n - 1));
-            t.local(par, state.b)
+            Local::with(par, consts, t.x_tr, t.z_tr, state.b)
         });
         let mut solved = [None; BATCH];
         let eval = |sys: &[usize; LANES], x: &[f64; LANES], l: &[f64; LANES]| {
@@ -320,27 +323,55 @@ struct Trial {
 impl Trial {
     /// Checks the input and forms the trial state.
     fn new(par: &Params, state: &State, dstrain: &Sym) -> Result<Self, IntegrationError> {
-        if !dstrain.iter().all(|v| v.is_finite()) {
-            return Err(IntegrationError::NonFiniteIncrement);
-        }
-        if !state.stress.iter().all(|v| v.is_finite()) {
+        // One branch-free test of every input; the error's kind only when it fails.
+        let bad = dstrain
+            .iter()
+            .chain(state.stress.iter())
+            .fold(0u8, |acc, v| acc | u8::from(!v.is_finite()));
+        if bad != 0 {
+            if !dstrain.iter().all(|v| v.is_finite()) {
+                return Err(IntegrationError::NonFiniteIncrement);
+            }
             return Err(IntegrationError::NonFiniteStress);
         }
         let b_n = state.b;
         if !(0.0..1.0).contains(&b_n) {
             return Err(IntegrationError::BreakageOutOfRange(b_n));
         }
-        let eps_n = elastic_strain(par, &state.stress, b_n);
+        // The elastic strain of `energy::elastic_strain`, `p/(3 w K) I + s/(2 w G)`, with its
+        // two divisions taken once each (they overlap) and the thirds as products.
+        let w_n = 1.0 - par.theta * b_n;
+        let sig = &state.stress;
+        let mean = (sig[0] + sig[1] + sig[2]) * THIRD;
+        let (inv_k, inv_g) = (1.0 / (3.0 * w_n * par.k), 1.0 / (2.0 * w_n * par.g));
+        let vol = mean * inv_k;
+        let eps_n = Sym::new(
+            vol + (sig[0] - mean) * inv_g,
+            vol + (sig[1] - mean) * inv_g,
+            vol + (sig[2] - mean) * inv_g,
+            sig[3] * inv_g,
+            sig[4] * inv_g,
+            sig[5] * inv_g,
+        );
         let eps_tr = eps_n + dstrain;
-        let e_tr = tensor::deviator(&eps_tr);
+        let x_tr = eps_tr[0] + eps_tr[1] + eps_tr[2];
+        let m = x_tr * THIRD;
+        let e_tr = Sym::new(
+            eps_tr[0] - m,
+            eps_tr[1] - m,
+            eps_tr[2] - m,
+            eps_tr[3],
+            eps_tr[4],
+            eps_tr[5],
+        );
         let e_norm = e_tr.norm();
         Ok(Trial {
             eps_n,
-            x_tr: tensor::trace(&eps_tr),
+            x_tr,
             e_tr,
             e_norm,
             z_tr: R23 * e_norm,
-            w_n: 1.0 - par.theta * b_n,
+            w_n,
         })
     }
 
@@ -595,25 +626,55 @@ struct Local<'a> {
     x_tr: f64,
     z_tr: f64,
     b_n: f64,
-    /// Strain scale for the two strain residuals.
+    /// Strain scale for the two strain residuals, and its inverse (the reduced Newton's
+    /// residuals are scaled by a product).
     scale: f64,
+    inv_scale: f64,
     /// The reduced system's constants: `6 E_c G / (M² K²)`, `2 sin²ω / K`, `(3G / (M K))²`.
     cs: f64,
     cv: f64,
     kz2: f64,
 }
 
+/// The material's constants of [`Local`], formed once for a batch of systems.
+#[derive(Clone, Copy)]
+struct LocalConstants {
+    crushing_strain: f64,
+    cs: f64,
+    cv: f64,
+    kz2: f64,
+}
+
+impl LocalConstants {
+    fn of(par: &Params) -> Self {
+        LocalConstants {
+            crushing_strain: par.crushing_strain(),
+            cs: 6.0 * par.ec * par.g / (par.m * par.m * par.k * par.k),
+            cv: 2.0 * par.sin2 / par.k,
+            kz2: (3.0 * par.g / (par.m * par.k)).powi(2),
+        }
+    }
+}
+
 impl<'a> Local<'a> {
     fn new(par: &'a Params, x_tr: f64, z_tr: f64, b_n: f64) -> Self {
+        Self::with(par, &LocalConstants::of(par), x_tr, z_tr, b_n)
+    }
+
+    /// [`Local::new`] with the material's constants formed already.
+    #[inline]
+    fn with(par: &'a Params, k: &LocalConstants, x_tr: f64, z_tr: f64, b_n: f64) -> Self {
+        let scale = x_tr.max(z_tr).max(k.crushing_strain);
         Local {
             par,
             x_tr,
             z_tr,
             b_n,
-            scale: x_tr.max(z_tr).max(par.crushing_strain()),
-            cs: 6.0 * par.ec * par.g / (par.m * par.m * par.k * par.k),
-            cv: 2.0 * par.sin2 / par.k,
-            kz2: (3.0 * par.g / (par.m * par.k)).powi(2),
+            scale,
+            inv_scale: 1.0 / scale,
+            cs: k.cs,
+            cv: k.cv,
+            kz2: k.kz2,
         }
     }
 
@@ -1094,8 +1155,9 @@ impl Lane {
         if !(det.is_finite() && det != 0.0) {
             return false;
         }
-        self.dx = (-f[0] * j[1][1] + f[1] * j[0][1]) / det;
-        self.dl = (-f[1] * j[0][0] + f[0] * j[1][0]) / det;
+        let inv = 1.0 / det;
+        self.dx = (-f[0] * j[1][1] + f[1] * j[0][1]) * inv;
+        self.dl = (-f[1] * j[0][0] + f[0] * j[1][0]) * inv;
         let mut alpha: f64 = 1.0;
         if self.dx < 0.0 {
             alpha = alpha.min(0.9 * self.x / -self.dx);
@@ -1126,7 +1188,7 @@ fn reduced_newton_lanes<const N: usize>(
     eval: impl Fn(&[usize; N], &[f64; N], &[f64; N]) -> [Reduced; N],
     out: &mut [Option<(Vector4<f64>, usize)>],
 ) {
-    let merit = |c: &Local<'_>, f: &[f64; 2]| (f[0] / c.scale).powi(2) + f[1] * f[1];
+    let merit = |c: &Local<'_>, f: &[f64; 2]| (f[0] * c.inv_scale).powi(2) + f[1] * f[1];
     let mut next = 0;
     let mut take = |s: &mut Lane| {
         if next < ls.len() {
@@ -1175,7 +1237,7 @@ fn reduced_newton_lanes<const N: usize>(
             let mt = merit(c, &ft);
             if mt.is_finite() && mt <= (1.0 - 1e-4 * s.alpha) * s.m0 {
                 (s.x, s.l, s.f, s.j, s.search) = (s.xt, s.lt, ft, jt, false);
-                if (ft[0] / c.scale).abs().max(ft[1].abs()) <= settings.tol {
+                if (ft[0] * c.inv_scale).abs().max(ft[1].abs()) <= settings.tol {
                     let (x, l) = (s.x, s.l);
                     let ok = l >= 0.0 && b >= c.b_n && b < 1.0 && x > 0.0 && z >= 0.0;
                     out[s.sys] =
