@@ -507,12 +507,12 @@ fn finish_point<R: Real>(
             if b.plane_stress && !b.packaging {
                 b.strain_inc[i + 2 * n] = R::put(eps33);
             }
-            // State variables the model does not own are copied through.
-            for j in 0..ns {
-                b.state_new[i + j * n] = b.state_old[i + j * n];
-            }
             for (j, v) in sv.iter().enumerate().take(svn) {
                 b.state_new[i + j * n] = R::put(*v);
+            }
+            // State variables the model does not own are copied through.
+            for j in svn..ns {
+                b.state_new[i + j * n] = b.state_old[i + j * n];
             }
             b.ener_intern_new[i] = R::put(ei);
             b.ener_inelas_new[i] = R::put(ed);
