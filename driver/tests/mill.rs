@@ -489,20 +489,32 @@ fn gap_sweep_runs_in_parallel_and_marks_the_optimum() {
 
 /// The three ways to reach the material give the same run, bit for bit: the status entry
 /// `breakage_vumat_f64` (the default), the plain ABAQUS `vumat_`, and `vumat_` loaded from
-/// the shared library at run time (as `--vumat` does).
+/// the shared library at run time (as `--vumat` does). The first is passed only what the
+/// material reads and its outputs are not preset (its contract); the others get every
+/// argument ABAQUS passes, so this is also the check that the shorter contract changes
+/// nothing.
 #[test]
 fn every_vumat_entry_gives_the_same_run() {
     let mut scene = coarse();
     scene.set("mesh.across", "3").unwrap();
     scene.set("mesh.along", "24").unwrap();
-    let runs: Vec<_> = [
+    let entries = [
         Vumat::builtin(),
         Vumat::builtin_abaqus(),
         Vumat::load(&built_library(), "vumat_").unwrap(),
-    ]
-    .iter()
-    .map(|v| run(&scene, v, &mut |_| {}).unwrap())
-    .collect();
+    ];
+    let short = explicit_fe::Contract {
+        kinematics: false,
+        writes_all: true,
+    };
+    assert_eq!(entries[0].entry().contract(), short);
+    for v in &entries[1..] {
+        assert_eq!(v.entry().contract(), explicit_fe::Contract::ABAQUS);
+    }
+    let runs: Vec<_> = entries
+        .iter()
+        .map(|v| run(&scene, v, &mut |_| {}).unwrap())
+        .collect();
     for r in &runs[1..] {
         assert_eq!(r.energy, runs[0].energy);
         assert_eq!(r.steps, runs[0].steps);

@@ -193,6 +193,10 @@ pub fn step(
     }
 }
 
+/// Above this value of the yield function at the trial state the reduced Newton starts
+/// from the shear return ([`Local::cone_start`]) where that is closer.
+const CONE_START_ABOVE: f64 = 0.001;
+
 /// Crushing steps one [`StepBatch`] keeps.
 pub const BATCH: usize = 16;
 
@@ -928,6 +932,31 @@ impl<'a> Local<'a> {
         (f, j)
     }
 
+    /// The multiplier that brings the trial state back onto the yield surface by shear
+    /// alone, its volumetric strain and breakage kept (`x = x_tr`, `B = B_n`): there the
+    /// yield condition is `a θ (K x²/2 + 3G z²/2) / E_c - 1 + (3G z / (M K x))² = 0` with
+    /// `a = (1-B)²`, a quadratic in `z`, and `P_s = 0` gives `κ = x² (z_tr / z - 1)`,
+    /// `λ = κ (1 - θB) / c_s`. The start of the reduced Newton far outside the surface,
+    /// where the shear carries the return (`None` where it does not).
+    fn cone_start(&self) -> Option<f64> {
+        let p = self.par;
+        let x = self.x_tr;
+        let u = 1.0 - self.b_n;
+        let a = u * u;
+        let w = 1.0 - p.theta * self.b_n;
+        let rhs = 1.0 - a * p.theta * 0.5 * p.k * x * x / p.ec;
+        let coef = a * p.theta * 1.5 * p.g / p.ec + self.kz2 / (x * x);
+        if !(rhs > 0.0) {
+            return None;
+        }
+        let z = (rhs / coef).sqrt();
+        if !(z < self.z_tr) {
+            return None;
+        }
+        let l = x * x * (self.z_tr / z - 1.0) * w / self.cs;
+        (l.is_finite() && l > 0.0).then_some(l)
+    }
+
     /// Newton on the reduced system of [`Local::reduced`] from the trial state `(x_tr, 0)`:
     /// a 2 × 2 solve per iteration in place of the full system's 4 × 4, converged on the
     /// same scaled residuals (the eliminated two are zero up to rounding). Steps keep
@@ -1144,6 +1173,10 @@ struct Lane {
     /// Still iterating; backtracking along the current direction.
     live: bool,
     search: bool,
+    /// Started from the shear return rather than the trial state, and `(z, B)` where that
+    /// is the solution already.
+    predicted: bool,
+    solved: Option<(f64, f64)>,
 }
 
 impl Lane {
@@ -1189,25 +1222,74 @@ fn reduced_newton_lanes<const N: usize>(
     out: &mut [Option<(Vector4<f64>, usize)>],
 ) {
     let merit = |c: &Local<'_>, f: &[f64; 2]| (f[0] * c.inv_scale).powi(2) + f[1] * f[1];
+    let converged =
+        |c: &Local<'_>, f: &[f64; 2]| (f[0] * c.inv_scale).abs().max(f[1].abs()) <= settings.tol;
+    // B is reached as 1 - u: near zero it is resolved to the rounding of 1 (a state with
+    // B_n = 5e-21 comes back with B = 0), so it may fall short of B_n by that much, and
+    // the state returned keeps B_n then.
+    let admissible = |c: &Local<'_>, x: f64, l: f64, z: f64, b: f64| {
+        l >= 0.0 && b >= c.b_n - f64::EPSILON && b < 1.0 && x > 0.0 && z >= 0.0 && z.is_finite()
+    };
     let mut next = 0;
-    let mut take = |s: &mut Lane| {
-        if next < ls.len() {
-            let (f, j) = ls[next].reduced_at_trial();
-            *s = Lane {
-                sys: next,
-                x: ls[next].x_tr,
-                f,
-                j,
-                live: true,
-                ..Lane::default()
-            };
-            next += 1;
-        } else {
+    // A lane on system `sys` at the trial state or, where `predict` allows and the yield
+    // function there is above CONE_START_ABOVE, at the shear return if that is closer:
+    // from the trial state Newton closes in slowly far outside the surface (the yield
+    // function falls like 1/(1 + cλ)²). The start's evaluation counts as an iteration.
+    let start = |sys: usize, predict: bool| {
+        let c = &ls[sys];
+        let (f, j) = c.reduced_at_trial();
+        let mut s = Lane {
+            sys,
+            x: c.x_tr,
+            f,
+            j,
+            live: true,
+            ..Lane::default()
+        };
+        if predict && f[1] > CONE_START_ABOVE {
+            if let Some(l0) = c.cone_start() {
+                let (f0, j0, z, b) = c.reduced(c.x_tr, l0);
+                if merit(c, &f0) < merit(c, &f) {
+                    (s.l, s.f, s.j, s.it, s.predicted) = (l0, f0, j0, 1, true);
+                    // The shear return may be the solution already (where the volumetric
+                    // flow is negligible): no Newton step could then lower the merit.
+                    if converged(c, &f0) && admissible(c, s.x, l0, z, b) {
+                        s.solved = Some((z, b));
+                    }
+                }
+            }
+        }
+        s
+    };
+    // A lane that failed from the shear return starts again from the trial state (its
+    // iterations carried on); `false` where it had started there.
+    let restart = |s: &mut Lane| {
+        if !s.predicted {
+            return false;
+        }
+        let it = s.it;
+        *s = start(s.sys, false);
+        s.it = it;
+        true
+    };
+    let mut take = |s: &mut Lane, out: &mut [Option<(Vector4<f64>, usize)>]| loop {
+        if next >= ls.len() {
             s.live = false;
+            return;
+        }
+        *s = start(next, true);
+        next += 1;
+        match s.solved {
+            Some((z, b)) => {
+                out[s.sys] = Some((Vector4::new(s.x, z, b.max(ls[s.sys].b_n), s.l), s.it))
+            }
+            None => return,
         }
     };
     let mut lanes = [Lane::default(); N];
-    lanes.iter_mut().for_each(&mut take);
+    for s in lanes.iter_mut() {
+        take(s, out);
+    }
     loop {
         let mut any = false;
         for s in lanes.iter_mut() {
@@ -1216,7 +1298,9 @@ fn reduced_newton_lanes<const N: usize>(
                 let c = &ls[s.sys];
                 !(s.it < settings.max_iter && s.direction(|f| merit(c, f)))
             } {
-                take(s);
+                if !restart(s) {
+                    take(s, out);
+                }
             }
             (s.xt, s.lt) = (s.x + s.alpha * s.dx, s.l + s.alpha * s.dl);
             any |= s.live;
@@ -1237,20 +1321,21 @@ fn reduced_newton_lanes<const N: usize>(
             let mt = merit(c, &ft);
             if mt.is_finite() && mt <= (1.0 - 1e-4 * s.alpha) * s.m0 {
                 (s.x, s.l, s.f, s.j, s.search) = (s.xt, s.lt, ft, jt, false);
-                if (ft[0] * c.inv_scale).abs().max(ft[1].abs()) <= settings.tol {
-                    let (x, l) = (s.x, s.l);
-                    let ok = l >= 0.0 && b >= c.b_n && b < 1.0 && x > 0.0 && z >= 0.0;
-                    out[s.sys] =
-                        (ok && z.is_finite()).then(|| (Vector4::new(x, z, b, l), s.it + 1));
-                    take(s);
+                if converged(c, &ft) {
+                    if admissible(c, s.x, s.l, z, b) {
+                        out[s.sys] = Some((Vector4::new(s.x, z, b.max(c.b_n), s.l), s.it + 1));
+                    } else if restart(s) {
+                        continue;
+                    }
+                    take(s, out);
                 } else {
                     s.it += 1;
                 }
             } else {
                 s.alpha *= 0.5;
                 s.search = true;
-                if s.alpha < 1e-6 {
-                    take(s);
+                if s.alpha < 1e-6 && !restart(s) {
+                    take(s, out);
                 }
             }
         }
