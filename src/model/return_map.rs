@@ -638,6 +638,9 @@ struct Local<'a> {
     cs: f64,
     cv: f64,
     kz2: f64,
+    /// The shear return's constants ([`Local::cone_start`]): `ϑK/(2E_c)`, `3ϑG/(2E_c)`,
+    /// `1/c_s`.
+    cone: [f64; 3],
 }
 
 /// The material's constants of [`Local`], formed once for a batch of systems.
@@ -647,6 +650,7 @@ struct LocalConstants {
     cs: f64,
     cv: f64,
     kz2: f64,
+    cone: [f64; 3],
 }
 
 impl LocalConstants {
@@ -656,6 +660,11 @@ impl LocalConstants {
             cs: 6.0 * par.ec * par.g / (par.m * par.m * par.k * par.k),
             cv: 2.0 * par.sin2 / par.k,
             kz2: (3.0 * par.g / (par.m * par.k)).powi(2),
+            cone: [
+                par.theta * 0.5 * par.k / par.ec,
+                par.theta * 1.5 * par.g / par.ec,
+                (par.m * par.m * par.k * par.k) / (6.0 * par.ec * par.g),
+            ],
         }
     }
 }
@@ -679,6 +688,7 @@ impl<'a> Local<'a> {
             cs: k.cs,
             cv: k.cv,
             kz2: k.kz2,
+            cone: k.cone,
         }
     }
 
@@ -940,20 +950,19 @@ impl<'a> Local<'a> {
     /// where the shear carries the return (`None` where it does not).
     fn cone_start(&self) -> Option<f64> {
         let p = self.par;
-        let x = self.x_tr;
+        let x2 = self.x_tr * self.x_tr;
         let u = 1.0 - self.b_n;
         let a = u * u;
         let w = 1.0 - p.theta * self.b_n;
-        let rhs = 1.0 - a * p.theta * 0.5 * p.k * x * x / p.ec;
-        let coef = a * p.theta * 1.5 * p.g / p.ec + self.kz2 / (x * x);
-        if !(rhs > 0.0) {
+        // z² (c_z a + kz²/x²) = 1 - c_x a x² with c_x = ϑK/(2E_c), c_z = 3ϑG/(2E_c);
+        // z_tr / z = z_tr sqrt(q) with q = (c_z a x² + kz²) / (x² (1 - c_x a x²)).
+        let rhs = 1.0 - a * self.cone[0] * x2;
+        let q = (a * self.cone[1] * x2 + self.kz2) / (x2 * rhs);
+        let ratio = self.z_tr * q.sqrt();
+        if !(rhs > 0.0 && ratio > 1.0) {
             return None;
         }
-        let z = (rhs / coef).sqrt();
-        if !(z < self.z_tr) {
-            return None;
-        }
-        let l = x * x * (self.z_tr / z - 1.0) * w / self.cs;
+        let l = x2 * (ratio - 1.0) * w * self.cone[2];
         (l.is_finite() && l > 0.0).then_some(l)
     }
 
@@ -1173,10 +1182,10 @@ struct Lane {
     /// Still iterating; backtracking along the current direction.
     live: bool,
     search: bool,
-    /// Started from the shear return rather than the trial state, and `(z, B)` where that
-    /// is the solution already.
+    /// About to evaluate the shear return (at `xt`, `lt`) as its start; started from there
+    /// rather than the trial state.
+    pending: bool,
     predicted: bool,
-    solved: Option<(f64, f64)>,
 }
 
 impl Lane {
@@ -1232,9 +1241,10 @@ fn reduced_newton_lanes<const N: usize>(
     };
     let mut next = 0;
     // A lane on system `sys` at the trial state or, where `predict` allows and the yield
-    // function there is above CONE_START_ABOVE, at the shear return if that is closer:
-    // from the trial state Newton closes in slowly far outside the surface (the yield
-    // function falls like 1/(1 + cλ)²). The start's evaluation counts as an iteration.
+    // function there is above CONE_START_ABOVE, about to try the shear return: from the
+    // trial state Newton closes in slowly far outside the surface (the yield function falls
+    // like 1/(1 + cλ)²). The start's evaluation, in the lanes with the others' iterations,
+    // counts as an iteration.
     let start = |sys: usize, predict: bool| {
         let c = &ls[sys];
         let (f, j) = c.reduced_at_trial();
@@ -1248,15 +1258,7 @@ fn reduced_newton_lanes<const N: usize>(
         };
         if predict && f[1] > CONE_START_ABOVE {
             if let Some(l0) = c.cone_start() {
-                let (f0, j0, z, b) = c.reduced(c.x_tr, l0);
-                if merit(c, &f0) < merit(c, &f) {
-                    (s.l, s.f, s.j, s.it, s.predicted) = (l0, f0, j0, 1, true);
-                    // The shear return may be the solution already (where the volumetric
-                    // flow is negligible): no Newton step could then lower the merit.
-                    if converged(c, &f0) && admissible(c, s.x, l0, z, b) {
-                        s.solved = Some((z, b));
-                    }
-                }
+                (s.xt, s.lt, s.pending) = (c.x_tr, l0, true);
             }
         }
         s
@@ -1272,37 +1274,31 @@ fn reduced_newton_lanes<const N: usize>(
         s.it = it;
         true
     };
-    let mut take = |s: &mut Lane, out: &mut [Option<(Vector4<f64>, usize)>]| loop {
-        if next >= ls.len() {
+    let mut take = |s: &mut Lane| {
+        if next < ls.len() {
+            *s = start(next, true);
+            next += 1;
+        } else {
             s.live = false;
-            return;
-        }
-        *s = start(next, true);
-        next += 1;
-        match s.solved {
-            Some((z, b)) => {
-                out[s.sys] = Some((Vector4::new(s.x, z, b.max(ls[s.sys].b_n), s.l), s.it))
-            }
-            None => return,
         }
     };
     let mut lanes = [Lane::default(); N];
-    for s in lanes.iter_mut() {
-        take(s, out);
-    }
+    lanes.iter_mut().for_each(&mut take);
     loop {
         let mut any = false;
         for s in lanes.iter_mut() {
             // A lane starting an iteration without a direction has failed: the next system.
-            while s.live && !s.search && {
+            while s.live && !s.search && !s.pending && {
                 let c = &ls[s.sys];
                 !(s.it < settings.max_iter && s.direction(|f| merit(c, f)))
             } {
                 if !restart(s) {
-                    take(s, out);
+                    take(s);
                 }
             }
-            (s.xt, s.lt) = (s.x + s.alpha * s.dx, s.l + s.alpha * s.dl);
+            if !s.pending {
+                (s.xt, s.lt) = (s.x + s.alpha * s.dx, s.l + s.alpha * s.dl);
+            }
             any |= s.live;
         }
         if !any {
@@ -1319,6 +1315,20 @@ fn reduced_newton_lanes<const N: usize>(
             }
             let c = &ls[s.sys];
             let mt = merit(c, &ft);
+            if s.pending {
+                // The shear return, where it is closer than the trial state; it may be the
+                // solution already (where the volumetric flow is negligible: then no Newton
+                // step could lower the merit).
+                s.pending = false;
+                if mt < merit(c, &s.f) {
+                    (s.l, s.f, s.j, s.it, s.predicted) = (s.lt, ft, jt, 1, true);
+                    if converged(c, &ft) && admissible(c, s.x, s.l, z, b) {
+                        out[s.sys] = Some((Vector4::new(s.x, z, b.max(c.b_n), s.l), s.it));
+                        take(s);
+                    }
+                }
+                continue;
+            }
             if mt.is_finite() && mt <= (1.0 - 1e-4 * s.alpha) * s.m0 {
                 (s.x, s.l, s.f, s.j, s.search) = (s.xt, s.lt, ft, jt, false);
                 if converged(c, &ft) {
@@ -1327,7 +1337,7 @@ fn reduced_newton_lanes<const N: usize>(
                     } else if restart(s) {
                         continue;
                     }
-                    take(s, out);
+                    take(s);
                 } else {
                     s.it += 1;
                 }
@@ -1335,7 +1345,7 @@ fn reduced_newton_lanes<const N: usize>(
                 s.alpha *= 0.5;
                 s.search = true;
                 if s.alpha < 1e-6 && !restart(s) {
-                    take(s, out);
+                    take(s);
                 }
             }
         }
