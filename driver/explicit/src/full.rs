@@ -232,11 +232,14 @@ pub(crate) fn element_block(
             pt.stress = sig;
             pt.f_old = Some((pk.rot.f_new, pk.rot.rot_new));
             pt.ener = [ei, ed];
+            // The mean from the values as they are read (reading them back from `state`
+            // stalls: vector loads over scalar stores are not forwarded).
             for (v, x) in state.iter_mut().enumerate() {
-                *x = state_new[v * nb + slot];
-            }
-            for (m, &x) in mean_state[..nmean].iter_mut().zip(state.iter()) {
-                *m += pt.share * x;
+                let value = state_new[v * nb + slot];
+                *x = value;
+                if v < nmean {
+                    mean_state[v] += pt.share * value;
+                }
             }
             for comp in 0..NCOMP {
                 mean_stress[comp] += pt.share * sig[comp];
