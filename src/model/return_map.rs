@@ -1651,6 +1651,77 @@ mod tests {
         );
     }
 
+    /// Trial states far outside the friction cone at nearly zero pressure, two of the
+    /// roller mill's free surface (dumped from the default scene): from the trial state the
+    /// reduced Newton closed in by a factor of about 2.3 an iteration and spent its 20 (the
+    /// full system took them, 12 iterations more); from the shear return
+    /// ([`Local::cone_start`]) it takes one or two, and ends where the full system's Newton
+    /// does. In the second the shear return is the solution already. Both have a B below
+    /// the rounding of 1 (5e-21 and 0), which the reduced Newton's B (reached as 1 - u) does
+    /// not resolve: the solution keeps B_n.
+    #[test]
+    fn far_outside_the_cone_the_reduced_newton_starts_from_the_shear_return() {
+        let par = Params::from_slice(&[3e8, 2e8, 3e5, 1.3, 70.0, 0.871_038_344_059_701_2]).unwrap();
+        let settings = Settings::backward_euler();
+        let r2 = std::f64::consts::SQRT_2;
+        // Host stress and strain increment (11, 22, 33, 12; tension positive, tensor shear)
+        // to the model's Mandel form; B.
+        let model = |h: [f64; 4]| Sym::new(-h[0], -h[1], -h[2], 0.0, 0.0, -r2 * h[3]);
+        let cases = [
+            (
+                [
+                    -2.020_512_692_548_125_5e-5,
+                    -1.416_232_651_696_809e-4,
+                    -8.083_339_816_873_05e-5,
+                    -3.944_233_284_457_129e-7,
+                ],
+                [
+                    1.028_763_006_840_691_6e-10,
+                    -1.035_653_722_499_831_8e-10,
+                    0.0,
+                    -2.229_869_502_187_287_5e-12,
+                ],
+                4.788_677_260_419_608e-21,
+            ),
+            (
+                [0.0; 4],
+                [
+                    1.011_589_045_115_708_2e-10,
+                    -1.014_285_287_229_751_5e-10,
+                    0.0,
+                    -6.580_994_476_866_017e-13,
+                ],
+                0.0,
+            ),
+        ];
+        for (k, (sig, d, b)) in cases.into_iter().enumerate() {
+            let state = State {
+                stress: model(sig),
+                b,
+                ..State::default()
+            };
+            let t = Trial::new(&par, &state, &model(d)).unwrap();
+            assert_eq!(t.outcome(&par, b, &settings), Outcome::Plastic);
+            let c = t.local(&par, b);
+            assert!(c.cone_start().is_some(), "case {k}");
+            let (xs, it) = c
+                .reduced_newton(&settings)
+                .expect("the reduced Newton converges");
+            assert!(it <= 2, "case {k}: {it} iterations");
+            assert!(xs[2] >= b, "case {k}: B {} below B_n {b}", xs[2]);
+            let start = Vector4::new(c.x_tr, c.z_tr, c.b_n, 0.0);
+            let (full, _, _) = c
+                .newton(start, &settings)
+                .expect("the full Newton converges");
+            for i in 0..2 {
+                assert!(
+                    (xs[i] - full[i]).abs() <= 1e-8 * full[i].abs(),
+                    "case {k}, unknown {i}: {xs:?} vs {full:?}"
+                );
+            }
+        }
+    }
+
     /// A Newton that cannot reach its tolerance (here one below rounding) fails, unless the
     /// floor it is given admits where it ended; what it then accepts is the converged state.
     #[test]
