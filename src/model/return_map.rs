@@ -1629,10 +1629,10 @@ mod tests {
                 c.scaled_norm(&xs, &r) <= 1e-10,
                 "full residual {r:?} at {xs:?}"
             );
-            let start = Vector4::new(c.x_tr, c.z_tr, c.b_n, 0.0);
-            let (full, _, _) = c
-                .newton(start, &settings)
-                .expect("the full Newton converges");
+            // The full system's solve: Newton from the trial state, or where that diverges
+            // (a trial far outside the cone, which the reduced Newton now takes from the
+            // shear return) the bracketed solve polished by Newton.
+            let (full, _) = c.fallback(&settings).expect("the full system is solved");
             for k in 0..4 {
                 let s = full[k].abs().max(c.scale * 1e-3);
                 assert!(
