@@ -38,9 +38,63 @@ fn bench_umat(c: &mut Criterion) {
             })
         });
     }
+    // The same model's plain backward-Euler UMAT in C (one Newton solve, forward-difference
+    // tangent): the peer of umat_ with PROPS(7) < 0.
+    let peer_lib = reference_library("benches/c/breakage_be.c", "breakage_be_reference");
+    // SAFETY: breakage_be.c's umat_ has the UMAT signature; `peer_lib` outlives the calls.
+    let peer: abaqus_host::UmatFn = unsafe { peer_lib.function("umat_") }.unwrap();
     for crushing in [false, true] {
         let (s0, v0, d) = case(crushing);
         let name = if crushing { "crushing" } else { "elastic" };
+        {
+            // The peer integrates the same step: its stress and B are umat_'s plain backward
+            // Euler's (to the Newton tolerances), or the timing compares nothing.
+            let be = [&PROPS[..], &[-1.0]].concat();
+            let run = |f: abaqus_host::UmatFn, props: Vec<f64>| {
+                let mut call = UmatCall::new(3, 3, props, 9, "SAND");
+                call.dstran = d;
+                call.stress = s0;
+                call.statev.copy_from_slice(&v0);
+                // SAFETY: a UMAT; the call owns arrays of the declared sizes.
+                unsafe { call.call(f) };
+                (call.stress, call.statev[0], call.ddsdde)
+            };
+            let (ours, b_ours, t_ours) = run(umat_ as abaqus_host::UmatFn, be);
+            let (theirs, b_theirs, t_theirs) = run(peer, PROPS.to_vec());
+            let smax = ours.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let ds = ours
+                .iter()
+                .zip(&theirs)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            let tmax = t_ours.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let dt = t_ours
+                .iter()
+                .zip(&t_theirs)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+            println!(
+                "umat_ {name}: the C peer's stress within {:.1e}, B within {:.1e}, tangent \
+                 within {:.1e} of umat_'s backward Euler (relative to the largest)",
+                ds / smax,
+                (b_ours - b_theirs).abs(),
+                dt / tmax
+            );
+            assert!(ds <= 1e-8 * smax && (b_ours - b_theirs).abs() <= 1e-10);
+        }
+        let mut call = UmatCall::new(3, 3, PROPS.to_vec(), 9, "SAND");
+        call.dstran = d;
+        g.bench_function(
+            format!("{name}, plain C backward Euler, difference tangent (peer)"),
+            |b| {
+                b.iter(|| {
+                    call.stress = s0;
+                    call.statev.copy_from_slice(&v0);
+                    call.pnewdt = 1e36;
+                    // SAFETY: a UMAT; the call owns arrays of the declared sizes.
+                    unsafe { call.call(black_box(peer)) };
+                    black_box(call.stress)
+                })
+            },
+        );
         // PROPS(7) < 0: plain backward Euler instead of the default error-controlled scheme.
         let be = [&PROPS[..], &[-1.0]].concat();
         for (label, props) in [
