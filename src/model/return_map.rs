@@ -638,6 +638,9 @@ struct Local<'a> {
     cs: f64,
     cv: f64,
     kz2: f64,
+    /// The reduced system's factors ([`Local::factors`]), formed once for a batch rather
+    /// than at every evaluation.
+    factors: [f64; 7],
     /// The shear return's constants ([`Local::cone_start`]): `ϑK/(2E_c)`, `3ϑG/(2E_c)`,
     /// `1/c_s`.
     cone: [f64; 3],
@@ -650,16 +653,27 @@ struct LocalConstants {
     cs: f64,
     cv: f64,
     kz2: f64,
+    factors: [f64; 7],
     cone: [f64; 3],
 }
 
 impl LocalConstants {
     fn of(par: &Params) -> Self {
+        let kz2 = (3.0 * par.g / (par.m * par.k)).powi(2);
         LocalConstants {
             crushing_strain: par.crushing_strain(),
             cs: 6.0 * par.ec * par.g / (par.m * par.m * par.k * par.k),
             cv: 2.0 * par.sin2 / par.k,
-            kz2: (3.0 * par.g / (par.m * par.k)).powi(2),
+            kz2,
+            factors: [
+                -2.0 * par.cos2,
+                0.5 * par.k,
+                1.5 * par.g,
+                3.0 * par.g,
+                3.0 * par.theta * par.g,
+                1.0 / par.ec,
+                2.0 * kz2,
+            ],
             cone: [
                 par.theta * 0.5 * par.k / par.ec,
                 par.theta * 1.5 * par.g / par.ec,
@@ -688,6 +702,7 @@ impl<'a> Local<'a> {
             cs: k.cs,
             cv: k.cv,
             kz2: k.kz2,
+            factors: k.factors,
             cone: k.cone,
         }
     }
@@ -835,16 +850,7 @@ impl<'a> Local<'a> {
     /// The constant factors of [`Local::reduced_lanes`], each formed as the scalar formula
     /// forms it: `-2 cos²ω`, `K/2`, `3G/2`, `3G`, `3ϑG`, `1/E_c`, `2 (3G/(MK))²`.
     fn factors(&self) -> [f64; 7] {
-        let p = self.par;
-        [
-            -2.0 * p.cos2,
-            0.5 * p.k,
-            1.5 * p.g,
-            3.0 * p.g,
-            3.0 * p.theta * p.g,
-            1.0 / p.ec,
-            2.0 * self.kz2,
-        ]
+        self.factors
     }
 
     /// [`Local::reduced`] over lanes: the systems of the same material at trial states

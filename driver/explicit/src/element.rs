@@ -147,21 +147,13 @@ pub fn point_gradients_det(x: &[[f64; 2]; 4], xi: f64, eta: f64) -> ([[f64; 4]; 
 
 /// Gradients `∂N_I/∂x` (rows x, y) of the bilinear shape functions at natural coordinates
 /// (ξ, η) of a quadrilateral at `x`, and det J (m²: with Gauss weight 1, the area the point
-/// stands for; the four 2 x 2 points' sum to the area exactly).
+/// stands for; the four 2 x 2 points' sum to the area exactly): [`point_gradients_det`]
+/// over det J.
 #[inline]
 pub fn point_gradients(x: &[[f64; 2]; 4], xi: f64, eta: f64) -> ([[f64; 4]; 2], f64) {
-    let (dxi, deta) = shape_derivatives(xi, eta);
-    let [j11, j12, j21, j22] = jacobian(x, &dxi, &deta);
-    let det = j11 * j22 - j12 * j21;
+    let (b, det) = point_gradients_det(x, xi, eta);
     let f = 1.0 / det;
-    // ∇N = J⁻ᵀ (∂N/∂ξ, ∂N/∂η) with J = [[x_ξ, x_η], [y_ξ, y_η]].
-    (
-        [
-            std::array::from_fn(|i| f * (j22 * dxi[i] - j21 * deta[i])),
-            std::array::from_fn(|i| f * (-j12 * dxi[i] + j11 * deta[i])),
-        ],
-        det,
-    )
+    (b.map(|row| row.map(|v| f * v)), det)
 }
 
 /// Flanagan–Belytschko hourglass shape vector γ_I = ¼ (h_I - (h·x) ∂N_I/∂x) at
