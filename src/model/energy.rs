@@ -39,7 +39,9 @@ pub fn yield_value(par: &Params, sig: &Sym, b: f64) -> f64 {
 /// Elastic strain `ε_e` (compression positive) that carries the stress `sig` at breakage `b`.
 pub fn elastic_strain(par: &Params, sig: &Sym, b: f64) -> Sym {
     let w = 1.0 - par.theta * b;
-    let p = tensor::trace(sig) / 3.0;
+    let p = tensor::trace(sig) * (1.0 / 3.0);
     let s = tensor::deviator(sig);
-    tensor::identity() * (p / (3.0 * w * par.k)) + s / (2.0 * w * par.g)
+    // Two divisions, independent of the stress (they overlap), not one a component.
+    let (inv_k, inv_g) = (1.0 / (3.0 * w * par.k), 1.0 / (2.0 * w * par.g));
+    tensor::identity() * (p * inv_k) + s * inv_g
 }

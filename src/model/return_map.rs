@@ -3,6 +3,7 @@
 //! [`crate::model`] for the equations. The composite schemes built from these steps are in
 //! [`super::scheme`], which depends on this module (never the reverse).
 
+use super::energy::elastic_strain;
 use super::lanes::{Lanes, F4};
 use super::params::{ParamError, Params};
 use super::state::{IntegrationError, Outcome, Settings, State, StepJacobian, Update};
@@ -28,7 +29,6 @@ pub(crate) const FAST_PATH_ITERATIONS: usize = 20;
 
 const R23: f64 = 0.816_496_580_927_726; // sqrt(2/3)
 const R32: f64 = 1.224_744_871_391_589; // sqrt(3/2)
-const THIRD: f64 = 1.0 / 3.0;
 
 /// One backward-Euler step: integrates the strain increment `dstrain` (compression
 /// positive, Mandel) from `state`.
@@ -342,32 +342,10 @@ impl Trial {
         if !(0.0..1.0).contains(&b_n) {
             return Err(IntegrationError::BreakageOutOfRange(b_n));
         }
-        // The elastic strain of `energy::elastic_strain`, `p/(3 w K) I + s/(2 w G)`, with its
-        // two divisions taken once each (they overlap) and the thirds as products.
-        let w_n = 1.0 - par.theta * b_n;
-        let sig = &state.stress;
-        let mean = (sig[0] + sig[1] + sig[2]) * THIRD;
-        let (inv_k, inv_g) = (1.0 / (3.0 * w_n * par.k), 1.0 / (2.0 * w_n * par.g));
-        let vol = mean * inv_k;
-        let eps_n = Sym::new(
-            vol + (sig[0] - mean) * inv_g,
-            vol + (sig[1] - mean) * inv_g,
-            vol + (sig[2] - mean) * inv_g,
-            sig[3] * inv_g,
-            sig[4] * inv_g,
-            sig[5] * inv_g,
-        );
+        let eps_n = elastic_strain(par, &state.stress, b_n);
         let eps_tr = eps_n + dstrain;
-        let x_tr = eps_tr[0] + eps_tr[1] + eps_tr[2];
-        let m = x_tr * THIRD;
-        let e_tr = Sym::new(
-            eps_tr[0] - m,
-            eps_tr[1] - m,
-            eps_tr[2] - m,
-            eps_tr[3],
-            eps_tr[4],
-            eps_tr[5],
-        );
+        let x_tr = tensor::trace(&eps_tr);
+        let e_tr = tensor::deviator(&eps_tr);
         let e_norm = e_tr.norm();
         Ok(Trial {
             eps_n,
@@ -375,7 +353,7 @@ impl Trial {
             e_tr,
             e_norm,
             z_tr: R23 * e_norm,
-            w_n,
+            w_n: 1.0 - par.theta * b_n,
         })
     }
 

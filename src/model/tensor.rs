@@ -28,7 +28,8 @@ pub fn trace(a: &Sym) -> f64 {
 
 /// Deviatoric part `a - tr(a)/3 I`.
 pub fn deviator(a: &Sym) -> Sym {
-    let m = trace(a) / 3.0;
+    // The third as a product: a division here sat on the return mapping's critical path.
+    let m = trace(a) * (1.0 / 3.0);
     Sym::new(a[0] - m, a[1] - m, a[2] - m, a[3], a[4], a[5])
 }
 
