@@ -612,26 +612,23 @@ struct Local<'a> {
     /// residuals are scaled by a product).
     scale: f64,
     inv_scale: f64,
-    /// The reduced system's constants: `6 E_c G / (M² K²)`, `2 sin²ω / K`, `(3G / (M K))²`.
-    cs: f64,
-    cv: f64,
-    kz2: f64,
-    /// The reduced system's factors ([`Local::factors`]), formed once for a batch rather
-    /// than at every evaluation.
-    factors: [f64; 7],
-    /// The shear return's constants ([`Local::cone_start`]): `ϑK/(2E_c)`, `3ϑG/(2E_c)`,
-    /// `1/c_s`.
-    cone: [f64; 3],
+    /// The material's constants, formed once for a batch of systems.
+    k: LocalConstants,
 }
 
 /// The material's constants of [`Local`], formed once for a batch of systems.
 #[derive(Clone, Copy)]
 struct LocalConstants {
     crushing_strain: f64,
+    /// The reduced system's constants: `6 E_c G / (M² K²)`, `2 sin²ω / K`, `(3G / (M K))²`.
     cs: f64,
     cv: f64,
     kz2: f64,
+    /// The reduced system's factors ([`Local::factors`]), formed here rather than at every
+    /// evaluation.
     factors: [f64; 7],
+    /// The shear return's constants ([`Local::cone_start`]): `ϑK/(2E_c)`, `3ϑG/(2E_c)`,
+    /// `1/c_s`.
     cone: [f64; 3],
 }
 
@@ -677,11 +674,7 @@ impl<'a> Local<'a> {
             b_n,
             scale,
             inv_scale: 1.0 / scale,
-            cs: k.cs,
-            cv: k.cv,
-            kz2: k.kz2,
-            factors: k.factors,
-            cone: k.cone,
+            k: *k,
         }
     }
 
@@ -828,7 +821,7 @@ impl<'a> Local<'a> {
     /// The constant factors of [`Local::reduced_lanes`], each formed as the scalar formula
     /// forms it: `-2 cos²ω`, `K/2`, `3G/2`, `3G`, `3ϑG`, `1/E_c`, `2 (3G/(MK))²`.
     fn factors(&self) -> [f64; 7] {
-        self.factors
+        self.k.factors
     }
 
     /// [`Local::reduced`] over lanes: the systems of the same material at trial states
@@ -856,8 +849,8 @@ impl<'a> Local<'a> {
         let (a, a_l) = (u * u, 2.0 * u * u_l);
         let (w, w_l) = (1.0 - th * (1.0 - u), th * u_l);
         let iw = 1.0 / w;
-        let kappa = l * self.cs * iw;
-        let kappa_l = self.cs * iw * (1.0 - l * w_l * iw);
+        let kappa = l * self.k.cs * iw;
+        let kappa_l = self.k.cs * iw * (1.0 - l * w_l * iw);
         let iden = 1.0 / (x * x + kappa);
         let r = x * x * iden;
         let z = r * z_tr;
@@ -866,7 +859,7 @@ impl<'a> Local<'a> {
         let e = th * (k_half * x * x + g_half3 * z * z);
         let e_x = th * (p.k * x + g3 * z * z_x);
         let e_l = th3g * z * z_l;
-        let cv = self.cv;
+        let cv = self.k.cv;
         let h = a * e * iw;
         let h_x = a * e_x * iw;
         let h_l = (a_l * e + a * e_l - h * w_l) * iw;
@@ -881,7 +874,7 @@ impl<'a> Local<'a> {
         };
         let f = [
             x - x_tr + l * cv * h * ix,
-            a * d * iec - 1.0 + self.kz2 * zx * zx,
+            a * d * iec - 1.0 + self.k.kz2 * zx * zx,
         ];
         let j = [
             [1.0 + l * cv * (h_x - h * ix) * ix, cv * (h + l * h_l) * ix],
@@ -904,7 +897,7 @@ impl<'a> Local<'a> {
         let (a, a_l) = (u * u, 2.0 * u * u_l);
         let iw = 1.0 / (1.0 - th * self.b_n);
         let ix = 1.0 / x;
-        let kappa_l = self.cs * iw;
+        let kappa_l = self.k.cs * iw;
         let z_l = -z * kappa_l * ix * ix;
         let e = th * (0.5 * p.k * x * x + 1.5 * p.g * z * z);
         let e_x = th * p.k * x;
@@ -915,12 +908,12 @@ impl<'a> Local<'a> {
             None => (e, e_x, e_l),
             Some((c1, c0)) => (c0 + c1 * e, c1 * e_x, c1 * e_l),
         };
-        let f = [0.0, a * d * iec - 1.0 + self.kz2 * zx * zx];
+        let f = [0.0, a * d * iec - 1.0 + self.k.kz2 * zx * zx];
         let j = [
-            [1.0, self.cv * a * e * iw * ix],
+            [1.0, self.k.cv * a * e * iw * ix],
             [
-                a * d_x * iec - 2.0 * self.kz2 * zx * zx * ix,
-                (a_l * d + a * d_l) * iec + 2.0 * self.kz2 * zx * z_l * ix,
+                a * d_x * iec - 2.0 * self.k.kz2 * zx * zx * ix,
+                (a_l * d + a * d_l) * iec + 2.0 * self.k.kz2 * zx * z_l * ix,
             ],
         ];
         (f, j)
@@ -940,13 +933,13 @@ impl<'a> Local<'a> {
         let w = 1.0 - p.theta * self.b_n;
         // z² (c_z a + kz²/x²) = 1 - c_x a x² with c_x = ϑK/(2E_c), c_z = 3ϑG/(2E_c);
         // z_tr / z = z_tr sqrt(q) with q = (c_z a x² + kz²) / (x² (1 - c_x a x²)).
-        let rhs = 1.0 - a * self.cone[0] * x2;
-        let q = (a * self.cone[1] * x2 + self.kz2) / (x2 * rhs);
+        let rhs = 1.0 - a * self.k.cone[0] * x2;
+        let q = (a * self.k.cone[1] * x2 + self.k.kz2) / (x2 * rhs);
         let ratio = self.z_tr * q.sqrt();
         if !(rhs > 0.0 && ratio > 1.0) {
             return None;
         }
-        let l = x2 * (ratio - 1.0) * w * self.cone[2];
+        let l = x2 * (ratio - 1.0) * w * self.k.cone[2];
         (l.is_finite() && l > 0.0).then_some(l)
     }
 
