@@ -994,6 +994,8 @@ pub fn write(dir: &Path, f: &Fit, r: &Fitted) -> Result<(String, Vec<PathBuf>), 
         .collect();
     let summary = serde_json::json!({
         "title": f.title,
+        // The order of `correlation`'s rows and columns (the map above is by name).
+        "free": f.free.iter().map(|p| p.name.clone()).collect::<Vec<_>>(),
         "parameters": parameters,
         "props": props,
         "rms": r.rms,

@@ -3,6 +3,7 @@
 //! by default), both driven by TOML scenes.
 
 pub mod band;
+pub mod calibration;
 pub mod convergence;
 pub mod energy_size;
 pub mod files;

@@ -96,27 +96,74 @@ enum Command {
         /// Output directory [default: out/sweep_<key>].
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Override a scene value for every run (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
         /// Keep the scene's mass scaling in a speed sweep.
         #[arg(long)]
         keep_mass_scaling: bool,
-        /// Skip the per-run pictures (the sweep's own are always drawn).
+        #[command(flatten)]
+        runs: StudyRuns,
+    },
+    /// How much each steady figure of a mill scene moves with each parameter: the
+    /// elasticities d ln(figure) / d ln(parameter) of the specific energy, new surface per
+    /// work, B, D50, D80, moment, separating force and throughput, from runs with each
+    /// parameter scaled (in parallel), each with its standard error, the step checked by
+    /// h/2; sensitivity.md, .csv, .json and .svg in the output directory.
+    Sensitivity {
+        /// The scene file; omit for the built-in default.
+        scene: Option<PathBuf>,
+        /// Comma-separated parameters: K, G, Ec, M, omega, theta (through the ultimate
+        /// GSD's fractal dimension), friction, feed_density, gap, speed, or any numeric
+        /// dotted scene key [default: K,G,Ec,M,omega,theta,friction,feed_density].
+        #[arg(long, value_delimiter = ',')]
+        params: Vec<String>,
+        /// The relative step h: each parameter is scaled by 1 + h (and 1 + h/2).
+        #[arg(long, default_value_t = breakage_driver::mill::sensitivity::DEFAULT_STEP)]
+        step: f64,
+        /// Forward differences against the base run, or central (1 + h against 1 - h:
+        /// twice the runs, no base).
+        #[arg(long, value_enum, default_value = "forward")]
+        scheme: SchemeArg,
+        /// Skip the runs at h/2 (the check of the step).
         #[arg(long)]
-        no_plots: bool,
-        /// Run nothing: write one complete scene per value (DIR/000.toml, …), a Slurm array
-        /// job (DIR/slurm.sh) and a local runner (DIR/run_local.sh, xargs -P) into DIR.
-        #[arg(long, value_name = "DIR", conflicts_with = "collect")]
-        export: Option<PathBuf>,
-        /// Run nothing: gather the summaries of an exported sweep's runs (DIR/NNN/) into
-        /// DIR/sweep.csv and the sweep's pictures.
+        no_check: bool,
+        /// Output directory [default: out/sensitivity].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        runs: StudyRuns,
+        /// A `breakage fit` summary.json: each figure's band from the calibration's
+        /// uncertainty, sqrt(g^T C g) with the study's elasticities g (every fitted
+        /// parameter must be among --params).
+        #[arg(long, value_name = "SUMMARY")]
+        fit: Option<PathBuf>,
+        /// With --fit: also run N parameter sets drawn from the fit's covariance, a run
+        /// each, for each figure's sampled band beside the linearised one.
+        #[arg(long, value_name = "N", requires = "fit")]
+        samples: Option<usize>,
+    },
+    /// One error budget per steady figure of a finished mill run: its value, the mesh's and
+    /// the mass scaling's bands (from a bands file, where they hold for the run's scene),
+    /// the standard error of its steady mean and the calibration's band (from a
+    /// sensitivity study run with --fit), combined; budget.md and budget.json in the run's
+    /// directory.
+    Budget {
+        /// The run's output directory (its summary.json and scene.toml).
+        run: PathBuf,
+        /// The bands file (TOML: [mesh] and [mass_scaling], each with its source, the scene
+        /// keys it holds for and each figure's band; examples/bands_default.toml is the
+        /// default scene's).
+        #[arg(long, value_name = "FILE")]
+        bands: Option<PathBuf>,
+        /// A sensitivity study's directory whose sensitivity.json holds calibration bands
+        /// (`breakage sensitivity --fit`).
         #[arg(long, value_name = "DIR")]
-        collect: Option<PathBuf>,
-        /// Start every run's ALE window from the last state of the window run in DIR
-        /// (DIR/end_state.bin; the scene key run.start_from): e.g. the default gap's.
-        #[arg(long, value_name = "DIR")]
-        start_from: Option<PathBuf>,
+        sensitivity: Option<PathBuf>,
+        /// Also write the table into this Markdown file, between its budget markers (the
+        /// README's headline).
+        #[arg(long, value_name = "FILE")]
+        readme: Option<PathBuf>,
+        /// Output directory [default: the run's].
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Identify material parameters from laboratory test curves (CSV) by weighted least
     /// squares, each test replayed through the material-point driver (any UMAT): values,
@@ -213,25 +260,60 @@ fn main() {
             param,
             values,
             out,
-            set,
             keep_mass_scaling,
-            no_plots,
-            export,
-            collect,
-            start_from,
-        } => match collect {
+            runs,
+        } => match runs.collect {
             Some(dir) => collect_sweep(&dir),
             None => run_sweep(
                 scene,
                 &param,
                 values,
                 out,
-                &with_start_from(set, start_from),
+                &with_start_from(runs.set, runs.start_from),
                 keep_mass_scaling,
-                !no_plots,
-                export,
+                !runs.no_plots,
+                runs.export,
             ),
         },
+        Command::Sensitivity {
+            scene,
+            params,
+            step,
+            scheme,
+            no_check,
+            out,
+            runs,
+            fit,
+            samples,
+        } => match runs.collect {
+            Some(dir) => collect_sensitivity(&dir, fit.as_deref()),
+            None => run_sensitivity(
+                scene,
+                params,
+                step,
+                scheme.into(),
+                !no_check,
+                out,
+                &with_start_from(runs.set, runs.start_from),
+                !runs.no_plots,
+                runs.export,
+                fit.as_deref(),
+                samples,
+            ),
+        },
+        Command::Budget {
+            run,
+            bands,
+            sensitivity,
+            readme,
+            out,
+        } => write_budget(
+            &run,
+            bands.as_deref(),
+            sensitivity.as_deref(),
+            readme.as_deref(),
+            out,
+        ),
         Command::Fit { config, out, lib } => run_fit(&config, out, lib.umat, &lib.symbol),
         Command::Point {
             scene,
@@ -615,68 +697,265 @@ fn run_sweep(
     let short = key.rsplit('.').next().unwrap_or(key);
     if let Some(dir) = export {
         let files = mill::sweep::export(&dir, &base, key, &values, plots)?;
-        println!(
-            "{key} sweep of {} runs exported; run them with {} or {}, then gather them \
-             with: breakage sweep --collect {}",
-            values.len(),
-            dir.join("slurm.sh").display(),
-            dir.join("run_local.sh").display(),
-            dir.display()
-        );
-        for f in files {
-            println!("wrote {}", f.display());
-        }
+        print_exported(&format!("{key} sweep"), values.len(), &dir, "sweep", files);
         return Ok(());
     }
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join(format!("sweep_{short}")));
-    let vumat = mill::vumat::Vumat::builtin();
-    let multi = indicatif::MultiProgress::new();
-    let bars: Vec<_> = values
-        .iter()
-        .map(|v| {
-            let b = multi.add(bar(1000));
-            b.set_prefix(format!("{short} = {v:<8}"));
-            b
-        })
-        .collect();
-    let t0 = std::time::Instant::now();
-    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let scenes = mill::sweep::scenes(&base, key, &values)?;
+    let prefixes: Vec<String> = values.iter().map(|v| format!("{short} = {v:<8}")).collect();
     let dirs: Vec<PathBuf> = values
         .iter()
         .map(|v| dir.join(format!("{short}_{v:e}")))
         .collect();
+    let (figures, interrupted) =
+        run_study(&format!("{key} sweep"), &scenes, &prefixes, &dirs, plots)?;
+    let rows: Vec<_> = values
+        .iter()
+        .zip(figures)
+        .map(|(&value, figures)| mill::sweep::Row { value, figures })
+        .collect();
+    report_sweep(&dir, key, &rows)?;
+    if is_speed && !keep_mass_scaling {
+        println!("note: mass scaling was turned off for this sweep");
+    }
+    exit_if_interrupted("sweep", interrupted);
+    Ok(())
+}
+
+/// Says what a study's `--export` wrote and how to run and gather it.
+fn print_exported(
+    what: &str,
+    runs: usize,
+    dir: &std::path::Path,
+    command: &str,
+    files: Vec<PathBuf>,
+) {
+    println!(
+        "{what} of {runs} runs exported; run them with {} or {}, then gather them with: \
+         breakage {command} --collect {}",
+        dir.join("slurm.sh").display(),
+        dir.join("run_local.sh").display(),
+        dir.display()
+    );
+    for f in files {
+        println!("wrote {}", f.display());
+    }
+}
+
+/// Runs a study's scenes in parallel (`mill::sweep::run_scenes`), each in its directory with
+/// a progress bar (`prefixes`), stopped with their checkpoints by the first SIGINT or
+/// SIGTERM; prints the wall time. Returns each run's figures and how many were interrupted.
+fn run_study(
+    what: &str,
+    scenes: &[mill::scene::MillScene],
+    prefixes: &[String],
+    dirs: &[PathBuf],
+    plots: bool,
+) -> Result<(Vec<Result<mill::sweep::Figures, String>>, usize), String> {
+    for d in dirs.iter().filter_map(|d| d.parent()) {
+        std::fs::create_dir_all(d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
+    }
+    let vumat = mill::vumat::Vumat::builtin();
+    let multi = indicatif::MultiProgress::new();
+    let bars: Vec<_> = prefixes
+        .iter()
+        .map(|p| {
+            let b = multi.add(bar(1000));
+            b.set_prefix(p.clone());
+            b
+        })
+        .collect();
+    let t0 = std::time::Instant::now();
     let stop = stop_flag()?;
-    let (rows, interrupted) = mill::sweep::sweep(
-        &base,
-        key,
-        &values,
+    let (runs, interrupted) = mill::sweep::run_scenes(
+        scenes,
         &vumat,
         &|k, p| {
             bars[k].set_position((p.fraction * 1000.0) as u64);
             bars[k].set_message(format!("t = {:.2} ms", p.time * 1e3));
         },
-        &dirs,
+        dirs,
         Some(&stop),
         plots,
-    )?;
+    );
     for b in &bars {
         b.finish_and_clear();
     }
     println!(
-        "{key} sweep of {} runs in {:.1} s wall ({} threads)",
-        rows.len(),
+        "{what} of {} runs in {:.1} s wall ({} threads)",
+        runs.len(),
         t0.elapsed().as_secs_f64(),
         rayon::current_num_threads()
     );
-    report_sweep(&dir, key, &rows)?;
-    if is_speed && !keep_mass_scaling {
-        println!("note: mass scaling was turned off for this sweep");
-    }
+    Ok((runs, interrupted))
+}
+
+/// Ends the process with the interrupted status if some of a study's runs were.
+fn exit_if_interrupted(command: &str, interrupted: usize) {
     if interrupted > 0 {
         eprintln!(
-            "breakage sweep: {interrupted} run(s) interrupted with their checkpoints; the same command again continues them and skips the complete ones"
+            "breakage {command}: {interrupted} run(s) interrupted with their checkpoints; the same command again continues them and skips the complete ones"
         );
         std::process::exit(EXIT_INTERRUPTED);
+    }
+}
+
+/// What a study of several runs (a sweep, a sensitivity study) takes beside its own flags.
+#[derive(clap::Args)]
+struct StudyRuns {
+    /// Override a scene value for every run (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+    /// Skip the per-run pictures (the study's own are always drawn).
+    #[arg(long)]
+    no_plots: bool,
+    /// Run nothing: write one complete scene per run (DIR/000.toml, …), a Slurm array job
+    /// (DIR/slurm.sh) and a local runner (DIR/run_local.sh, xargs -P) into DIR.
+    #[arg(long, value_name = "DIR", conflicts_with = "collect")]
+    export: Option<PathBuf>,
+    /// Run nothing: gather the summaries of an exported study's runs (DIR/NNN/) into its
+    /// tables and pictures.
+    #[arg(long, value_name = "DIR")]
+    collect: Option<PathBuf>,
+    /// Start every run's ALE window from the last state of the window run in DIR
+    /// (DIR/end_state.bin; the scene key run.start_from), e.g. the base scene's own run:
+    /// the start-up then runs once, not once a run.
+    #[arg(long, value_name = "DIR")]
+    start_from: Option<PathBuf>,
+}
+
+/// The seed of a sensitivity study's calibration samples (a study is reproducible).
+const SAMPLE_SEED: u64 = 1;
+
+/// The differences of a sensitivity study, as the command line spells them.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum SchemeArg {
+    Forward,
+    Central,
+}
+
+impl From<SchemeArg> for mill::sensitivity::Scheme {
+    fn from(s: SchemeArg) -> Self {
+        match s {
+            SchemeArg::Forward => mill::sensitivity::Scheme::Forward,
+            SchemeArg::Central => mill::sensitivity::Scheme::Central,
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run_sensitivity(
+    scene: Option<PathBuf>,
+    params: Vec<String>,
+    step: f64,
+    scheme: mill::sensitivity::Scheme,
+    check: bool,
+    out: Option<PathBuf>,
+    set: &[String],
+    plots: bool,
+    export: Option<PathBuf>,
+    fit: Option<&std::path::Path>,
+    samples: Option<usize>,
+) -> Result<(), String> {
+    use mill::sensitivity as sens;
+    // The calibration is read first: a bad file stops the study before it runs.
+    let calibration = fit
+        .map(breakage_driver::calibration::Calibration::read)
+        .transpose()?;
+    let (mut base, _) = load_mill_scene(&scene, mill::scene::DEFAULT_SCENE, "mill", set)?;
+    if !plots {
+        base.run.snapshots.clear();
+    }
+    let params = if params.is_empty() {
+        sens::DEFAULT_PARAMETERS.map(String::from).to_vec()
+    } else {
+        params
+    };
+    let (mut plan, mut scenes) = sens::plan(&base, &params, step, scheme, check, plots)?;
+    if let (Some(n), Some(cal)) = (samples, &calibration) {
+        sens::add_samples(&mut plan, &mut scenes, &base, cal, n, SAMPLE_SEED)?;
+    }
+    if let Some(dir) = export {
+        let files = sens::export(&dir, &plan, &scenes)?;
+        print_exported(
+            "sensitivity study",
+            scenes.len(),
+            &dir,
+            "sensitivity",
+            files,
+        );
+        return Ok(());
+    }
+    let dir = out.unwrap_or_else(|| PathBuf::from("out").join("sensitivity"));
+    let prefixes: Vec<String> = plan
+        .cases
+        .iter()
+        .map(|c| match (c.parameter, c.sample) {
+            (Some(k), _) => format!("{:<12} x {:<6}", plan.parameters[k], c.factor),
+            (None, Some(i)) => format!("{:<21}", format!("sample {}", i + 1)),
+            (None, None) => format!("{:<21}", "base"),
+        })
+        .collect();
+    let dirs: Vec<PathBuf> = plan.cases.iter().map(|c| dir.join(&c.name)).collect();
+    let (runs, interrupted) = run_study("sensitivity study", &scenes, &prefixes, &dirs, plots)?;
+    report_sensitivity(&dir, &plan, &runs, calibration.as_ref())?;
+    exit_if_interrupted("sensitivity", interrupted);
+    Ok(())
+}
+
+/// `sensitivity --collect DIR`: the tables of an exported study's runs.
+fn collect_sensitivity(dir: &std::path::Path, fit: Option<&std::path::Path>) -> Result<(), String> {
+    let calibration = fit
+        .map(breakage_driver::calibration::Calibration::read)
+        .transpose()?;
+    let (plan, runs) = mill::sensitivity::collect(dir)?;
+    let done = runs.iter().filter(|r| r.is_ok()).count();
+    println!(
+        "sensitivity study collected from {}: {done} of {} runs complete",
+        dir.display(),
+        runs.len()
+    );
+    report_sensitivity(dir, &plan, &runs, calibration.as_ref())
+}
+
+fn report_sensitivity(
+    dir: &std::path::Path,
+    plan: &mill::sensitivity::Plan,
+    runs: &[Result<mill::sweep::Figures, String>],
+    calibration: Option<&breakage_driver::calibration::Calibration>,
+) -> Result<(), String> {
+    let r = mill::sensitivity::write_report(dir, plan, runs, calibration)?;
+    println!("{}", r.table);
+    for f in r.files {
+        println!("wrote {}", f.display());
+    }
+    Ok(())
+}
+
+fn write_budget(
+    run: &std::path::Path,
+    bands: Option<&std::path::Path>,
+    sensitivity: Option<&std::path::Path>,
+    readme: Option<&std::path::Path>,
+    out: Option<PathBuf>,
+) -> Result<(), String> {
+    use mill::budget;
+    let bands = bands.map(budget::Bands::read).transpose()?;
+    let b = budget::budget(run, bands.as_ref(), sensitivity)?;
+    let dir = out.unwrap_or_else(|| run.to_path_buf());
+    std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    let files = budget::write(&dir, &b)?;
+    print!("{}", budget::markdown(&b));
+    if let Some(p) = readme {
+        let text =
+            std::fs::read_to_string(p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
+        let new = budget::replace_block(&text, &budget::table(&b))
+            .map_err(|e| format!("{}: {e}", p.display()))?;
+        breakage_driver::files::write_whole(p, &new)?;
+        println!("wrote the table into {}", p.display());
+    }
+    for f in files {
+        println!("wrote {}", f.display());
     }
     Ok(())
 }

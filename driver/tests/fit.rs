@@ -563,3 +563,72 @@ fn a_gsd_measured_after_a_test_is_fitted_through_b() {
     let e = Fit::from_toml(&config.replace(gsd, "theta = 0.871\n"), &d).unwrap_err();
     assert!(e.contains("gsd_file needs the [gsd] section"), "{e}");
 }
+
+/// The calibration's band on the point driver, where runs are cheap: the example
+/// calibration fitted, its summary.json read back as a `Calibration`, and the band of two
+/// point figures (the oedometric test's last axial stress and the triaxial test's last q)
+/// linearised from central-difference elasticities against sampled over 400 parameter sets
+/// drawn from the fit's covariance: they agree within 10 %. Doubling the standard errors
+/// doubles both.
+#[test]
+fn the_linearised_and_sampled_calibration_bands_agree_on_the_point_driver() {
+    use breakage_driver::calibration::Calibration;
+    let umat = Umat::builtin();
+    let f = Fit::from_file(
+        &Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/fit/quartz_sand_synthetic.toml"),
+    )
+    .unwrap();
+    let r = fit(&f, &umat, &|_| {}).unwrap();
+    let d = dir("calibration_band");
+    breakage_driver::fit::write(&d, &f, &r).unwrap();
+    let cal = Calibration::read(&d.join("summary.json")).unwrap();
+    assert_eq!(cal.names, ["K", "G", "Ec", "M"]);
+    assert_eq!(cal.values, r.values);
+    // The two figures at a parameter set (the free parameters' values).
+    let figures = |values: &[f64]| -> [f64; 2] {
+        let sim = f.simulate(&umat, &f.props(values)).unwrap();
+        [*sim[0][0].last().unwrap(), *sim[1][0].last().unwrap()]
+    };
+    let base = figures(&cal.values);
+    // Central differences of ln(figure) against ln(parameter), h = 1e-3.
+    let elasticities: Vec<[f64; 2]> = (0..cal.names.len())
+        .map(|k| {
+            let at = |s: f64| {
+                let mut v = cal.values.clone();
+                v[k] *= 1.0 + s;
+                figures(&v)
+            };
+            let (up, down) = (at(1e-3), at(-1e-3));
+            let dx = (1.001f64 / 0.999).ln();
+            [0, 1].map(|i| (up[i] / down[i]).ln() / dx)
+        })
+        .collect();
+    let draws = cal.draw(400, 17).unwrap();
+    let sampled: Vec<[f64; 2]> = draws.iter().map(|v| figures(v)).collect();
+    // Figure i's linearised band with calibration c.
+    let band = |c: &Calibration, i: usize| {
+        c.band(|p| {
+            c.names
+                .iter()
+                .position(|n| n == p)
+                .map(|k| elasticities[k][i])
+        })
+        .unwrap()
+    };
+    for i in 0..2 {
+        let lin = band(&cal, i);
+        let logs: Vec<f64> = sampled.iter().map(|s| (s[i] / base[i]).ln()).collect();
+        let m = logs.iter().sum::<f64>() / logs.len() as f64;
+        let sd =
+            (logs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (logs.len() - 1) as f64).sqrt();
+        assert!(lin > 1e-4, "figure {i}: band {lin}");
+        assert!(
+            (lin / sd - 1.0).abs() < 0.1,
+            "figure {i}: linearised {lin} against sampled {sd}"
+        );
+        // Twice the standard errors: twice the band.
+        let mut wide = cal.clone();
+        wide.std_errors.iter_mut().for_each(|s| *s *= 2.0);
+        assert!((band(&wide, i) / lin - 2.0).abs() < 1e-12);
+    }
+}

@@ -1009,3 +1009,238 @@ fn a_window_starts_from_another_runs_state() {
     let e = run(&missing, &vumat, &mut |_| {}).expect_err("no such state");
     assert!(e.contains("end_state.bin"), "{e}");
 }
+
+/// `breakage sensitivity` on the coarse window for one parameter, forward without the h/2
+/// check (the base and one run): the table, CSV, JSON and chart are written, each figure's
+/// entry has an elasticity and an error; the same study exported, run by its local runner
+/// and collected gives the same CSV; bad input is named before anything runs.
+#[test]
+fn the_sensitivity_study_runs_exports_and_collects() {
+    let dir = out_dir("sensitivity_cmd");
+    // The coarse window (`coarse_window`'s mesh, to steady state).
+    const WINDOW: [&str; 7] = [
+        "--set",
+        "mill.frame=window",
+        "--set",
+        "window.across=4",
+        "--set",
+        "window.rows=30",
+        "--no-plots",
+    ];
+    let args = [
+        &["sensitivity", "--params", "friction", "--no-check"][..],
+        &WINDOW[..],
+    ]
+    .concat();
+    let stdout = breakage_ok(&[&args[..], &["--out"]].concat(), &dir);
+    assert!(stdout.contains("moves most with: friction"), "{stdout}");
+    for f in [
+        "sensitivity.json",
+        "sensitivity.csv",
+        "sensitivity.md",
+        "sensitivity.svg",
+        "000/summary.json",
+        "001/summary.json",
+    ] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    let table = std::fs::read_to_string(dir.join("sensitivity.csv")).unwrap();
+    assert_eq!(table.lines().count(), 9, "{table}");
+    // The moment rises with the roller's friction (it grips more material), measurably.
+    let moment = table
+        .lines()
+        .find(|l| l.contains(",moment,"))
+        .unwrap()
+        .split(',')
+        .collect::<Vec<_>>();
+    let (e, se): (f64, f64) = (moment[4].parse().unwrap(), moment[5].parse().unwrap());
+    assert!(e > 0.1 && se > 0.0 && se < 0.5 * e, "{moment:?}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("sensitivity.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["entries"].as_array().unwrap().len(), 8);
+    assert_eq!(json["plan"]["cases"].as_array().unwrap().len(), 2);
+
+    let exp = out_dir("sensitivity_export");
+    breakage_ok(&[&args[..], &["--export"]].concat(), &exp);
+    let out = Command::new("sh")
+        .arg(exp.join("run_local.sh"))
+        .env("BREAKAGE", env!("CARGO_BIN_EXE_breakage"))
+        .env("JOBS", "2")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    let stdout = breakage_ok(&["sensitivity", "--collect"], &exp);
+    assert!(stdout.contains("2 of 2 runs"), "{stdout}");
+    let collected = std::fs::read_to_string(exp.join("sensitivity.csv")).unwrap();
+    assert_eq!(collected, table);
+
+    // A calibration of the friction alone, 0.3 with a standard error of 10 %: each figure's
+    // band is |elasticity| x 0.1; with twice the error, twice the band.
+    for (se, factor) in [(0.03, 0.1), (0.06, 0.2)] {
+        let fit = exp.join(format!("fit_{se}.json"));
+        std::fs::write(
+            &fit,
+            format!(
+                r#"{{"free": ["friction"], "parameters": {{"friction": {{"value": 0.3, "std_error": {se}}}}}, "correlation": [[1.0]]}}"#
+            ),
+        )
+        .unwrap();
+        let stdout = breakage_ok(
+            &["sensitivity", "--fit", fit.to_str().unwrap(), "--collect"],
+            &exp,
+        );
+        assert!(stdout.contains("The calibration's band"), "{stdout}");
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(exp.join("sensitivity.json")).unwrap())
+                .unwrap();
+        let band = json["calibration"]["bands"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|b| b[0] == "moment")
+            .unwrap()[1]["Ok"]
+            .as_f64()
+            .unwrap();
+        assert!((band - factor * e.abs()).abs() < 1e-6 * band, "{band} {e}");
+
+        // The budget of the study's base run: each band moves with its input.
+        for mesh in [0.04, 0.08] {
+            let bands = exp.join("bands.toml");
+            std::fs::write(
+                &bands,
+                format!(
+                    "[mesh]\nsource = \"a test\"\nscene = {{ \"mill.frame\" = \"window\", \"window.across\" = 4 }}\n[mesh.figures]\nmoment = {mesh}\n\
+                     [mass_scaling]\nsource = \"the same\"\nscene = {{ \"window.across\" = 4 }}\n[mass_scaling.figures]\nmoment = {}\n",
+                    2.0 * mesh
+                ),
+            )
+            .unwrap();
+            let out = exp.join(format!("budget_{se}_{mesh}"));
+            let stdout = breakage_ok(
+                &[
+                    "budget",
+                    exp.join("000").to_str().unwrap(),
+                    "--bands",
+                    bands.to_str().unwrap(),
+                    "--sensitivity",
+                    exp.to_str().unwrap(),
+                    "--out",
+                ],
+                &out,
+            );
+            assert!(stdout.contains("mesh: a test"), "{stdout}");
+            let b: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(out.join("budget.json")).unwrap())
+                    .unwrap();
+            let line = b["lines"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|l| l["figure"] == "moment")
+                .unwrap()
+                .clone();
+            assert_eq!(line["mesh"].as_f64(), Some(mesh));
+            assert_eq!(line["mass_scaling"].as_f64(), Some(2.0 * mesh));
+            assert!((line["calibration"].as_f64().unwrap() - band).abs() < 1e-12);
+            let sampling = line["sampling"].as_f64().unwrap();
+            let combined = (5.0 * mesh * mesh + band * band + sampling * sampling).sqrt();
+            assert!((line["combined"].as_f64().unwrap() - combined).abs() < 1e-12);
+        }
+    }
+    // A run whose scene names the bands and the study gives the budget in its own report,
+    // summary.json and budget.md.
+    let own = out_dir("budget_own");
+    let quoted = |p: &std::path::Path| format!("\"{}\"", p.display());
+    let (bands, study) = (
+        format!("run.bands={}", quoted(&exp.join("bands.toml"))),
+        format!("run.calibration={}", quoted(&exp)),
+    );
+    breakage_ok(
+        &[
+            &["mill"][..],
+            &WINDOW[..],
+            &["--set", &bands, "--set", &study, "--out"],
+        ]
+        .concat(),
+        &own,
+    );
+    let report = std::fs::read_to_string(own.join("report.txt")).unwrap();
+    assert!(report.contains("error budget"), "{report}");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(own.join("summary.json")).unwrap()).unwrap();
+    let m = s["budget"]["lines"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|l| l["figure"] == "moment")
+        .unwrap()
+        .clone();
+    assert_eq!(m["mesh"].as_f64(), Some(0.08), "{m}");
+    assert!(m["calibration"].as_f64().unwrap() > 0.0, "{m}");
+    assert!(own.join("budget.md").exists());
+
+    // The sampling error is the run's: twice the standard error in its summary, twice the
+    // budget's.
+    let summary = exp.join("000").join("summary.json");
+    let text = std::fs::read_to_string(&summary).unwrap();
+    let budget_of = |dir: &str| -> f64 {
+        let out = exp.join(dir);
+        breakage_ok(
+            &["budget", exp.join("000").to_str().unwrap(), "--out"],
+            &out,
+        );
+        let b: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("budget.json")).unwrap())
+                .unwrap();
+        b["lines"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|l| l["figure"] == "moment")
+            .unwrap()["sampling"]
+            .as_f64()
+            .unwrap()
+    };
+    let once = budget_of("budget_sampling_1");
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for e in v["sampling_error"].as_array_mut().unwrap() {
+        let se = e["standard_error"].as_f64().unwrap();
+        e["standard_error"] = serde_json::json!(2.0 * se);
+    }
+    std::fs::write(&summary, serde_json::to_string(&v).unwrap()).unwrap();
+    let twice = budget_of("budget_sampling_2");
+    assert!((twice / once - 2.0).abs() < 1e-12, "{once} {twice}");
+
+    let no_covariance = dir.join("fit_without_covariance.json");
+    std::fs::write(
+        &no_covariance,
+        r#"{"free": ["K"], "parameters": {"K": {"value": 3e8, "std_error": 1e6}}}"#,
+    )
+    .unwrap();
+    let no_covariance = no_covariance.to_str().unwrap();
+    for (bad, expect) in [
+        (
+            &["--params", "K", "--fit", no_covariance][..],
+            "no correlation matrix",
+        ),
+        (&["--params", "friction", "--step", "0"][..], "--step 0"),
+        (&["--params", "mill.nonsense"][..], "mill.nonsense"),
+        (&["--params", "friction,friction"][..], "twice"),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
+            .arg("sensitivity")
+            .args(bad)
+            .args(["--out", dir.join("bad").to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{bad:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(expect), "{bad:?}: {err}");
+        assert!(!dir.join("bad").exists(), "{bad:?} ran");
+    }
+}

@@ -162,7 +162,7 @@ fn the_point_scene_keys_are_the_reference_s() {
 #[test]
 fn every_flag_of_every_command_is_in_the_reference() {
     let doc = reference();
-    for command in ["mill", "sweep", "point", "fit"] {
+    for command in ["mill", "sweep", "sensitivity", "budget", "point", "fit"] {
         let help = run(&[command, "--help"]);
         let flags: BTreeSet<String> = help
             .lines()
@@ -190,4 +190,24 @@ fn every_flag_of_every_command_is_in_the_reference() {
             "`breakage {command} --help` against docs/reference.md"
         );
     }
+}
+
+/// The README's headline table is the default run's budget (`docs/budget/budget.md`, written
+/// by `breakage budget --readme`), not typed: the block between the README's markers is that
+/// file's table, line for line.
+#[test]
+fn the_readme_headline_is_the_default_runs_budget() {
+    use breakage_driver::mill::budget::{README_BEGIN, README_END};
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let a = readme
+        .find(README_BEGIN)
+        .expect("the README's budget block")
+        + README_BEGIN.len();
+    let b = a + readme[a..].find(README_END).expect("the block's end");
+    let block: Vec<&str> = readme[a..b].lines().filter(|l| !l.is_empty()).collect();
+    let budget = std::fs::read_to_string(root.join("docs/budget/budget.md")).unwrap();
+    let table: Vec<&str> = budget.lines().filter(|l| l.starts_with('|')).collect();
+    assert!(table.len() >= 8, "{budget}");
+    assert_eq!(block, table, "README.md against docs/budget/budget.md");
 }

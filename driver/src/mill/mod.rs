@@ -2,12 +2,16 @@
 //! the material through the VUMAT entry: the mill scene, what the mill adds to the solver
 //! (gap-line crossings, freezing and conveying of the product), its reports and the studies.
 
+pub mod budget;
 pub mod checkpoint;
 pub mod fields;
+pub mod figures;
 pub mod plots;
 pub mod report;
 pub mod run;
+pub mod sampling;
 pub mod scene;
+pub mod sensitivity;
 pub mod series;
 pub mod steady;
 pub mod sweep;
@@ -51,6 +55,13 @@ pub fn write_outputs(dir: &Path, r: &run::MillRun, pictures: bool) -> Result<Wri
         let p = dir.join(name);
         crate::files::write_whole(&p, &body)?;
         files.push(p);
+    }
+    if let Some(b) = &summary.budget {
+        let b = budget::Budget {
+            run: dir.display().to_string(),
+            ..b.clone()
+        };
+        files.extend(budget::write(dir, &b)?);
     }
     if pictures {
         files.extend(plots::write_run(dir, r, &summary)?);

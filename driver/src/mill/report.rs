@@ -10,8 +10,7 @@ pub const BOND_WORK_INDEX_QUARTZ: f64 = 14.93;
 /// Rittinger numbers of quartz, new surface per unit energy (m²/J): the range of
 /// `research/roller_mill.md` (10–100 cm²/J).
 pub const RITTINGER_NUMBER_QUARTZ: (f64, f64) = (1e-3, 1e-2);
-/// J/kg per kWh/t.
-pub const J_PER_KG_PER_KWH_PER_T: f64 = 3600.0;
+pub use super::figures::J_PER_KG_PER_KWH_PER_T;
 
 /// The summary of a run (written as `summary.json`). Half model, per metre of roller
 /// length, unless a name says `mill` (both rollers: twice the half model).
@@ -106,6 +105,10 @@ pub struct Summary {
     /// Over the steady stretch: the specific pressing force F / (D L) (N/mm²).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub specific_pressing_force_n_per_mm2: Option<f64>,
+    /// Over the steady stretch: each steady figure's value and the standard error of that
+    /// mean, by batch means (`sampling`); empty without a steady stretch.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub sampling_error: Vec<super::sampling::MeanError>,
     /// Whether the rollers did more work than the feed pressure and gravity: otherwise
     /// the material is pushed through rather than milled, and the figures per unit moment
     /// work mean little.
@@ -136,6 +139,10 @@ pub struct Summary {
     /// The energy-size figures a study compares: the steady stretch's where the run
     /// reached steady state, otherwise the whole run's (see [`Headline`]).
     pub headline: Headline,
+    /// Each steady figure's error budget, where the scene names its bands
+    /// (`run.bands`, `run.calibration`) and the run reached steady state.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub budget: Option<super::budget::Budget>,
 }
 
 /// The figures that need the breakage material: the product's GSD from its B, new surface,
@@ -429,6 +436,17 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
         }
         _ => None,
     };
+    let sampling_error = match steady_state.steady {
+        Some(st) => super::sampling::errors(
+            &r.rows,
+            &st,
+            product.as_ref().map(|_| super::figures::ProductOf {
+                grading: &g,
+                solid_density: rho_s,
+            }),
+        ),
+        None => Vec::new(),
+    };
     let product_missing = product.is_none().then(|| match r.breakage_library {
         true => format!(
             "the product GSD, new surface, breakage split and comminution-law figures need B and the dissipations in STATEV, and material.nstatev = {} leaves no room for them",
@@ -578,6 +596,7 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
         steady_product,
         specific_throughput_constant_t_s_per_h_m3,
         specific_pressing_force_n_per_mm2,
+        sampling_error,
         energy: *e,
         dissipation_split: split,
         stored_energy: e.stored(),
@@ -598,8 +617,24 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
             new_surface_m2_per_kg: f64::NAN,
             new_surface_per_work_m2_per_j: f64::NAN,
         },
+        budget: None,
     };
     summary.headline = summary.compute_headline();
+    let run = &sc.run;
+    if (!run.bands.is_empty() || !run.calibration.is_empty())
+        && summary.steady_state.steady.is_some()
+    {
+        let bands = (!run.bands.is_empty())
+            .then(|| super::budget::Bands::read(std::path::Path::new(&run.bands)))
+            .transpose();
+        let study = (!run.calibration.is_empty()).then(|| std::path::Path::new(&run.calibration));
+        match bands.and_then(|b| {
+            super::budget::budget_of(sc, &summary.sampling_error, "this run", b.as_ref(), study)
+        }) {
+            Ok(b) => summary.budget = Some(b),
+            Err(e) => summary.warnings.push(format!("no error budget: {e}")),
+        }
+    }
     Ok(summary)
 }
 
@@ -826,6 +861,41 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
                 100.0 * sc.specific_energy,
                 sc.b
             );
+            if !s.sampling_error.is_empty() {
+                let _ = writeln!(
+                    o,
+                    "  standard errors of the stretch's means (batch means; * correlation between batches not ruled out):"
+                );
+                for e in &s.sampling_error {
+                    if e.value.is_nan() {
+                        continue;
+                    }
+                    let f = e.figure;
+                    let _ = writeln!(
+                        o,
+                        "    {:<28} {:>22} {:<9} ({:.2} %, {} batches, lag-1 {:+.2}){}",
+                        f.label(),
+                        f.with_error(e.value, e.standard_error),
+                        f.unit(),
+                        100.0 * e.relative(),
+                        e.batches,
+                        e.lag1,
+                        if e.independent { "" } else { " *" }
+                    );
+                }
+            }
+            if let Some(b) = &s.budget {
+                let _ = writeln!(
+                    o,
+                    "  error budget (run.bands, run.calibration; relative, combined as independent, summed in brackets; also budget.md):"
+                );
+                for line in super::budget::table(b).lines() {
+                    let _ = writeln!(o, "    {line}");
+                }
+                for src in &b.sources {
+                    let _ = writeln!(o, "    {src}");
+                }
+            }
             let _ = writeln!(
                 o,
                 "  specific throughput constant m-dot = Q/(D L U) {:.2} t s/(h m3); specific pressing force F/(D L) {:.3} N/mm2",

@@ -355,6 +355,12 @@ pub struct RunSpec {
     pub checkpoint_interval: f64,
     /// Wall time between two checkpoints (s; 0: by simulated time only).
     pub checkpoint_wall: f64,
+    /// A bands file (`breakage budget --bands`; empty: none): the run's report and
+    /// summary.json then give each steady figure's error budget, and it writes budget.md.
+    pub bands: String,
+    /// A sensitivity study run with `--fit` (its directory; empty: none): the budget's
+    /// calibration bands.
+    pub calibration: String,
 }
 
 impl Default for RunSpec {
@@ -376,6 +382,8 @@ impl Default for RunSpec {
             vtk_interval: 0.0,
             checkpoint_interval: 0.0,
             checkpoint_wall: 300.0,
+            bands: String::new(),
+            calibration: String::new(),
         }
     }
 }
@@ -488,6 +496,34 @@ impl MillScene {
         }
         s.validate()?;
         Ok(s)
+    }
+
+    /// The value at a dotted key (`mill.gap`, `solver.element`), as `set` names keys: an
+    /// error for a key the scene does not have (or an optional one left unset).
+    pub fn value(&self, key: &str) -> Result<toml::Value, String> {
+        let table = toml::Table::try_from(self).map_err(|e| e.to_string())?;
+        let parts: Vec<&str> = key.split('.').collect();
+        let (last, path) = parts.split_last().ok_or("empty key")?;
+        let mut t = &table;
+        for p in path {
+            t = t
+                .get(*p)
+                .and_then(|v| v.as_table())
+                .ok_or_else(|| format!("unknown scene section '{p}' in '{key}'"))?;
+        }
+        t.get(*last).cloned().ok_or_else(|| {
+            format!("the scene has no value at '{key}' (unknown, or an optional key left unset)")
+        })
+    }
+
+    /// The number at a dotted key: as [`MillScene::value`], and an error for a value that
+    /// is not a number.
+    pub fn get(&self, key: &str) -> Result<f64, String> {
+        match self.value(key)? {
+            toml::Value::Float(v) => Ok(v),
+            toml::Value::Integer(i) => Ok(i as f64),
+            v => Err(format!("scene key '{key}' = {v} is not a number")),
+        }
     }
 
     /// Sets one value by its dotted key (`mill.gap = 0.8e-3`), as sweeps and `--set` do.

@@ -26,44 +26,37 @@ pub fn scenes(base: &MillScene, key: &str, values: &[f64]) -> Result<Vec<MillSce
         .collect()
 }
 
-/// A sweep run here that keeps each run in its own directory (`dirs[k]` for `values[k]`)
-/// and resumes: a run whose directory holds its complete summary of this scene (its
-/// `scene.toml` the same) is not run again (its figures are read back), one whose directory holds a checkpoint of this scene continues
-/// from it, the others start; every run writes its checkpoints (`stop` ends them all with
-/// their checkpoints written) and its outputs into its directory as it ends. Returns the
-/// rows and how many runs were interrupted.
-#[allow(clippy::too_many_arguments)]
-pub fn sweep(
-    base: &MillScene,
-    key: &str,
-    values: &[f64],
+/// Runs `scenes` in parallel (a scene on all threads is given one each when there are
+/// several), each in its own directory (`dirs[k]`), and resumes: a run whose directory
+/// holds its complete summary of this scene (its `scene.toml` the same) is not run again
+/// (its figures are read back), one whose directory holds a checkpoint of this scene
+/// continues from it, the others start; every run writes its checkpoints (`stop` ends them
+/// all with their checkpoints written) and its outputs into its directory as it ends.
+/// Returns each run's figures, or why it has none, and how many runs were interrupted.
+pub fn run_scenes(
+    scenes: &[MillScene],
     vumat: &Vumat,
     progress: &(dyn Fn(usize, Progress) + Sync),
     dirs: &[PathBuf],
     stop: Option<&std::sync::atomic::AtomicBool>,
     plots: bool,
-) -> Result<(Vec<Row>, usize), String> {
-    if dirs.len() != values.len() {
-        return Err(format!(
-            "{} directories for {} values",
-            dirs.len(),
-            values.len()
-        ));
-    }
-    let mut scenes = scenes(base, key, values)?;
+) -> (Vec<Result<Figures, String>>, usize) {
+    assert_eq!(dirs.len(), scenes.len(), "a directory for each scene");
+    let mut scenes = scenes.to_vec();
+    let several = scenes.len() > 1;
     for s in &mut scenes {
-        if s.solver.threads == 0 && values.len() > 1 {
+        if s.solver.threads == 0 && several {
             s.solver.threads = 1;
         }
     }
     let interrupted = std::sync::atomic::AtomicUsize::new(0);
-    let rows = scenes
+    let figures = scenes
         .par_iter()
         .enumerate()
         .map(|(k, s)| {
             let dir = &dirs[k];
             let ck = dir.join(super::checkpoint::FILE);
-            let figures = (|| -> Result<Figures, String> {
+            (|| -> Result<Figures, String> {
                 let resume = if ck.exists() {
                     let (h, payload) = super::checkpoint::read(&ck)?;
                     if let Some(why) = super::run::checkpoint_mismatch(&h, s, vumat) {
@@ -106,7 +99,7 @@ pub fn sweep(
                 if let Some(t) = r.interrupted {
                     interrupted.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     return Err(format!(
-                        "interrupted at t = {t:.4} s (run the sweep again to continue it)"
+                        "interrupted at t = {t:.4} s (run the study again to continue it)"
                     ));
                 }
                 let _ = std::fs::remove_file(&ck);
@@ -114,14 +107,10 @@ pub fn sweep(
                     return Err(e.clone());
                 }
                 Ok(Figures::of(&w.summary))
-            })();
-            Row {
-                value: values[k],
-                figures,
-            }
+            })()
         })
         .collect();
-    Ok((rows, interrupted.into_inner()))
+    (figures, interrupted.into_inner())
 }
 
 /// The figures of one run that a sweep tabulates and draws, read from its summary as
@@ -154,6 +143,8 @@ pub struct Figures {
     pub balance_error: f64,
     /// Wall time of the run (s).
     pub wall_s: f64,
+    /// The steady figures and their standard errors (empty without a steady stretch).
+    pub sampling: Vec<super::sampling::MeanError>,
 }
 
 impl Figures {
@@ -165,6 +156,15 @@ impl Figures {
             p50_m: self.headline.d50_m,
             new_surface_m2_per_kg: self.headline.new_surface_m2_per_kg,
         }
+    }
+
+    /// A steady figure over the stretch and its standard error (SI), if the run reached
+    /// steady state and has the figure.
+    pub fn steady(&self, f: super::figures::Figure) -> Option<super::sampling::MeanError> {
+        self.sampling
+            .iter()
+            .find(|e| e.figure == f && e.value.is_finite())
+            .copied()
     }
 
     /// The figures of a summary.
@@ -218,6 +218,11 @@ impl Figures {
             kinetic_over_internal: (e("kinetic") + e("kinetic_out")) / e("internal"),
             balance_error: num(&["balance_error"]),
             wall_s: num(&["wall_s"]),
+            sampling: match v.get("sampling_error") {
+                Some(x) => serde_json::from_value(x.clone())
+                    .map_err(|e| format!("summary: sampling_error: {e}"))?,
+                None => Vec::new(),
+            },
         })
     }
 }
@@ -321,9 +326,43 @@ pub fn export(
     values: &[f64],
     plots: bool,
 ) -> Result<Vec<PathBuf>, String> {
+    let scenes = scenes(base, key, values)?;
+    let (runs, mut files) = export_scenes(
+        dir,
+        &scenes,
+        &format!("The {key} sweep"),
+        &format!("breakage sweep --collect {}", dir.display()),
+        plots,
+    )?;
+    let meta = Exported {
+        key: key.to_string(),
+        values: values.to_vec(),
+        runs,
+        plots,
+    };
+    let p = dir.join("sweep.json");
+    crate::files::write_whole(
+        &p,
+        &serde_json::to_string_pretty(&meta).map_err(|e| e.to_string())?,
+    )?;
+    files.push(p);
+    Ok(files)
+}
+
+/// Writes one complete scene per run (`000.toml`, …), a Slurm array job (`slurm.sh`:
+/// `breakage mill DIR/NNN.toml --out DIR/NNN`, one task a run) and a local runner
+/// (`run_local.sh`, `xargs -P`) into `dir`, for a study named `what` (a sentence's subject,
+/// "The mill.gap sweep") that `collect` (a command) gathers. Returns the runs' names and
+/// the files written.
+pub fn export_scenes(
+    dir: &Path,
+    scenes: &[MillScene],
+    what: &str,
+    collect: &str,
+    plots: bool,
+) -> Result<(Vec<String>, Vec<PathBuf>), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     let abs = std::fs::canonicalize(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    let scenes = scenes(base, key, values)?;
     let runs: Vec<String> = (0..scenes.len()).map(|k| format!("{k:03}")).collect();
     let mut files = Vec::new();
     let mut put = |name: &str, text: &str| -> Result<(), String> {
@@ -342,24 +381,14 @@ pub fn export(
             ),
         )?;
     }
-    let meta = Exported {
-        key: key.to_string(),
-        values: values.to_vec(),
-        runs: runs.clone(),
-        plots,
-    };
-    put(
-        "sweep.json",
-        &serde_json::to_string_pretty(&meta).map_err(|e| e.to_string())?,
-    )?;
     let no_plots = if plots { "" } else { " --no-plots" };
     put(
         "slurm.sh",
         &format!(
             "#!/bin/bash\n\
-             # The {key} sweep on a Slurm cluster: one array task a value.\n\
+             # {what} on a Slurm cluster: one array task a run.\n\
              #   sbatch slurm.sh        then, when all tasks are done,\n\
-             #   breakage sweep --collect {dir}\n\
+             #   {collect}\n\
              # BREAKAGE names the program (default: breakage on PATH); BREAKAGE_SWEEP_DIR\n\
              # the directory if it has moved.\n\
              # A task that reaches its time limit, or is preempted, is sent SIGTERM two\n\
@@ -402,7 +431,6 @@ pub fn export(
              fi\n\
              exit \"$STATUS\"\n",
             last = runs.len() - 1,
-            dir = dir.display(),
             abs = abs.display(),
         ),
     )?;
@@ -410,8 +438,8 @@ pub fn export(
         "run_local.sh",
         &format!(
             "#!/bin/sh\n\
-             # The {key} sweep on this machine, JOBS runs at a time (default: one a core), each\n\
-             # on one thread; then: breakage sweep --collect {dir}\n\
+             # {what} on this machine, JOBS runs at a time (default: one a core), each\n\
+             # on one thread; then: {collect}\n\
              # With GNU parallel instead:\n\
              #   parallel breakage mill {{}}.toml --out {{}}{no_plots} ::: {list}\n\
              set -eu\n\
@@ -421,7 +449,6 @@ pub fn export(
              # Run again, it skips the runs that are complete and continues the interrupted\n\
              # ones from their checkpoints (Ctrl-C stops every run with its checkpoint).\n\
              xargs -P \"$JOBS\" -I{{}} sh -c 'if [ -f {{}}/checkpoint.bin ]; then set -- mill --restart {{}}; elif [ -f {{}}/summary.json ]; then exit 0; else set -- mill {{}}.toml --out {{}}{no_plots} --set solver.threads=1; fi; \"$0\" \"$@\" >> {{}}.log 2>&1; s=$?; [ $s -eq 0 ] || {{ echo \"run {{}} ended with status $s (75: interrupted, run again to continue): see {{}}.log\"; exit 255; }}' \"${{BREAKAGE:-breakage}}\"\n",
-            dir = dir.display(),
             list = runs.join(" "),
         ),
     )?;
@@ -432,7 +459,7 @@ pub fn export(
         std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755))
             .map_err(|e| format!("{}: {e}", p.display()))?;
     }
-    Ok(files)
+    Ok((runs, files))
 }
 
 /// Where an exported sweep's run stands.
@@ -485,6 +512,29 @@ pub fn status(dir: &Path, name: &str) -> RunStatus {
     }
 }
 
+/// The figures of run `name` of the exported study in `dir` (its `NAME/summary.json`), or
+/// why it has none: never started, interrupted, failed.
+pub fn read_run(dir: &Path, name: &str) -> Result<Figures, String> {
+    let p = dir.join(name).join("summary.json");
+    match status(dir, name) {
+        RunStatus::Complete | RunStatus::Unfinished => {}
+        s => return Err(format!("run {name}: {s}")),
+    }
+    std::fs::read_to_string(&p)
+        .map_err(|e| {
+            format!(
+                "no summary {} ({e}): the run did not finish, see {}.log",
+                p.display(),
+                dir.join(name).display()
+            )
+        })
+        .and_then(|t| {
+            serde_json::from_str::<serde_json::Value>(&t)
+                .map_err(|e| format!("{}: {e}", p.display()))
+        })
+        .and_then(|v| Figures::from_json(&v).map_err(|e| format!("{}: {e}", p.display())))
+}
+
 /// Reads an exported sweep's runs back: `sweep.json` and each run's `summary.json`. A run
 /// that is not complete (never started, interrupted, failed) is a failed row that says so.
 pub fn collect(dir: &Path) -> Result<(Exported, Vec<Row>), String> {
@@ -510,31 +560,9 @@ pub fn collect(dir: &Path) -> Result<(Exported, Vec<Row>), String> {
         .values
         .iter()
         .zip(&meta.runs)
-        .map(|(&value, name)| {
-            let p = dir.join(name).join("summary.json");
-            match status(dir, name) {
-                RunStatus::Complete | RunStatus::Unfinished => {}
-                s => {
-                    return Row {
-                        value,
-                        figures: Err(format!("run {name}: {s}")),
-                    }
-                }
-            }
-            let figures = std::fs::read_to_string(&p)
-                .map_err(|e| {
-                    format!(
-                        "no summary {} ({e}): the run did not finish, see {}.log",
-                        p.display(),
-                        dir.join(name).display()
-                    )
-                })
-                .and_then(|t| {
-                    serde_json::from_str::<serde_json::Value>(&t)
-                        .map_err(|e| format!("{}: {e}", p.display()))
-                })
-                .and_then(|v| Figures::from_json(&v).map_err(|e| format!("{}: {e}", p.display())));
-            Row { value, figures }
+        .map(|(&value, name)| Row {
+            value,
+            figures: read_run(dir, name),
         })
         .collect();
     Ok((meta, rows))
