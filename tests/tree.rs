@@ -1,7 +1,8 @@
-//! The source tree's rooms: in every crate of the workspace, no two source files import each
-//! other (a module that needs its neighbour's item and is needed back is one room split in
-//! two, or two rooms sharing a wall that belongs to a third), and every file opens with a
-//! comment saying what it owns.
+//! The source tree's rooms: in every crate of the workspace, no source files import each
+//! other, directly or round a circle of any length (a module that needs its neighbour's item
+//! and is needed back is one room split in two, or two rooms sharing a wall that belongs to a
+//! third), and every file opens with a comment
+//! saying what it owns.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -74,6 +75,14 @@ fn code(text: &str) -> String {
 /// The paths that follow `prefix` in `code` (`prefix::a::b`, and each of `prefix::{a, b::c}`),
 /// where `prefix` starts a path (not the tail of a longer one).
 fn paths_after(code: &str, prefix: &str) -> Vec<String> {
+    paths_after_at(code, prefix)
+        .into_iter()
+        .map(|(_, p)| p)
+        .collect()
+}
+
+/// [`paths_after`] with the byte offset of each path's `prefix`.
+fn paths_after_at(code: &str, prefix: &str) -> Vec<(usize, String)> {
     let ident = |c: char| c.is_alphanumeric() || c == '_';
     let mut out = Vec::new();
     let mut i = 0;
@@ -95,7 +104,8 @@ fn paths_after(code: &str, prefix: &str) -> Vec<String> {
                 group[..end]
                     .split(',')
                     .map(|s| s.trim().replace(' ', ""))
-                    .filter(|s| !s.is_empty()),
+                    .filter(|s| !s.is_empty())
+                    .map(|s| (at, s)),
             );
         } else {
             let path: String = rest.chars().take_while(|&c| ident(c) || c == ':').collect();
@@ -104,10 +114,49 @@ fn paths_after(code: &str, prefix: &str) -> Vec<String> {
             if rest[path.len()..].starts_with('!') {
                 continue;
             }
-            out.push(path.trim_end_matches(':').to_string());
+            out.push((at, path.trim_end_matches(':').to_string()));
         }
     }
     out
+}
+
+/// How many inline modules (`mod name { … }`, written inside the file) enclose each byte of
+/// `code`: there `self::` and the first `super::`s name the file's own modules.
+fn inline_depth(code: &str) -> Vec<u8> {
+    let bytes = code.as_bytes();
+    let mut depth = vec![0u8; bytes.len()];
+    // The brace depth at which each open inline module started.
+    let mut open: Vec<usize> = Vec::new();
+    let mut braces = 0usize;
+    let ident = |c: u8| c.is_ascii_alphanumeric() || c == b'_';
+    let mut i = 0;
+    while i < bytes.len() {
+        match bytes[i] {
+            b'{' => braces += 1,
+            b'}' => {
+                braces = braces.saturating_sub(1);
+                if open.last() == Some(&braces) {
+                    open.pop();
+                }
+            }
+            b'm' if code[i..].starts_with("mod ") && (i == 0 || !ident(bytes[i - 1])) => {
+                let rest = &code[i + 4..];
+                let name = rest
+                    .trim_start()
+                    .chars()
+                    .take_while(|&c| c.is_alphanumeric() || c == '_')
+                    .count();
+                let after = rest.trim_start()[name..].trim_start();
+                if name > 0 && after.starts_with('{') {
+                    open.push(braces);
+                }
+            }
+            _ => {}
+        }
+        depth[i] = open.len() as u8;
+        i += 1;
+    }
+    depth
 }
 
 /// The longest prefix of `path` (from module `base`) that is a module of the crate.
@@ -136,18 +185,27 @@ fn imports(dir: &Path) -> BTreeMap<String, BTreeSet<String>> {
     let mut edges = BTreeMap::new();
     for (m, text) in &texts {
         let mut to = BTreeSet::new();
+        let depth = inline_depth(text);
         for p in paths_after(text, "crate::") {
             to.extend(resolve("", &p, &modules));
         }
-        for p in paths_after(text, "self::") {
-            to.extend(resolve(m, &p, &modules));
+        for (at, p) in paths_after_at(text, "self::") {
+            if depth[at] == 0 {
+                to.extend(resolve(m, &p, &modules));
+            }
         }
-        for p in paths_after(text, "super::") {
-            let (mut base, mut p) = (parent(m), p.as_str());
+        for (at, p) in paths_after_at(text, "super::") {
+            // `super::` hops: the first `inline_depth` of them stay inside the file.
+            let mut hops = 1usize;
+            let mut p = p.as_str();
             while let Some(rest) = p.strip_prefix("super::") {
-                base = parent(&base);
+                hops += 1;
                 p = rest;
             }
+            let Some(out) = hops.checked_sub(usize::from(depth[at])).filter(|&h| h > 0) else {
+                continue;
+            };
+            let base = (0..out).fold(m.clone(), |b, _| parent(&b));
             to.extend(resolve(&base, p, &modules));
         }
         // A child module named by its own name (`child::item`).
@@ -163,20 +221,113 @@ fn imports(dir: &Path) -> BTreeMap<String, BTreeSet<String>> {
     edges
 }
 
+/// The circles of `edges`: its strongly connected components of more than one module (Tarjan),
+/// each with one cycle through it written out, sorted.
+fn circles(edges: &BTreeMap<String, BTreeSet<String>>) -> Vec<Vec<String>> {
+    struct Walk<'a> {
+        edges: &'a BTreeMap<String, BTreeSet<String>>,
+        index: BTreeMap<&'a str, usize>,
+        low: BTreeMap<&'a str, usize>,
+        stack: Vec<&'a str>,
+        on_stack: BTreeSet<&'a str>,
+        out: Vec<Vec<String>>,
+    }
+    impl<'a> Walk<'a> {
+        fn visit(&mut self, v: &'a str) {
+            let i = self.index.len();
+            self.index.insert(v, i);
+            self.low.insert(v, i);
+            self.stack.push(v);
+            self.on_stack.insert(v);
+            for w in self.edges.get(v).into_iter().flatten() {
+                let w = w.as_str();
+                if !self.index.contains_key(w) {
+                    self.visit(w);
+                    let lw = self.low[w];
+                    let lv = self.low.get_mut(v).unwrap();
+                    *lv = (*lv).min(lw);
+                } else if self.on_stack.contains(w) {
+                    let iw = self.index[w];
+                    let lv = self.low.get_mut(v).unwrap();
+                    *lv = (*lv).min(iw);
+                }
+            }
+            if self.low[v] == self.index[v] {
+                let mut scc = Vec::new();
+                while let Some(w) = self.stack.pop() {
+                    self.on_stack.remove(w);
+                    scc.push(w.to_string());
+                    if w == v {
+                        break;
+                    }
+                }
+                if scc.len() > 1 {
+                    scc.sort();
+                    self.out.push(scc);
+                }
+            }
+        }
+    }
+    let mut walk = Walk {
+        edges,
+        index: BTreeMap::new(),
+        low: BTreeMap::new(),
+        stack: Vec::new(),
+        on_stack: BTreeSet::new(),
+        out: Vec::new(),
+    };
+    for v in edges.keys() {
+        if !walk.index.contains_key(v.as_str()) {
+            walk.visit(v);
+        }
+    }
+    walk.out.sort();
+    walk.out
+}
+
+/// One cycle inside the circle `scc` of `edges`, from its first module back to it (by breadth
+/// first: the shortest).
+fn one_cycle(edges: &BTreeMap<String, BTreeSet<String>>, scc: &[String]) -> Vec<String> {
+    let inside: BTreeSet<&str> = scc.iter().map(String::as_str).collect();
+    let start = scc[0].as_str();
+    let mut from: BTreeMap<&str, &str> = BTreeMap::new();
+    let mut queue = std::collections::VecDeque::from([start]);
+    while let Some(v) = queue.pop_front() {
+        for w in edges.get(v).into_iter().flatten().map(String::as_str) {
+            if !inside.contains(w) {
+                continue;
+            }
+            if w == start {
+                let mut path = vec![v.to_string()];
+                let mut at = v;
+                while at != start {
+                    at = from[at];
+                    path.push(at.to_string());
+                }
+                path.reverse();
+                path.push(start.to_string());
+                return path;
+            }
+            if !from.contains_key(w) {
+                from.insert(w, v);
+                queue.push_back(w);
+            }
+        }
+    }
+    scc.to_vec()
+}
+
 #[test]
-fn no_two_source_files_import_each_other() {
-    let mut mutual = Vec::new();
+fn no_source_files_import_each_other_in_a_circle() {
+    let mut found = Vec::new();
     let mut counted = 0;
     for r in ROOTS {
         let dir = root().join(r);
         let edges = imports(&dir);
         counted += edges.values().map(BTreeSet::len).sum::<usize>();
-        for (a, to) in &edges {
-            for b in to.iter().filter(|b| a < *b) {
-                if edges.get(b).is_some_and(|back| back.contains(a)) {
-                    mutual.push(format!("{r}: `{a}` and `{b}`"));
-                }
-            }
+        for scc in circles(&edges) {
+            let cycle = one_cycle(&edges, &scc);
+            found.push(format!("{r}: {}", cycle.join(" -> ")));
         }
     }
     assert!(
@@ -184,10 +335,29 @@ fn no_two_source_files_import_each_other() {
         "only {counted} imports found: the scan is broken"
     );
     assert!(
-        mutual.is_empty(),
-        "files that import each other:\n{}",
-        mutual.join("\n")
+        found.is_empty(),
+        "files that import each other, directly or round a circle:\n{}",
+        found.join("\n")
     );
+}
+
+#[test]
+fn the_circle_finder_sees_circles_of_any_length() {
+    let graph = |pairs: &[(&str, &str)]| {
+        let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+        for (a, b) in pairs {
+            g.entry(a.to_string()).or_default().insert(b.to_string());
+            g.entry(b.to_string()).or_default();
+        }
+        g
+    };
+    let three = graph(&[("a", "b"), ("b", "c"), ("c", "a"), ("c", "d")]);
+    assert_eq!(circles(&three), [["a", "b", "c"]]);
+    assert_eq!(one_cycle(&three, &circles(&three)[0]), ["a", "b", "c", "a"]);
+    let two = graph(&[("x", "y"), ("y", "x")]);
+    assert_eq!(one_cycle(&two, &circles(&two)[0]), ["x", "y", "x"]);
+    let chain = graph(&[("a", "b"), ("b", "c"), ("a", "c")]);
+    assert!(circles(&chain).is_empty());
 }
 
 #[test]
@@ -199,6 +369,14 @@ fn the_scan_sees_each_kind_of_path() {
     assert_eq!(resolve("a", "d::E", &modules).as_deref(), Some("a::d"));
     assert_eq!(resolve("", "b::c", &modules).as_deref(), Some("b"));
     assert_eq!(parent("a::d"), "a");
+    let inline = "use super::x;\nmod imp {\n    use super::Pair;\n}\nfn g() {}\n";
+    let depth = inline_depth(inline);
+    let at: Vec<u8> = paths_after_at(inline, "super::")
+        .iter()
+        .map(|(at, _)| depth[*at])
+        .collect();
+    assert_eq!(at, [0, 1]);
+    assert_eq!(depth[inline.find("fn g").unwrap()], 0);
 }
 
 #[test]

@@ -9,7 +9,7 @@
 //! - Rittinger: `E = C_R (1/P − 1/F)`;
 //! - Kick: `E = C_K ln(F/P)`.
 
-use crate::plots::Series;
+use crate::charts::Series;
 use plotters::coord::combinators::BindKeyPoints;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};

@@ -1035,7 +1035,7 @@ pub fn write(dir: &Path, f: &Fit, r: &Fitted) -> Result<(String, Vec<PathBuf>), 
                         .collect::<Vec<_>>()
                 };
                 let path = dir.join(format!("fit_{}_gsd.svg", t.name));
-                crate::plots::log_x_chart(
+                crate::charts::log_x_chart(
                     &path,
                     &format!("{}: GSD after the test, data and fit", t.name),
                     "grain size D [um]",
@@ -1055,7 +1055,7 @@ pub fn write(dir: &Path, f: &Fit, r: &Fitted) -> Result<(String, Vec<PathBuf>), 
                     .collect::<Vec<_>>()
             };
             let path = dir.join(format!("fit_{}_{}.svg", t.name, name));
-            crate::plots::line_chart(
+            crate::charts::line_chart(
                 &path,
                 &format!("{}: {name}, data and fit", t.name),
                 &format!("{x_label} [%]"),

@@ -4,6 +4,7 @@
 
 pub mod band;
 pub mod calibration;
+pub mod charts;
 pub mod convergence;
 pub mod energy_size;
 pub mod files;

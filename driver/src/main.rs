@@ -630,7 +630,7 @@ fn run_mill(
     );
     pb.finish_and_clear();
     let r = r?;
-    let w = mill::write_outputs(&dir, &r, plots)?;
+    let w = mill::outputs::write_outputs(&dir, &r, plots)?;
     print!("{}", w.report);
     for f in &w.files {
         println!("wrote {}", f.display());
@@ -751,7 +751,7 @@ fn run_study(
     prefixes: &[String],
     dirs: &[PathBuf],
     plots: bool,
-) -> Result<(Vec<Result<mill::sweep::Figures, String>>, usize), String> {
+) -> Result<(Vec<Result<mill::outcome::Figures, String>>, usize), String> {
     for d in dirs.iter().filter_map(|d| d.parent()) {
         std::fs::create_dir_all(d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
     }
@@ -867,7 +867,7 @@ fn run_sensitivity(
         base.run.snapshots.clear();
     }
     let params = if params.is_empty() {
-        sens::DEFAULT_PARAMETERS.map(String::from).to_vec()
+        mill::parameters::DEFAULT_PARAMETERS.map(String::from).to_vec()
     } else {
         params
     };
@@ -921,7 +921,7 @@ fn collect_sensitivity(dir: &std::path::Path, fit: Option<&std::path::Path>) -> 
 fn report_sensitivity(
     dir: &std::path::Path,
     plan: &mill::sensitivity::Plan,
-    runs: &[Result<mill::sweep::Figures, String>],
+    runs: &[Result<mill::outcome::Figures, String>],
     calibration: Option<&breakage_driver::calibration::Calibration>,
 ) -> Result<(), String> {
     let r = mill::sensitivity::write_report(dir, plan, runs, calibration)?;

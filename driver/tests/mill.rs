@@ -935,7 +935,7 @@ fn a_window_starts_from_another_runs_state() {
     let a = run(&scene, &vumat, &mut |_| {}).unwrap();
     assert!(a.failure.is_none(), "{:?}", a.failure);
     let dir = out_dir("window_start_from");
-    let w = breakage_driver::mill::write_outputs(&dir, &a, false).unwrap();
+    let w = breakage_driver::mill::outputs::write_outputs(&dir, &a, false).unwrap();
     assert!(w.files.iter().any(|f| f.ends_with("end_state.bin")));
     let mean_moment = |r: &breakage_driver::mill::run::MillRun, t0: f64, t1: f64| {
         let m: Vec<f64> = r

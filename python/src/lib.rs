@@ -439,7 +439,7 @@ fn run_mill(
     py.detach(move || {
         let vumat = mill::vumat::Vumat::builtin();
         let r = mill::run::run(&s, &vumat, &mut |_| {}).map_err(PyRuntimeError::new_err)?;
-        let w = mill::write_outputs(&out, &r, plots).map_err(PyRuntimeError::new_err)?;
+        let w = mill::outputs::write_outputs(&out, &r, plots).map_err(PyRuntimeError::new_err)?;
         match &r.failure {
             Some(e) => Err(PyRuntimeError::new_err(format!(
                 "{e}\n(what the run had until then is in {})",

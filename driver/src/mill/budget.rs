@@ -245,7 +245,7 @@ pub fn budget_of(
             None
         }
         Some(dir) => {
-            let p = dir.join(super::sensitivity::PLAN_FILE);
+            let p = dir.join(super::parameters::PLAN_FILE);
             let v: serde_json::Value = serde_json::from_str(
                 &std::fs::read_to_string(&p)
                     .map_err(|e| format!("cannot read {}: {e}", p.display()))?,
@@ -273,7 +273,7 @@ pub fn budget_of(
                 .into_iter()
                 .flatten()
                 .filter_map(|p| p.as_str())
-                .map(|p| super::sensitivity::key_of(p).to_string())
+                .map(|p| super::parameters::key_of(p).to_string())
                 .collect();
             let first = dir.join("000").join("scene.toml");
             match std::fs::read_to_string(&first)

@@ -1,9 +1,9 @@
 //! SVG pictures of a mill run, of a sweep and of a study's grid of values (plotters).
 
+use super::outcome::Figures;
 use super::report::Summary;
 use super::run::{MillRun, Profile, Snapshot};
-use super::sweep::Figures;
-use crate::plots::{line_chart, log_x_chart, Series};
+use crate::charts::{line_chart, log_x_chart, Series};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -554,112 +554,4 @@ pub fn profiles_chart(path: &Path, runs: &[(String, Vec<Profile>)]) -> Result<()
         }
     }
     root.present().map_err(|e| e.to_string())
-}
-
-/// One cell of [`grid_chart`].
-pub struct GridCell {
-    /// The value (the cell is coloured by it, saturated at |1|: red up, blue down).
-    pub value: f64,
-    /// Its error, printed below it.
-    pub error: f64,
-    /// A mark printed after the error.
-    pub mark: &'static str,
-    /// Grey instead of the colour (a value that measures nothing).
-    pub grey: bool,
-    /// Framed (a value to read with care).
-    pub framed: bool,
-}
-
-/// A grid of values with their errors (`sensitivity.svg`): a row a label, a column a
-/// (name, unit), each cell coloured by its value and labelled with it and its error; a
-/// missing cell blank; `legend` under the grid.
-pub fn grid_chart(
-    path: &Path,
-    title: &str,
-    rows: &[String],
-    columns: &[(String, String)],
-    cells: &[Vec<Option<GridCell>>],
-    legend: &str,
-) -> Result<(), String> {
-    use plotters::style::text_anchor::{HPos, Pos, VPos};
-    let (label_w, cell_w, cell_h, top) = (260i32, 122i32, 46i32, 96i32);
-    let (nr, nc) = (rows.len() as i32, columns.len() as i32);
-    let (w, h) = (label_w + nc * cell_w + 16, top + nr * cell_h + 56);
-    let root = SVGBackend::new(path, (w as u32, h as u32)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let err = |e: DrawingAreaErrorKind<_>| e.to_string();
-    let text = |s: &str, size: i32, (x, y): (i32, i32), anchor: Pos| {
-        Text::new(
-            s.to_string(),
-            (x, y),
-            TextStyle::from(("sans-serif", size).into_font()).pos(anchor),
-        )
-    };
-    let centre = Pos::new(HPos::Center, VPos::Center);
-    let left = Pos::new(HPos::Left, VPos::Center);
-    root.draw(&text(title, 18, (w / 2, 20), centre))
-        .map_err(err)?;
-    for (c, (name, unit)) in columns.iter().enumerate() {
-        let x = label_w + c as i32 * cell_w + cell_w / 2;
-        root.draw(&text(name, 12, (x, top - 32), centre))
-            .map_err(err)?;
-        root.draw(&text(&format!("[{unit}]"), 11, (x, top - 16), centre))
-            .map_err(err)?;
-    }
-    for (r, label) in rows.iter().enumerate() {
-        let y0 = top + r as i32 * cell_h;
-        root.draw(&text(label, 12, (8, y0 + cell_h / 2), left))
-            .map_err(err)?;
-        for c in 0..columns.len() {
-            let x0 = label_w + c as i32 * cell_w;
-            let rect = [(x0 + 1, y0 + 1), (x0 + cell_w - 1, y0 + cell_h - 1)];
-            let Some(cell) = cells
-                .get(r)
-                .and_then(|row| row.get(c))
-                .and_then(|x| x.as_ref())
-            else {
-                root.draw(&Rectangle::new(
-                    rect,
-                    RGBColor(235, 235, 235).stroke_width(1),
-                ))
-                .map_err(err)?;
-                continue;
-            };
-            let t = cell.value.clamp(-1.0, 1.0);
-            let fill = if cell.grey {
-                RGBColor(225, 225, 225)
-            } else if t >= 0.0 {
-                let k = (255.0 * (1.0 - 0.75 * t)) as u8;
-                RGBColor(255, k, k)
-            } else {
-                let k = (255.0 * (1.0 + 0.75 * t)) as u8;
-                RGBColor(k, k, 255)
-            };
-            root.draw(&Rectangle::new(rect, fill.filled()))
-                .map_err(err)?;
-            if cell.framed {
-                root.draw(&Rectangle::new(rect, BLACK.stroke_width(2)))
-                    .map_err(err)?;
-            }
-            let cx = x0 + cell_w / 2;
-            root.draw(&text(
-                &format!("{:+.3}", cell.value),
-                14,
-                (cx, y0 + cell_h / 2 - 8),
-                centre,
-            ))
-            .map_err(err)?;
-            root.draw(&text(
-                &format!("± {:.3}{}", cell.error, cell.mark),
-                11,
-                (cx, y0 + cell_h / 2 + 10),
-                centre,
-            ))
-            .map_err(err)?;
-        }
-    }
-    root.draw(&text(legend, 11, (8, h - 24), left))
-        .map_err(err)?;
-    root.present().map_err(|e| e.to_string())?;
-    Ok(())
 }

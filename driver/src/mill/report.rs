@@ -2,6 +2,7 @@
 //! energy–size figures and comparisons with the classical comminution laws; as a text report,
 //! a CSV time series and a JSON summary.
 
+use super::outcome::Headline;
 use super::run::MillRun;
 use serde::Serialize;
 
@@ -186,39 +187,9 @@ pub struct Product {
     pub kick_constant_implied_j_per_kg: f64,
 }
 
-/// The energy-size figures a study compares: over the steady stretch when the run reached
-/// steady state, otherwise over the whole run (NaN where the material has no B).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Headline {
-    /// Whether they are the steady stretch's.
-    pub steady: bool,
-    /// Moment work per passed mass (kWh/t).
-    pub specific_energy_kwh_per_t: f64,
-    /// Product B.
-    #[serde(skip_serializing_if = "is_nan")]
-    pub product_b: f64,
-    /// Product D50 and D80 (m).
-    #[serde(skip_serializing_if = "is_nan")]
-    pub d50_m: f64,
-    /// See `d50_m`.
-    #[serde(skip_serializing_if = "is_nan")]
-    pub d80_m: f64,
-    /// New surface per unit mass (m²/kg).
-    #[serde(skip_serializing_if = "is_nan")]
-    pub new_surface_m2_per_kg: f64,
-    /// New surface per unit moment work (m²/J).
-    #[serde(skip_serializing_if = "is_nan")]
-    pub new_surface_per_work_m2_per_j: f64,
-}
-
 /// The report warns when more of a started window's points than this lay outside the saved
 /// mesh (the start is then far from the scene's steady state).
 pub const START_OUTSIDE_WARNING: f64 = 0.1;
-
-/// For serde: a figure a run has not (NaN) is left out of summary.json.
-fn is_nan(v: &f64) -> bool {
-    v.is_nan()
-}
 
 impl Summary {
     /// The figures a study compares (see [`Headline`]); also in summary.json as `headline`.

@@ -10,25 +10,13 @@
 //! by more than their errors and a tenth is step-dependent.
 
 use super::figures::Figure;
+use super::outcome::Figures;
+use super::parameters::{key_of, value_of, PLAN_FILE};
 use super::scene::MillScene;
-use super::sweep::Figures;
 use crate::calibration::Calibration;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
-
-/// The parameters a study varies unless told otherwise: the material's K, G, Ec, M, omega
-/// and theta, the roller friction and the feed density.
-pub const DEFAULT_PARAMETERS: [&str; 8] = [
-    "K",
-    "G",
-    "Ec",
-    "M",
-    "omega",
-    "theta",
-    "friction",
-    "feed_density",
-];
 
 /// The relative step unless told otherwise.
 pub const DEFAULT_STEP: f64 = 0.1;
@@ -50,38 +38,6 @@ pub enum Scheme {
     Forward,
     /// 1 + h against 1 - h: two runs a parameter and step, no base run needed.
     Central,
-}
-
-/// The dotted scene key of a parameter's short name (`Ec`, `friction`, `feed_density`);
-/// a dotted key is itself. `theta` is varied through the ultimate GSD's fractal dimension,
-/// which sets it (`material.theta` must agree with the GSDs).
-pub fn key_of(name: &str) -> &str {
-    match name {
-        "K" => "material.K",
-        "G" => "material.G",
-        "Ec" => "material.Ec",
-        "M" => "material.M",
-        "omega" => "material.omega",
-        "theta" => "gsd.fractal_dimension",
-        "friction" => "mill.friction",
-        "feed_density" => "feed.density",
-        "gap" => "mill.gap",
-        "speed" => "mill.speed",
-        k => k,
-    }
-}
-
-/// The value of parameter `name` in `scene`: its key's, but theta's as the scene's GSDs
-/// give it (PROPS(6)).
-pub fn value_of(scene: &MillScene, name: &str) -> Result<f64, String> {
-    if name == "theta" {
-        let props = scene.props()?;
-        return props
-            .get(5)
-            .copied()
-            .ok_or_else(|| "theta: the scene's material has no PROPS(6)".to_string());
-    }
-    scene.get(key_of(name))
 }
 
 /// One run of a study.
@@ -576,7 +532,7 @@ pub fn dominant(entries: &[Entry], figure: Figure, n: usize) -> Vec<&Entry> {
 /// The elasticities as a grid (`sensitivity.svg`): a row a parameter, a column a figure;
 /// a noise-dominated cell grey, a step-dependent one framed, a missing one blank.
 fn chart(path: &Path, plan: &Plan, entries: &[Entry]) -> Result<(), String> {
-    use super::plots::GridCell;
+    use crate::charts::GridCell;
     let rows: Vec<String> = (0..plan.parameters.len()).map(|k| label(plan, k)).collect();
     let columns: Vec<(String, String)> = Figure::ALL
         .iter()
@@ -601,7 +557,7 @@ fn chart(path: &Path, plan: &Plan, entries: &[Entry]) -> Result<(), String> {
                 .collect()
         })
         .collect();
-    super::plots::grid_chart(
+    crate::charts::grid_chart(
         path,
         &format!(
             "elasticities d ln(figure) / d ln(parameter), {} step h = {}",
@@ -695,9 +651,6 @@ pub fn read_plan(dir: &Path) -> Result<Plan, String> {
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))?;
     serde_json::from_value(v["plan"].clone()).map_err(|e| format!("{}: plan: {e}", p.display()))
 }
-
-/// The study's file: its plan, then its entries.
-pub const PLAN_FILE: &str = "sensitivity.json";
 
 fn write_plan(
     dir: &Path,

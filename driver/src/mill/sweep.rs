@@ -1,6 +1,6 @@
 //! Parameter studies: one scene run for several values of one key, in parallel.
 
-use super::report::{Headline, Summary};
+use super::outcome::Figures;
 use super::run::Progress;
 use super::scene::MillScene;
 use super::vumat::Vumat;
@@ -95,7 +95,7 @@ pub fn run_scenes(
                     pictures: plots,
                 };
                 let r = super::run::run_kept(s, vumat, &mut |p| progress(k, p), &keeping)?;
-                let w = super::write_outputs(dir, &r, plots)?;
+                let w = super::outputs::write_outputs(dir, &r, plots)?;
                 if let Some(t) = r.interrupted {
                     interrupted.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     return Err(format!(
@@ -111,120 +111,6 @@ pub fn run_scenes(
         })
         .collect();
     (figures, interrupted.into_inner())
-}
-
-/// The figures of one run that a sweep tabulates and draws, read from its summary as
-/// summary.json holds it: a sweep run here and one collected from files give the same.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Figures {
-    /// The energy-size figures (see [`super::report::Headline`]).
-    pub headline: Headline,
-    /// Feed D80 (m).
-    pub feed_d80_m: f64,
-    /// Feed D50 (m).
-    pub feed_d50_m: f64,
-    /// New surface per unit of all the work put in (m²/J).
-    pub new_surface_per_total_work_m2_per_j: f64,
-    /// Whether the rollers did more work than the feed pressure and gravity.
-    pub milled: bool,
-    /// Breakage dissipation over the roller work (-).
-    pub breakage_share_of_work: f64,
-    /// Throughput, and its classical estimate (kg/s per m, half model).
-    pub throughput_kg_per_s_per_m: f64,
-    /// See `throughput_kg_per_s_per_m`.
-    pub throughput_classical_kg_per_s_per_m: f64,
-    /// Mean drive moment (N m per m).
-    pub mean_moment_n_m_per_m: f64,
-    /// U / c.
-    pub speed_over_wave_speed: f64,
-    /// Kinetic energy (kept and carried out) over the internal energy at the end (-).
-    pub kinetic_over_internal: f64,
-    /// Energy balance error (-).
-    pub balance_error: f64,
-    /// Wall time of the run (s).
-    pub wall_s: f64,
-    /// The steady figures and their standard errors (empty without a steady stretch).
-    pub sampling: Vec<super::sampling::MeanError>,
-}
-
-impl Figures {
-    /// The energy-size point of the run.
-    pub fn energy_size(&self) -> crate::energy_size::EnergySize {
-        crate::energy_size::EnergySize {
-            specific_energy_kwh_per_t: self.headline.specific_energy_kwh_per_t,
-            p80_m: self.headline.d80_m,
-            p50_m: self.headline.d50_m,
-            new_surface_m2_per_kg: self.headline.new_surface_m2_per_kg,
-        }
-    }
-
-    /// A steady figure over the stretch and its standard error (SI), if the run reached
-    /// steady state and has the figure.
-    pub fn steady(&self, f: super::figures::Figure) -> Option<super::sampling::MeanError> {
-        self.sampling
-            .iter()
-            .find(|e| e.figure == f && e.value.is_finite())
-            .copied()
-    }
-
-    /// The figures of a summary.
-    pub fn of(s: &Summary) -> Figures {
-        Self::from_json(&serde_json::to_value(s).expect("a summary serialises"))
-            .expect("a summary has its figures")
-    }
-
-    /// The figures of a summary read from summary.json (null, as NaN is written, and
-    /// absent figures of a foreign material read as NaN).
-    pub fn from_json(v: &serde_json::Value) -> Result<Figures, String> {
-        let num = |path: &[&str]| -> f64 {
-            let mut x = v;
-            for p in path {
-                x = match p.parse::<usize>() {
-                    Ok(i) => &x[i],
-                    Err(_) => &x[*p],
-                };
-            }
-            x.as_f64().unwrap_or(f64::NAN)
-        };
-        let flag = |path: &[&str]| -> Result<bool, String> {
-            let mut x = v;
-            for p in path {
-                x = &x[*p];
-            }
-            x.as_bool()
-                .ok_or_else(|| format!("summary: {} is missing", path.join(".")))
-        };
-        let h = |k: &str| num(&["headline", k]);
-        let e = |k: &str| num(&["energy", k]);
-        Ok(Figures {
-            headline: Headline {
-                steady: flag(&["headline", "steady"])?,
-                specific_energy_kwh_per_t: h("specific_energy_kwh_per_t"),
-                product_b: h("product_b"),
-                d50_m: h("d50_m"),
-                d80_m: h("d80_m"),
-                new_surface_m2_per_kg: h("new_surface_m2_per_kg"),
-                new_surface_per_work_m2_per_j: h("new_surface_per_work_m2_per_j"),
-            },
-            feed_d80_m: num(&["feed_d10_d50_d80_m", "2"]),
-            feed_d50_m: num(&["feed_d10_d50_d80_m", "1"]),
-            new_surface_per_total_work_m2_per_j: num(&["new_surface_per_total_work_m2_per_j"]),
-            milled: flag(&["milled"])?,
-            breakage_share_of_work: num(&["breakage_share_of_work"]),
-            throughput_kg_per_s_per_m: num(&["throughput_kg_per_s_per_m"]),
-            throughput_classical_kg_per_s_per_m: num(&["throughput_classical_kg_per_s_per_m"]),
-            mean_moment_n_m_per_m: num(&["mean_moment_n_m_per_m"]),
-            speed_over_wave_speed: num(&["speed_over_wave_speed"]),
-            kinetic_over_internal: (e("kinetic") + e("kinetic_out")) / e("internal"),
-            balance_error: num(&["balance_error"]),
-            wall_s: num(&["wall_s"]),
-            sampling: match v.get("sampling_error") {
-                Some(x) => serde_json::from_value(x.clone())
-                    .map_err(|e| format!("summary: sampling_error: {e}"))?,
-                None => Vec::new(),
-            },
-        })
-    }
 }
 
 /// One row of a sweep's table: the value and its run's figures, or why there are none.
