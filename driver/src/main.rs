@@ -481,12 +481,15 @@ fn load_mill_scene(
             default_stem.to_string(),
         ),
     };
-    for kv in set {
-        let (k, v) = kv
-            .split_once('=')
-            .ok_or_else(|| format!("--set {kv}: expected KEY=VALUE"))?;
-        scene.set(k.trim(), v.trim())?;
-    }
+    let pairs = set
+        .iter()
+        .map(|kv| {
+            kv.split_once('=')
+                .map(|(k, v)| (k.trim(), v.trim()))
+                .ok_or_else(|| format!("--set {kv}: expected KEY=VALUE"))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    scene.set_all(&pairs)?;
     Ok((scene, stem))
 }
 
@@ -867,7 +870,9 @@ fn run_sensitivity(
         base.run.snapshots.clear();
     }
     let params = if params.is_empty() {
-        mill::parameters::DEFAULT_PARAMETERS.map(String::from).to_vec()
+        mill::parameters::DEFAULT_PARAMETERS
+            .map(String::from)
+            .to_vec()
     } else {
         params
     };

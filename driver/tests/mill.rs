@@ -293,6 +293,20 @@ fn malformed_scenes_get_clear_errors() {
     assert!(s.set("mill.gap", "0").unwrap_err().contains("mill.gap"));
     s.set("mill.gap", "8e-4").unwrap();
     assert_eq!(s.mill.gap, 8e-4);
+    // Several keys in one table, validated once; on an error the scene stays as it was.
+    s.set_all(&[
+        ("mill.gap", "9e-4"),
+        ("solver.block", "16"),
+        ("solver.element", "full"),
+    ])
+    .unwrap();
+    assert_eq!((s.mill.gap, s.solver.block), (9e-4, 16));
+    let before = s.clone();
+    let e = s
+        .set_all(&[("mill.gap", "7e-4"), ("solver.block", "0")])
+        .unwrap_err();
+    assert!(e.contains("solver.block = 0 must be in 1..=4096"), "{e}");
+    assert_eq!(s, before);
     // Through the command: the file and the key are named, and nothing runs.
     let dir = out_dir("bad_scene");
     std::fs::create_dir_all(&dir).unwrap();

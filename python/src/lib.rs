@@ -413,9 +413,8 @@ impl Grading {
 /// A scene's text: the built-in default where `None`.
 fn mill_scene(toml: Option<&str>, set: &[(String, String)]) -> Result<MillScene, String> {
     let mut scene = MillScene::from_toml(toml.unwrap_or(mill::scene::DEFAULT_SCENE))?;
-    for (k, v) in set {
-        scene.set(k.trim(), v.trim())?;
-    }
+    let pairs: Vec<(&str, &str)> = set.iter().map(|(k, v)| (k.trim(), v.trim())).collect();
+    scene.set_all(&pairs)?;
     Ok(scene)
 }
 

@@ -73,7 +73,7 @@ pub use inflow::ColumnInflow;
 pub use material::{CallStatus, Contract, Material, Vumat, VumatEntry, MAX_INTEGRATED};
 pub use mesh::Mesh;
 pub use nonlocal::{Averaging, STIFFNESS_PROBE};
-pub use params::{Formulation, HourglassForm, SolverParams};
+pub use params::{Formulation, HourglassForm, SolverKeys, SolverParams};
 pub use pass::IMPLAUSIBLE_STRESS;
 pub use problem::{Hooks, NoHooks, Problem, FREEZE_INTERVAL, VARIABLE_CAP, VARIABLE_MARGIN};
 pub use solver::checkpoint::Saved;

@@ -148,9 +148,8 @@ impl<'a> Problem<'a> {
                 e + 1
             ));
         }
+        p.check("params.").map_err(SolveError::Invalid)?;
         for (v, name) in [
-            (p.safety, "params.safety"),
-            (p.contact_stiffness, "params.contact_stiffness"),
             (self.mass_scaling, "mass_scaling"),
             (m.moduli.0, "material.moduli (bulk)"),
             (m.density, "material.density"),
@@ -161,11 +160,6 @@ impl<'a> Problem<'a> {
         }
         for (v, name) in [
             (m.moduli.1, "material.moduli (shear)"),
-            (p.bulk_linear, "params.bulk_linear"),
-            (p.bulk_quadratic, "params.bulk_quadratic"),
-            (p.hourglass_stiffness, "params.hourglass_stiffness"),
-            (p.hourglass_viscosity, "params.hourglass_viscosity"),
-            (p.hourglass_scale, "params.hourglass_scale"),
             (self.target_dt, "target_dt"),
             (self.variable_dt, "variable_dt"),
             (self.pressure_ramp, "pressure_ramp"),
@@ -173,15 +167,6 @@ impl<'a> Problem<'a> {
             if !non_negative(v) {
                 return bad(format!("{name} = {v} must be >= 0"));
             }
-        }
-        if p.block == 0 {
-            return bad("params.block must be at least 1".into());
-        }
-        if p.threads > 1024 {
-            return bad(format!(
-                "params.threads = {} is more than 1024 (0: as many as rayon's pool)",
-                p.threads
-            ));
         }
         if m.integrated_state.len() > MAX_INTEGRATED {
             return bad(format!(

@@ -3,7 +3,7 @@
 
 use breakage::gsd::{Fractal, Grading, SieveTable};
 use breakage::model::Params;
-use explicit_fe::{Formulation, SolverParams};
+use explicit_fe::{Formulation, SolverKeys, SolverParams};
 use serde::{Deserialize, Serialize};
 
 /// The built-in default scene (also `examples/mill_default.toml`).
@@ -406,6 +406,54 @@ pub fn mill_solver_default() -> SolverParams {
     }
 }
 
+/// Sets `key` to `value` (TOML, or a bare word as a string) in a scene's table. A key the
+/// scene has not is inserted, and the scene's deserialisation refuses it.
+fn set_in(table: &mut toml::Table, key: &str, value: &str) -> Result<(), String> {
+    // A bare word (`--set solver.element=full`) is a string, as if quoted.
+    let bare = !value.is_empty()
+        && value
+            .chars()
+            .all(|ch| ch.is_ascii_alphabetic() || ch == '-' || ch == '_')
+        && !matches!(value, "true" | "false" | "inf" | "nan");
+    let parsed: toml::Value = if bare {
+        toml::Value::String(value.to_string())
+    } else {
+        toml::from_str::<toml::Table>(&format!("v = {value}"))
+            .map_err(|e| format!("--set {key}={value}: {e}"))?
+            .remove("v")
+            .ok_or("empty value")?
+    };
+    let parts: Vec<&str> = key.split('.').collect();
+    let (last, path) = parts.split_last().ok_or("empty key")?;
+    let mut t = table;
+    for p in path {
+        t = t
+            .get_mut(*p)
+            .and_then(|v| v.as_table_mut())
+            .ok_or_else(|| format!("unknown scene section '{p}' in '{key}'"))?;
+    }
+    // Optional keys that are unset are absent from the table: a new key is inserted
+    // and the deserialisation below rejects it if the scene has no such key.
+    let value = match (t.get(*last), parsed) {
+        (Some(toml::Value::Float(_)) | None, toml::Value::Integer(i)) => {
+            toml::Value::Float(i as f64)
+        }
+        (_, v) => v,
+    };
+    t.insert(last.to_string(), value);
+    Ok(())
+}
+
+/// A `[solver]` table as a scene gives it, laid over the mill's defaults: the keys it
+/// leaves out are [`mill_solver_default`]'s, not the generic solver's (whose element is the
+/// one-point one and whose block is 64). A misspelt or mistyped key is refused as the solver
+/// names it, at its line.
+fn solver_over_mill_defaults<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<SolverParams, D::Error> {
+    Ok(SolverKeys::deserialize(d)?.over(mill_solver_default()))
+}
+
 /// A mill scene.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
@@ -426,7 +474,9 @@ pub struct MillScene {
     pub window: WindowSpec,
     /// Mass scaling.
     pub mass_scaling: MassScalingSpec,
-    /// Solver (the mill's defaults: [`mill_solver_default`]; see [`MillScene::from_toml`]).
+    /// Solver: the keys a scene gives over the mill's defaults ([`mill_solver_default`]),
+    /// whether it gives a `[solver]` table or not.
+    #[serde(deserialize_with = "solver_over_mill_defaults")]
     pub solver: SolverParams,
     /// Run.
     pub run: RunSpec,
@@ -470,30 +520,10 @@ impl MillScene {
     }
 
     /// Parses and validates a scene; errors name the line (syntax, unknown keys, types) or
-    /// the key.
-    ///
-    /// A scene without a `[solver]` table gets [`mill_solver_default`]; one whose table
-    /// leaves a key out gets the mill's default for it too (serde fills a present table from
-    /// the solver's own defaults, whose element is the one-point one and whose block is 64).
-    /// The document is deserialised as written, so that its errors keep their line; the
-    /// mill's defaults are laid under its `[solver]` keys afterwards.
+    /// the key. Keys a scene leaves out take the mill's defaults ([`MillScene::default`],
+    /// the solver's [`mill_solver_default`]).
     pub fn from_toml(text: &str) -> Result<MillScene, String> {
-        let mut s: MillScene = toml::from_str(text).map_err(|e| e.to_string())?;
-        let doc: toml::Table = text.parse().map_err(|e: toml::de::Error| e.to_string())?;
-        if let Some(given) = doc.get("solver").and_then(|t| t.as_table()) {
-            let bug = |e: String| format!("the mill's solver defaults: {e}");
-            let mut solver = toml::Table::try_from(&s.solver).map_err(|e| bug(e.to_string()))?;
-            let mill =
-                toml::Table::try_from(mill_solver_default()).map_err(|e| bug(e.to_string()))?;
-            for (key, value) in mill {
-                if !given.contains_key(&key) {
-                    solver.insert(key, value);
-                }
-            }
-            s.solver = solver
-                .try_into()
-                .map_err(|e: toml::de::Error| bug(e.to_string()))?;
-        }
+        let s: MillScene = toml::from_str(text).map_err(|e| e.to_string())?;
         s.validate()?;
         Ok(s)
     }
@@ -526,55 +556,33 @@ impl MillScene {
         }
     }
 
-    /// Sets one value by its dotted key (`mill.gap = 0.8e-3`), as sweeps and `--set` do.
+    /// Sets one value by its dotted key (`mill.gap = 0.8e-3`), as sweeps do.
     pub fn set(&mut self, key: &str, value: &str) -> Result<(), String> {
+        self.set_all(&[(key, value)])
+    }
+
+    /// Sets values by their dotted keys, as `--set` does: all of them in one table, read
+    /// and validated once, so that keys which only make sense together (`mill.frame` and
+    /// the window's) may be given in any order. On an error the scene is left as it was.
+    pub fn set_all(&mut self, pairs: &[(&str, &str)]) -> Result<(), String> {
         let mut table = toml::Table::try_from(&*self).map_err(|e| e.to_string())?;
-        // A bare word (`--set solver.element=full`) is a string, as if quoted.
-        let bare = !value.is_empty()
-            && value
-                .chars()
-                .all(|ch| ch.is_ascii_alphabetic() || ch == '-' || ch == '_')
-            && !matches!(value, "true" | "false" | "inf" | "nan");
-        let parsed: toml::Value = if bare {
-            toml::Value::String(value.to_string())
-        } else {
-            toml::from_str::<toml::Table>(&format!("v = {value}"))
-                .map_err(|e| format!("--set {key}={value}: {e}"))?
-                .remove("v")
-                .ok_or("empty value")?
-        };
-        let parts: Vec<&str> = key.split('.').collect();
-        let (last, path) = parts.split_last().ok_or("empty key")?;
-        let mut t = &mut table;
-        for p in path {
-            t = t
-                .get_mut(*p)
-                .and_then(|v| v.as_table_mut())
-                .ok_or_else(|| format!("unknown scene section '{p}' in '{key}'"))?;
+        for &(key, value) in pairs {
+            set_in(&mut table, key, value)?;
         }
-        // Optional keys that are unset are absent from the table: a new key is inserted
-        // and the deserialisation below rejects it if the scene has no such key.
-        let value = match (t.get(*last), parsed) {
-            (Some(toml::Value::Float(_)) | None, toml::Value::Integer(i)) => {
-                toml::Value::Float(i as f64)
-            }
-            (_, v) => v,
-        };
-        t.insert(last.to_string(), value);
+        let keys = pairs.iter().map(|p| p.0).collect::<Vec<_>>().join(", ");
         let s: MillScene = toml::Value::Table(table)
             .try_into()
             .map_err(|e: toml::de::Error| {
                 if e.to_string().contains("unknown field") {
-                    format!("unknown scene key '{key}': {e}")
+                    format!("unknown scene key in '{keys}': {e}")
                 } else {
-                    format!("--set {key}: {e}")
+                    format!("--set {keys}: {e}")
                 }
             })?;
         s.validate()?;
         *self = s;
         Ok(())
     }
-
     /// The GSDs.
     pub fn grading(&self) -> Result<Grading, String> {
         let g = &self.gsd;
@@ -867,31 +875,7 @@ impl MillScene {
             self.mass_scaling.variable_dt.is_finite() && self.mass_scaling.variable_dt >= 0.0,
             || "mass_scaling.variable_dt must be >= 0 (s)".into(),
         )?;
-        let s = &self.solver;
-        check(s.safety > 0.0 && s.safety <= 1.0, || {
-            format!("solver.safety = {} must be in (0, 1]", s.safety)
-        })?;
-        for (v, k) in [
-            (s.bulk_linear, "solver.bulk_linear"),
-            (s.bulk_quadratic, "solver.bulk_quadratic"),
-            (s.hourglass_stiffness, "solver.hourglass_stiffness"),
-            (s.hourglass_viscosity, "solver.hourglass_viscosity"),
-            (s.hourglass_scale, "solver.hourglass_scale"),
-        ] {
-            check(v.is_finite() && v >= 0.0, || {
-                format!("{k} = {v} must be >= 0")
-            })?;
-        }
-        positive(s.contact_stiffness, "solver.contact_stiffness", "-")?;
-        check((1..=4096).contains(&s.block), || {
-            format!("solver.block = {} must be in 1..=4096", s.block)
-        })?;
-        check(s.threads <= 256, || {
-            format!(
-                "solver.threads = {} must be in 0..=256 (0: as many as RAYON_NUM_THREADS or the cores)",
-                s.threads
-            )
-        })?;
+        self.solver.check("solver.")?;
         let r = &self.run;
         positive(r.end_time, "run.end_time", "s")?;
         positive(r.freeze_depth, "run.freeze_depth", "m")?;
