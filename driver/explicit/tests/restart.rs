@@ -9,10 +9,9 @@
 
 mod common;
 
-use common::{falling_column, linear_elastic, perfectly_plastic, Sink, G, K, RHO};
+use common::{falling_column, linear_elastic, perfectly_plastic, plastic, Sink};
 use explicit_fe::{
-    Averaging, ColumnInflow, Formulation, Material, Mesh, Problem, Roller, Saved, SolveError,
-    Solver, Vumat,
+    Averaging, ColumnInflow, Formulation, Mesh, Problem, Roller, Saved, SolveError, Solver, Vumat,
 };
 
 /// Everything the public interface shows of a run, as bits.
@@ -48,24 +47,12 @@ fn through_bytes(saved: &Saved) -> Saved {
     postcard::from_bytes(&bytes).unwrap()
 }
 
-fn plastic(v: &Vumat) -> Material<'_> {
-    Material {
-        vumat: v,
-        name: "J2".into(),
-        props: vec![K, G, 1.0e6],
-        state0: vec![0.0; 2],
-        density: RHO,
-        moduli: (K, G),
-        integrated_state: vec![1],
-    }
-}
-
 /// A plastic block (20 x 5 elements) pressed by 3 MPa onto a roller turning at 0.5 m/s,
 /// its plastic strain averaged every step into field 1, variable mass scaling on.
 fn block(v: &Vumat, threads: usize, element: Formulation) -> Problem<'_> {
     let r = 0.1;
     let mesh = Mesh::rectangle(-2e-3, 2e-3, r, r + 1e-3, 20, 5);
-    let mut p = Problem::new(mesh.clone(), plastic(v));
+    let mut p = Problem::new(mesh.clone(), plastic(v, 1.0e6));
     p.mass_scaling = 100.0;
     p.variable_dt = 1e-7;
     p.pressure = 3e6;

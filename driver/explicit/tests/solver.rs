@@ -9,7 +9,8 @@
 mod common;
 
 use common::{
-    constant_stress, elastic, falling_column, linear_elastic, perfectly_plastic, Sink, G, K, RHO,
+    constant_stress, elastic, falling_column, linear_elastic, perfectly_plastic, plastic, Sink, G,
+    K, RHO,
 };
 use explicit_fe::{
     Formulation, HourglassForm, Material, Mesh, Problem, Roller, SolveError, Solver, Vumat,
@@ -457,18 +458,7 @@ fn plastic_block(tech: (Formulation, HourglassForm)) {
     let v = perfectly_plastic();
     let sy = 1.0e6;
     let mesh = Mesh::rectangle(0.0, 1e-3, 0.0, 1e-3, 4, 4);
-    let mut p = problem(
-        mesh.clone(),
-        Material {
-            vumat: &v,
-            name: "J2".into(),
-            props: vec![K, G, sy],
-            state0: vec![0.0; 2],
-            density: RHO,
-            moduli: (K, G),
-            integrated_state: vec![1],
-        },
-    );
+    let mut p = problem(mesh.clone(), plastic(&v, sy));
     p.mass_scaling = 100.0;
     // Shearing from the start (no velocity jump at the top).
     p.initial_velocity = Some(
@@ -717,18 +707,7 @@ fn any_number_of_threads_gives_the_same_run() {
     let r = 0.1;
     let run = |threads: usize, tech| {
         let mesh = Mesh::rectangle(-2e-3, 2e-3, r, r + 1e-3, 40, 10);
-        let mut p = problem(
-            mesh.clone(),
-            Material {
-                vumat: &v,
-                name: "J2".into(),
-                props: vec![K, G, 1.0e6],
-                state0: vec![0.0; 2],
-                density: RHO,
-                moduli: (K, G),
-                integrated_state: vec![1],
-            },
-        );
+        let mut p = problem(mesh.clone(), plastic(&v, 1.0e6));
         press_on_roller(&mut p, &mesh, 3e6, 1e-4, r, 0.5);
         p.params.block = 16;
         p.params.threads = threads;

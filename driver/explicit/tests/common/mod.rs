@@ -287,6 +287,21 @@ pub fn elastic(v: &Vumat) -> Material<'_> {
     }
 }
 
+/// The perfectly plastic material of [`perfectly_plastic`] with the module's K, G and density
+/// and a yield stress of `sy` (Pa), its plastic strain (STATEV(2)) integrated.
+#[allow(dead_code)]
+pub fn plastic(v: &Vumat, sy: f64) -> Material<'_> {
+    Material {
+        vumat: v,
+        name: "J2".into(),
+        props: vec![K, G, sy],
+        state0: vec![0.0; 2],
+        density: RHO,
+        moduli: (K, G),
+        integrated_state: vec![1],
+    }
+}
+
 /// The test column's sink: elements whose centroid is below y = 0 are marked, below
 /// `-depth` frozen; frozen nodes move on at `speed`.
 pub struct Sink {
