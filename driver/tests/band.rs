@@ -19,39 +19,45 @@ fn converged(coarse: &Outcome, fine: &Outcome) -> bool {
     change(coarse, fine, |o| o.microscale) < 0.02 && change(coarse, fine, |o| o.dissipation) < 0.02
 }
 
-#[test]
-fn the_non_local_band_converges_and_the_local_band_follows_the_element() {
-    let set = Averaged {
-        m: 1.0,
-        interval: 1,
-        threads: 0,
-        per_element: true,
-        solver: breakage_driver::band::solver_default(),
-    };
-    let local = [24, 48].map(|n| oedometer(n, 0.0, &set));
-    let nonlocal = [24, 48].map(|n| oedometer(n, 0.84e-3, &set));
-    let mm = |o: &Outcome| 1e3 * o.microscale;
-    let widths = (local.each_ref().map(mm), nonlocal.each_ref().map(mm));
-    // Non-local (safety 0.6): 0.804 and 0.798 mm (0.75 %), 80.308 and 80.363 J/m.
-    assert!(converged(&nonlocal[0], &nonlocal[1]), "{widths:?}");
-    // Local: the band thins with the element (0.344 and 0.202 mm), the criterion fails,
-    // while the dissipation hardly moves (80.317 and 80.340 J/m).
-    assert!(
-        local[1].microscale < 0.75 * local[0].microscale,
-        "{widths:?}"
-    );
-    assert!(!converged(&local[0], &local[1]), "{widths:?}");
-    assert!(change(&local[0], &local[1], |o| o.dissipation) < 0.01);
-    // The non-local band is wider than the local one of the same mesh, more so on the finer.
-    assert!(
-        nonlocal[1].microscale > 3.0 * local[1].microscale,
-        "{widths:?}"
-    );
-    // Every run crushed and sheared; a return failed at most in a handful of calls.
-    assert!(
-        nonlocal.iter().all(|o| o.failures <= 10),
-        "{:?}",
-        nonlocal.map(|o| o.failures)
-    );
-    assert!(local.iter().chain(&nonlocal).all(|o| o.esp.0 > 0.05));
+/// The tests that take more than a few seconds (steady states, whole studies, every thread
+/// count): `cargo test-fast` skips this module, the full suite runs it.
+mod slow {
+    use super::*;
+
+    #[test]
+    fn the_non_local_band_converges_and_the_local_band_follows_the_element() {
+        let set = Averaged {
+            m: 1.0,
+            interval: 1,
+            threads: 0,
+            per_element: true,
+            solver: breakage_driver::band::solver_default(),
+        };
+        let local = [24, 48].map(|n| oedometer(n, 0.0, &set));
+        let nonlocal = [24, 48].map(|n| oedometer(n, 0.84e-3, &set));
+        let mm = |o: &Outcome| 1e3 * o.microscale;
+        let widths = (local.each_ref().map(mm), nonlocal.each_ref().map(mm));
+        // Non-local (safety 0.6): 0.804 and 0.798 mm (0.75 %), 80.308 and 80.363 J/m.
+        assert!(converged(&nonlocal[0], &nonlocal[1]), "{widths:?}");
+        // Local: the band thins with the element (0.344 and 0.202 mm), the criterion fails,
+        // while the dissipation hardly moves (80.317 and 80.340 J/m).
+        assert!(
+            local[1].microscale < 0.75 * local[0].microscale,
+            "{widths:?}"
+        );
+        assert!(!converged(&local[0], &local[1]), "{widths:?}");
+        assert!(change(&local[0], &local[1], |o| o.dissipation) < 0.01);
+        // The non-local band is wider than the local one of the same mesh, more so on the finer.
+        assert!(
+            nonlocal[1].microscale > 3.0 * local[1].microscale,
+            "{widths:?}"
+        );
+        // Every run crushed and sheared; a return failed at most in a handful of calls.
+        assert!(
+            nonlocal.iter().all(|o| o.failures <= 10),
+            "{:?}",
+            nonlocal.map(|o| o.failures)
+        );
+        assert!(local.iter().chain(&nonlocal).all(|o| o.esp.0 > 0.05));
+    }
 }

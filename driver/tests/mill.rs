@@ -215,55 +215,6 @@ fn closes_its_account(scene: MillScene) {
 }
 
 #[test]
-fn mill_command_writes_report_summary_and_pictures() {
-    let dir = out_dir("mill_cmd");
-    let stdout = breakage_ok(
-        &[
-            "mill",
-            "--set",
-            "mesh.across=3",
-            "--set",
-            "mesh.along=24",
-            "--out",
-        ],
-        &dir,
-    );
-    assert!(stdout.contains("specific energy"), "{stdout}");
-    for f in [
-        "mill.csv",
-        "summary.json",
-        "report.txt",
-        "scene.toml",
-        "field_B.svg",
-        "field_p.svg",
-        "moment.svg",
-        "energy.svg",
-        "gsd.svg",
-    ] {
-        let p = dir.join(f);
-        assert!(
-            std::fs::metadata(&p)
-                .map(|m| m.len() > 100)
-                .unwrap_or(false),
-            "{} missing or empty",
-            p.display()
-        );
-    }
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    assert!(json["specific_energy_kwh_per_t"].as_f64().unwrap() > 0.0);
-    // The scene as run reads back to the same scene.
-    let back =
-        MillScene::from_toml(&std::fs::read_to_string(dir.join("scene.toml")).unwrap()).unwrap();
-    assert_eq!(back.mesh.across, 3);
-    // The CSV has one header and rows with as many fields.
-    let csv = std::fs::read_to_string(dir.join("mill.csv")).unwrap();
-    let n = csv.lines().next().unwrap().split(',').count();
-    assert!(csv.lines().count() > 50);
-    assert!(csv.lines().all(|l| l.split(',').count() == n));
-}
-
-#[test]
 fn malformed_scenes_get_clear_errors() {
     let cases = [
         (
@@ -686,145 +637,6 @@ fn six_state_variables_are_enough_for_the_breakage_figures() {
     );
 }
 
-/// The default scene feeds continuously: on a coarse mesh it reaches steady state, holds it
-/// over run.steady_mass and stops; the rows that passed were born again on top, every
-/// element that left is accounted for, the account closes with the kinetic energy the born
-/// feed brought in, and the steady figures follow from the steady stretch. (On 3 x 24 the
-/// run need not settle: measured, its moment drifted from 951 to 854 N m/m between 16 and
-/// 52 g/m passed and no 6 g/m stretch held within 5 % by 0.3 s; 4 x 32 settles at 52 g/m.)
-#[test]
-fn the_default_scene_feeds_continuously_to_steady_state() {
-    let mut scene = MillScene::builtin_default();
-    scene.set("mesh.across", "4").unwrap();
-    scene.set("mesh.along", "32").unwrap();
-    let r = run(&scene, &Vumat::builtin(), &mut |_| {}).unwrap();
-    let s = summarize(&r).unwrap();
-    assert!(r.ended.contains("steady state from"), "{}", r.ended);
-    let cells = scene.rows() * scene.mesh.across;
-    assert!(r.births > 10, "{} births", r.births);
-    assert_eq!(
-        r.elements.len(),
-        cells + r.births as usize * scene.mesh.across
-    );
-    // More mass went through than the column held at the start.
-    let column: f64 = r.elements[r.elements.len() - cells..]
-        .iter()
-        .map(|e| e.mass)
-        .sum();
-    let passed: f64 = r
-        .elements
-        .iter()
-        .filter(|e| e.crossing.is_some())
-        .map(|e| e.mass)
-        .sum();
-    assert!((passed - s.mass_passed_kg_per_m).abs() < 1e-12 * passed);
-    assert!(s.feed_mass_kg_per_m > column);
-    let e = &r.energy;
-    assert!(e.kinetic_in > 0.0);
-    assert!(
-        s.balance_error < 1e-4,
-        "balance {:.2e}: {e:?}",
-        s.balance_error
-    );
-    let st = s.steady_state.steady.expect("steady");
-    let [m0, m1] = st.mass_passed_kg_per_m;
-    assert!((m1 - m0 - scene.run.steady_mass).abs() < 1e-9, "{st:?}");
-    assert!(s.steady_state.spread <= scene.run.steady_tolerance);
-    // No stretch starts before run.steady_after times the start-up column's mass passed.
-    assert!(
-        m0 >= scene.run.steady_after * r.initial_mass * (1.0 - 1e-9),
-        "stretch from {m0} kg/m, column {} kg/m",
-        r.initial_mass
-    );
-    let drift = s.steady_state.drift;
-    assert!(
-        drift.is_finite() && drift <= 2.0 * scene.run.steady_tolerance,
-        "{drift}"
-    );
-    let p = s.steady_product.expect("steady product");
-    // The stretch's B (from the time series of B over the passed mass) against the elements
-    // that crossed the gap line in it, each with the B it left with: they differ by what
-    // the material passed before the stretch still broke below the gap line during it.
-    let [t0, t1] = st.time_s;
-    let (mut m, mut mb) = (0.0, 0.0);
-    for el in &r.elements {
-        if let Some((t, _)) = el.crossing {
-            if t >= t0 && t < t1 {
-                m += el.mass;
-                mb += el.mass * el.b;
-            }
-        }
-    }
-    // Measured: 5.994 against 6.000 g/m (a row is 0.6 g/m), B 0.815 against 0.820.
-    assert!(
-        (m - (m1 - m0)).abs() < 0.1 * (m1 - m0),
-        "{m} kg/m crossed in the stretch"
-    );
-    assert!(
-        (mb / m - p.product_b).abs() < 0.01,
-        "{} vs {}",
-        mb / m,
-        p.product_b
-    );
-    let ds = scene.grading().unwrap().new_surface(p.product_b, 2650.0);
-    assert!((p.new_surface_per_work_m2_per_j - ds / st.specific_energy_j_per_kg).abs() < 1e-12);
-    assert!(p.product_b > 0.3 && p.product_b < 1.0, "{p:?}");
-    assert!(report::text(&r, &s).contains("steady product: B"));
-    // The banding measure: the first element column from the gap line up 3 mm (10 rows
-    // measured: 16 of the feed's height, drawn out along the flow as the channel narrows).
-    let bd = s.banding;
-    assert!(bd.rows >= 5 && bd.rows <= 16, "{bd:?}");
-    assert!(
-        bd.eps_v_oscillation <= bd.eps_v_max_step && bd.eps_v_max_step < 1.0,
-        "{bd:?}"
-    );
-    assert!(bd.b_mean_step.is_finite(), "{bd:?}");
-    // The profiles across the channel: above the gap line an element of every column spans
-    // the height (two where a row is slanted), in the channel between the symmetry line and
-    // the roller; in the flake below it too.
-    assert_eq!(s.profiles.len(), 4);
-    for p in &s.profiles {
-        let n = p.x_m.len();
-        assert!(
-            n >= scene.mesh.across && n <= 2 * scene.mesh.across,
-            "{n} samples at y = {}",
-            p.height_m
-        );
-        let y = p.height_m;
-        let r0 = scene.mill.radius;
-        let surface = 0.5 * scene.mill.gap + r0 - (r0 * r0 - y * y).sqrt();
-        assert!(p.x_m.windows(2).all(|w| w[0] <= w[1]), "{p:?}");
-        assert!(p.x_m[0] > 0.0 && p.x_m[n - 1] < surface, "{p:?}");
-        assert!(p.b.iter().all(|&b| (0.0..1.0).contains(&b)), "{p:?}");
-        assert!(p.plastic_shear.iter().all(|&g| g >= 0.0), "{p:?}");
-        assert!(p.eps_v.iter().all(|e| e.abs() < 1.0), "{p:?}");
-    }
-    // Against the last field snapshot (the end state, from the nodes and the elements' B as
-    // the B picture draws them): the elements whose nodes span each height carry the
-    // profile's B values, no more and no fewer.
-    let last = r.snapshots.last().expect("a snapshot at the end");
-    assert_eq!(last.time, r.rows.last().unwrap().time);
-    for p in &s.profiles {
-        let y0 = p.height_m;
-        let mut expected: Vec<f64> = last
-            .connectivity
-            .iter()
-            .enumerate()
-            .filter(|(_, c)| {
-                let ys = c.map(|n| last.x[n][1]);
-                let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
-                let hi = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                lo <= y0 && y0 < hi
-            })
-            .map(|(e, _)| last.b[e])
-            .collect();
-        let mut got = p.b.clone();
-        expected.sort_by(f64::total_cmp);
-        got.sort_by(f64::total_cmp);
-        assert_eq!(got, expected, "y = {y0}");
-    }
-}
-
 /// With the rollers at rest (`mill.speed = 0`) the moment work vanishes: the energy account's
 /// shares are then shares of all the work put in (feed pressure and gravity), and the report
 /// says so; no share is a ratio to zero. Where they turn, the shares are of the moment work.
@@ -1024,237 +836,435 @@ fn a_window_starts_from_another_runs_state() {
     assert!(e.contains("end_state.bin"), "{e}");
 }
 
-/// `breakage sensitivity` on the coarse window for one parameter, forward without the h/2
-/// check (the base and one run): the table, CSV, JSON and chart are written, each figure's
-/// entry has an elasticity and an error; the same study exported, run by its local runner
-/// and collected gives the same CSV; bad input is named before anything runs.
-#[test]
-fn the_sensitivity_study_runs_exports_and_collects() {
-    let dir = out_dir("sensitivity_cmd");
-    // The coarse window (`coarse_window`'s mesh, to steady state).
-    const WINDOW: [&str; 7] = [
-        "--set",
-        "mill.frame=window",
-        "--set",
-        "window.across=4",
-        "--set",
-        "window.rows=30",
-        "--no-plots",
-    ];
-    let args = [
-        &["sensitivity", "--params", "friction", "--no-check"][..],
-        &WINDOW[..],
-    ]
-    .concat();
-    let stdout = breakage_ok(&[&args[..], &["--out"]].concat(), &dir);
-    assert!(stdout.contains("moves most with: friction"), "{stdout}");
-    for f in [
-        "sensitivity.json",
-        "sensitivity.csv",
-        "sensitivity.md",
-        "sensitivity.svg",
-        "000/summary.json",
-        "001/summary.json",
-    ] {
-        assert!(dir.join(f).exists(), "{f}");
-    }
-    let table = std::fs::read_to_string(dir.join("sensitivity.csv")).unwrap();
-    assert_eq!(table.lines().count(), 9, "{table}");
-    // The moment rises with the roller's friction (it grips more material), measurably.
-    let moment = table
-        .lines()
-        .find(|l| l.contains(",moment,"))
-        .unwrap()
-        .split(',')
-        .collect::<Vec<_>>();
-    let (e, se): (f64, f64) = (moment[4].parse().unwrap(), moment[5].parse().unwrap());
-    assert!(e > 0.1 && se > 0.0 && se < 0.5 * e, "{moment:?}");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("sensitivity.json")).unwrap())
-            .unwrap();
-    assert_eq!(json["entries"].as_array().unwrap().len(), 8);
-    assert_eq!(json["plan"]["cases"].as_array().unwrap().len(), 2);
+/// The tests that take more than a few seconds (steady states, whole studies, every thread
+/// count): `cargo test-fast` skips this module, the full suite runs it.
+mod slow {
+    use super::*;
 
-    let exp = out_dir("sensitivity_export");
-    breakage_ok(&[&args[..], &["--export"]].concat(), &exp);
-    let out = Command::new("sh")
-        .arg(exp.join("run_local.sh"))
-        .env("BREAKAGE", env!("CARGO_BIN_EXE_breakage"))
-        .env("JOBS", "2")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    let stdout = breakage_ok(&["sensitivity", "--collect"], &exp);
-    assert!(stdout.contains("2 of 2 runs"), "{stdout}");
-    let collected = std::fs::read_to_string(exp.join("sensitivity.csv")).unwrap();
-    assert_eq!(collected, table);
-
-    // A calibration of the friction alone, 0.3 with a standard error of 10 %: each figure's
-    // band is |elasticity| x 0.1; with twice the error, twice the band.
-    for (se, factor) in [(0.03, 0.1), (0.06, 0.2)] {
-        let fit = exp.join(format!("fit_{se}.json"));
-        std::fs::write(
-            &fit,
-            format!(
-                r#"{{"free": ["friction"], "parameters": {{"friction": {{"value": 0.3, "std_error": {se}}}}}, "correlation": [[1.0]]}}"#
-            ),
-        )
-        .unwrap();
+    #[test]
+    fn mill_command_writes_report_summary_and_pictures() {
+        let dir = out_dir("mill_cmd");
         let stdout = breakage_ok(
-            &["sensitivity", "--fit", fit.to_str().unwrap(), "--collect"],
-            &exp,
+            &[
+                "mill",
+                "--set",
+                "mesh.across=3",
+                "--set",
+                "mesh.along=24",
+                "--out",
+            ],
+            &dir,
         );
-        assert!(stdout.contains("The calibration's band"), "{stdout}");
+        assert!(stdout.contains("specific energy"), "{stdout}");
+        for f in [
+            "mill.csv",
+            "summary.json",
+            "report.txt",
+            "scene.toml",
+            "field_B.svg",
+            "field_p.svg",
+            "moment.svg",
+            "energy.svg",
+            "gsd.svg",
+        ] {
+            let p = dir.join(f);
+            assert!(
+                std::fs::metadata(&p)
+                    .map(|m| m.len() > 100)
+                    .unwrap_or(false),
+                "{} missing or empty",
+                p.display()
+            );
+        }
         let json: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(exp.join("sensitivity.json")).unwrap())
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
                 .unwrap();
-        let band = json["calibration"]["bands"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|b| b[0] == "moment")
-            .unwrap()[1]["Ok"]
-            .as_f64()
+        assert!(json["specific_energy_kwh_per_t"].as_f64().unwrap() > 0.0);
+        // The scene as run reads back to the same scene.
+        let back = MillScene::from_toml(&std::fs::read_to_string(dir.join("scene.toml")).unwrap())
             .unwrap();
-        assert!((band - factor * e.abs()).abs() < 1e-6 * band, "{band} {e}");
+        assert_eq!(back.mesh.across, 3);
+        // The CSV has one header and rows with as many fields.
+        let csv = std::fs::read_to_string(dir.join("mill.csv")).unwrap();
+        let n = csv.lines().next().unwrap().split(',').count();
+        assert!(csv.lines().count() > 50);
+        assert!(csv.lines().all(|l| l.split(',').count() == n));
+    }
 
-        // The budget of the study's base run: each band moves with its input.
-        for mesh in [0.04, 0.08] {
-            let bands = exp.join("bands.toml");
+    /// The default scene feeds continuously: on a coarse mesh it reaches steady state, holds it
+    /// over run.steady_mass and stops; the rows that passed were born again on top, every
+    /// element that left is accounted for, the account closes with the kinetic energy the born
+    /// feed brought in, and the steady figures follow from the steady stretch. (On 3 x 24 the
+    /// run need not settle: measured, its moment drifted from 951 to 854 N m/m between 16 and
+    /// 52 g/m passed and no 6 g/m stretch held within 5 % by 0.3 s; 4 x 32 settles at 52 g/m.)
+    #[test]
+    fn the_default_scene_feeds_continuously_to_steady_state() {
+        let mut scene = MillScene::builtin_default();
+        scene.set("mesh.across", "4").unwrap();
+        scene.set("mesh.along", "32").unwrap();
+        let r = run(&scene, &Vumat::builtin(), &mut |_| {}).unwrap();
+        let s = summarize(&r).unwrap();
+        assert!(r.ended.contains("steady state from"), "{}", r.ended);
+        let cells = scene.rows() * scene.mesh.across;
+        assert!(r.births > 10, "{} births", r.births);
+        assert_eq!(
+            r.elements.len(),
+            cells + r.births as usize * scene.mesh.across
+        );
+        // More mass went through than the column held at the start.
+        let column: f64 = r.elements[r.elements.len() - cells..]
+            .iter()
+            .map(|e| e.mass)
+            .sum();
+        let passed: f64 = r
+            .elements
+            .iter()
+            .filter(|e| e.crossing.is_some())
+            .map(|e| e.mass)
+            .sum();
+        assert!((passed - s.mass_passed_kg_per_m).abs() < 1e-12 * passed);
+        assert!(s.feed_mass_kg_per_m > column);
+        let e = &r.energy;
+        assert!(e.kinetic_in > 0.0);
+        assert!(
+            s.balance_error < 1e-4,
+            "balance {:.2e}: {e:?}",
+            s.balance_error
+        );
+        let st = s.steady_state.steady.expect("steady");
+        let [m0, m1] = st.mass_passed_kg_per_m;
+        assert!((m1 - m0 - scene.run.steady_mass).abs() < 1e-9, "{st:?}");
+        assert!(s.steady_state.spread <= scene.run.steady_tolerance);
+        // No stretch starts before run.steady_after times the start-up column's mass passed.
+        assert!(
+            m0 >= scene.run.steady_after * r.initial_mass * (1.0 - 1e-9),
+            "stretch from {m0} kg/m, column {} kg/m",
+            r.initial_mass
+        );
+        let drift = s.steady_state.drift;
+        assert!(
+            drift.is_finite() && drift <= 2.0 * scene.run.steady_tolerance,
+            "{drift}"
+        );
+        let p = s.steady_product.expect("steady product");
+        // The stretch's B (from the time series of B over the passed mass) against the elements
+        // that crossed the gap line in it, each with the B it left with: they differ by what
+        // the material passed before the stretch still broke below the gap line during it.
+        let [t0, t1] = st.time_s;
+        let (mut m, mut mb) = (0.0, 0.0);
+        for el in &r.elements {
+            if let Some((t, _)) = el.crossing {
+                if t >= t0 && t < t1 {
+                    m += el.mass;
+                    mb += el.mass * el.b;
+                }
+            }
+        }
+        // Measured: 5.994 against 6.000 g/m (a row is 0.6 g/m), B 0.815 against 0.820.
+        assert!(
+            (m - (m1 - m0)).abs() < 0.1 * (m1 - m0),
+            "{m} kg/m crossed in the stretch"
+        );
+        assert!(
+            (mb / m - p.product_b).abs() < 0.01,
+            "{} vs {}",
+            mb / m,
+            p.product_b
+        );
+        let ds = scene.grading().unwrap().new_surface(p.product_b, 2650.0);
+        assert!((p.new_surface_per_work_m2_per_j - ds / st.specific_energy_j_per_kg).abs() < 1e-12);
+        assert!(p.product_b > 0.3 && p.product_b < 1.0, "{p:?}");
+        assert!(report::text(&r, &s).contains("steady product: B"));
+        // The banding measure: the first element column from the gap line up 3 mm (10 rows
+        // measured: 16 of the feed's height, drawn out along the flow as the channel narrows).
+        let bd = s.banding;
+        assert!(bd.rows >= 5 && bd.rows <= 16, "{bd:?}");
+        assert!(
+            bd.eps_v_oscillation <= bd.eps_v_max_step && bd.eps_v_max_step < 1.0,
+            "{bd:?}"
+        );
+        assert!(bd.b_mean_step.is_finite(), "{bd:?}");
+        // The profiles across the channel: above the gap line an element of every column spans
+        // the height (two where a row is slanted), in the channel between the symmetry line and
+        // the roller; in the flake below it too.
+        assert_eq!(s.profiles.len(), 4);
+        for p in &s.profiles {
+            let n = p.x_m.len();
+            assert!(
+                n >= scene.mesh.across && n <= 2 * scene.mesh.across,
+                "{n} samples at y = {}",
+                p.height_m
+            );
+            let y = p.height_m;
+            let r0 = scene.mill.radius;
+            let surface = 0.5 * scene.mill.gap + r0 - (r0 * r0 - y * y).sqrt();
+            assert!(p.x_m.windows(2).all(|w| w[0] <= w[1]), "{p:?}");
+            assert!(p.x_m[0] > 0.0 && p.x_m[n - 1] < surface, "{p:?}");
+            assert!(p.b.iter().all(|&b| (0.0..1.0).contains(&b)), "{p:?}");
+            assert!(p.plastic_shear.iter().all(|&g| g >= 0.0), "{p:?}");
+            assert!(p.eps_v.iter().all(|e| e.abs() < 1.0), "{p:?}");
+        }
+        // Against the last field snapshot (the end state, from the nodes and the elements' B as
+        // the B picture draws them): the elements whose nodes span each height carry the
+        // profile's B values, no more and no fewer.
+        let last = r.snapshots.last().expect("a snapshot at the end");
+        assert_eq!(last.time, r.rows.last().unwrap().time);
+        for p in &s.profiles {
+            let y0 = p.height_m;
+            let mut expected: Vec<f64> = last
+                .connectivity
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| {
+                    let ys = c.map(|n| last.x[n][1]);
+                    let lo = ys.iter().copied().fold(f64::INFINITY, f64::min);
+                    let hi = ys.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    lo <= y0 && y0 < hi
+                })
+                .map(|(e, _)| last.b[e])
+                .collect();
+            let mut got = p.b.clone();
+            expected.sort_by(f64::total_cmp);
+            got.sort_by(f64::total_cmp);
+            assert_eq!(got, expected, "y = {y0}");
+        }
+    }
+
+    /// `breakage sensitivity` on the coarse window for one parameter, forward without the h/2
+    /// check (the base and one run): the table, CSV, JSON and chart are written, each figure's
+    /// entry has an elasticity and an error; the same study exported, run by its local runner
+    /// and collected gives the same CSV; bad input is named before anything runs.
+    #[test]
+    fn the_sensitivity_study_runs_exports_and_collects() {
+        let dir = out_dir("sensitivity_cmd");
+        // The coarse window (`coarse_window`'s mesh, to steady state).
+        const WINDOW: [&str; 7] = [
+            "--set",
+            "mill.frame=window",
+            "--set",
+            "window.across=4",
+            "--set",
+            "window.rows=30",
+            "--no-plots",
+        ];
+        let args = [
+            &["sensitivity", "--params", "friction", "--no-check"][..],
+            &WINDOW[..],
+        ]
+        .concat();
+        let stdout = breakage_ok(&[&args[..], &["--out"]].concat(), &dir);
+        assert!(stdout.contains("moves most with: friction"), "{stdout}");
+        for f in [
+            "sensitivity.json",
+            "sensitivity.csv",
+            "sensitivity.md",
+            "sensitivity.svg",
+            "000/summary.json",
+            "001/summary.json",
+        ] {
+            assert!(dir.join(f).exists(), "{f}");
+        }
+        let table = std::fs::read_to_string(dir.join("sensitivity.csv")).unwrap();
+        assert_eq!(table.lines().count(), 9, "{table}");
+        // The moment rises with the roller's friction (it grips more material), measurably.
+        let moment = table
+            .lines()
+            .find(|l| l.contains(",moment,"))
+            .unwrap()
+            .split(',')
+            .collect::<Vec<_>>();
+        let (e, se): (f64, f64) = (moment[4].parse().unwrap(), moment[5].parse().unwrap());
+        assert!(e > 0.1 && se > 0.0 && se < 0.5 * e, "{moment:?}");
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("sensitivity.json")).unwrap())
+                .unwrap();
+        assert_eq!(json["entries"].as_array().unwrap().len(), 8);
+        assert_eq!(json["plan"]["cases"].as_array().unwrap().len(), 2);
+
+        let exp = out_dir("sensitivity_export");
+        breakage_ok(&[&args[..], &["--export"]].concat(), &exp);
+        let out = Command::new("sh")
+            .arg(exp.join("run_local.sh"))
+            .env("BREAKAGE", env!("CARGO_BIN_EXE_breakage"))
+            .env("JOBS", "2")
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stdout)
+        );
+        let stdout = breakage_ok(&["sensitivity", "--collect"], &exp);
+        assert!(stdout.contains("2 of 2 runs"), "{stdout}");
+        let collected = std::fs::read_to_string(exp.join("sensitivity.csv")).unwrap();
+        assert_eq!(collected, table);
+
+        // A calibration of the friction alone, 0.3 with a standard error of 10 %: each figure's
+        // band is |elasticity| x 0.1; with twice the error, twice the band.
+        for (se, factor) in [(0.03, 0.1), (0.06, 0.2)] {
+            let fit = exp.join(format!("fit_{se}.json"));
             std::fs::write(
-                &bands,
+                &fit,
                 format!(
-                    "[mesh]\nsource = \"a test\"\nscene = {{ \"mill.frame\" = \"window\", \"window.across\" = 4 }}\n[mesh.figures]\nmoment = {mesh}\n\
-                     [mass_scaling]\nsource = \"the same\"\nscene = {{ \"window.across\" = 4 }}\n[mass_scaling.figures]\nmoment = {}\n",
-                    2.0 * mesh
+                    r#"{{"free": ["friction"], "parameters": {{"friction": {{"value": 0.3, "std_error": {se}}}}}, "correlation": [[1.0]]}}"#
                 ),
             )
             .unwrap();
-            let out = exp.join(format!("budget_{se}_{mesh}"));
             let stdout = breakage_ok(
-                &[
-                    "budget",
-                    exp.join("000").to_str().unwrap(),
-                    "--bands",
-                    bands.to_str().unwrap(),
-                    "--sensitivity",
-                    exp.to_str().unwrap(),
-                    "--out",
-                ],
-                &out,
+                &["sensitivity", "--fit", fit.to_str().unwrap(), "--collect"],
+                &exp,
             );
-            assert!(stdout.contains("mesh: a test"), "{stdout}");
-            let b: serde_json::Value =
-                serde_json::from_str(&std::fs::read_to_string(out.join("budget.json")).unwrap())
-                    .unwrap();
-            let line = b["lines"]
+            assert!(stdout.contains("The calibration's band"), "{stdout}");
+            let json: serde_json::Value = serde_json::from_str(
+                &std::fs::read_to_string(exp.join("sensitivity.json")).unwrap(),
+            )
+            .unwrap();
+            let band = json["calibration"]["bands"]
                 .as_array()
                 .unwrap()
                 .iter()
-                .find(|l| l["figure"] == "moment")
-                .unwrap()
-                .clone();
-            assert_eq!(line["mesh"].as_f64(), Some(mesh));
-            assert_eq!(line["mass_scaling"].as_f64(), Some(2.0 * mesh));
-            assert!((line["calibration"].as_f64().unwrap() - band).abs() < 1e-12);
-            let sampling = line["sampling"].as_f64().unwrap();
-            let combined = (5.0 * mesh * mesh + band * band + sampling * sampling).sqrt();
-            assert!((line["combined"].as_f64().unwrap() - combined).abs() < 1e-12);
-        }
-    }
-    // A run whose scene names the bands and the study gives the budget in its own report,
-    // summary.json and budget.md.
-    let own = out_dir("budget_own");
-    let quoted = |p: &std::path::Path| format!("\"{}\"", p.display());
-    let (bands, study) = (
-        format!("run.bands={}", quoted(&exp.join("bands.toml"))),
-        format!("run.calibration={}", quoted(&exp)),
-    );
-    breakage_ok(
-        &[
-            &["mill"][..],
-            &WINDOW[..],
-            &["--set", &bands, "--set", &study, "--out"],
-        ]
-        .concat(),
-        &own,
-    );
-    let report = std::fs::read_to_string(own.join("report.txt")).unwrap();
-    assert!(report.contains("error budget"), "{report}");
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(own.join("summary.json")).unwrap()).unwrap();
-    let m = s["budget"]["lines"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|l| l["figure"] == "moment")
-        .unwrap()
-        .clone();
-    assert_eq!(m["mesh"].as_f64(), Some(0.08), "{m}");
-    assert!(m["calibration"].as_f64().unwrap() > 0.0, "{m}");
-    assert!(own.join("budget.md").exists());
-
-    // The sampling error is the run's: twice the standard error in its summary, twice the
-    // budget's.
-    let summary = exp.join("000").join("summary.json");
-    let text = std::fs::read_to_string(&summary).unwrap();
-    let budget_of = |dir: &str| -> f64 {
-        let out = exp.join(dir);
-        breakage_ok(
-            &["budget", exp.join("000").to_str().unwrap(), "--out"],
-            &out,
-        );
-        let b: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("budget.json")).unwrap())
+                .find(|b| b[0] == "moment")
+                .unwrap()[1]["Ok"]
+                .as_f64()
                 .unwrap();
-        b["lines"]
+            assert!((band - factor * e.abs()).abs() < 1e-6 * band, "{band} {e}");
+
+            // The budget of the study's base run: each band moves with its input.
+            for mesh in [0.04, 0.08] {
+                let bands = exp.join("bands.toml");
+                std::fs::write(
+                    &bands,
+                    format!(
+                        "[mesh]\nsource = \"a test\"\nscene = {{ \"mill.frame\" = \"window\", \"window.across\" = 4 }}\n[mesh.figures]\nmoment = {mesh}\n\
+                         [mass_scaling]\nsource = \"the same\"\nscene = {{ \"window.across\" = 4 }}\n[mass_scaling.figures]\nmoment = {}\n",
+                        2.0 * mesh
+                    ),
+                )
+                .unwrap();
+                let out = exp.join(format!("budget_{se}_{mesh}"));
+                let stdout = breakage_ok(
+                    &[
+                        "budget",
+                        exp.join("000").to_str().unwrap(),
+                        "--bands",
+                        bands.to_str().unwrap(),
+                        "--sensitivity",
+                        exp.to_str().unwrap(),
+                        "--out",
+                    ],
+                    &out,
+                );
+                assert!(stdout.contains("mesh: a test"), "{stdout}");
+                let b: serde_json::Value = serde_json::from_str(
+                    &std::fs::read_to_string(out.join("budget.json")).unwrap(),
+                )
+                .unwrap();
+                let line = b["lines"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .find(|l| l["figure"] == "moment")
+                    .unwrap()
+                    .clone();
+                assert_eq!(line["mesh"].as_f64(), Some(mesh));
+                assert_eq!(line["mass_scaling"].as_f64(), Some(2.0 * mesh));
+                assert!((line["calibration"].as_f64().unwrap() - band).abs() < 1e-12);
+                let sampling = line["sampling"].as_f64().unwrap();
+                let combined = (5.0 * mesh * mesh + band * band + sampling * sampling).sqrt();
+                assert!((line["combined"].as_f64().unwrap() - combined).abs() < 1e-12);
+            }
+        }
+        // A run whose scene names the bands and the study gives the budget in its own report,
+        // summary.json and budget.md.
+        let own = out_dir("budget_own");
+        let quoted = |p: &std::path::Path| format!("\"{}\"", p.display());
+        let (bands, study) = (
+            format!("run.bands={}", quoted(&exp.join("bands.toml"))),
+            format!("run.calibration={}", quoted(&exp)),
+        );
+        breakage_ok(
+            &[
+                &["mill"][..],
+                &WINDOW[..],
+                &["--set", &bands, "--set", &study, "--out"],
+            ]
+            .concat(),
+            &own,
+        );
+        let report = std::fs::read_to_string(own.join("report.txt")).unwrap();
+        assert!(report.contains("error budget"), "{report}");
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(own.join("summary.json")).unwrap())
+                .unwrap();
+        let m = s["budget"]["lines"]
             .as_array()
             .unwrap()
             .iter()
             .find(|l| l["figure"] == "moment")
-            .unwrap()["sampling"]
-            .as_f64()
             .unwrap()
-    };
-    let once = budget_of("budget_sampling_1");
-    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
-    for e in v["sampling_error"].as_array_mut().unwrap() {
-        let se = e["standard_error"].as_f64().unwrap();
-        e["standard_error"] = serde_json::json!(2.0 * se);
-    }
-    std::fs::write(&summary, serde_json::to_string(&v).unwrap()).unwrap();
-    let twice = budget_of("budget_sampling_2");
-    assert!((twice / once - 2.0).abs() < 1e-12, "{once} {twice}");
+            .clone();
+        assert_eq!(m["mesh"].as_f64(), Some(0.08), "{m}");
+        assert!(m["calibration"].as_f64().unwrap() > 0.0, "{m}");
+        assert!(own.join("budget.md").exists());
 
-    let no_covariance = dir.join("fit_without_covariance.json");
-    std::fs::write(
-        &no_covariance,
-        r#"{"free": ["K"], "parameters": {"K": {"value": 3e8, "std_error": 1e6}}}"#,
-    )
-    .unwrap();
-    let no_covariance = no_covariance.to_str().unwrap();
-    for (bad, expect) in [
-        (
-            &["--params", "K", "--fit", no_covariance][..],
-            "no correlation matrix",
-        ),
-        (&["--params", "friction", "--step", "0"][..], "--step 0"),
-        (&["--params", "mill.nonsense"][..], "mill.nonsense"),
-        (&["--params", "friction,friction"][..], "twice"),
-    ] {
-        let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
-            .arg("sensitivity")
-            .args(bad)
-            .args(["--out", dir.join("bad").to_str().unwrap()])
-            .output()
-            .unwrap();
-        assert!(!out.status.success(), "{bad:?}");
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.contains(expect), "{bad:?}: {err}");
-        assert!(!dir.join("bad").exists(), "{bad:?} ran");
+        // The sampling error is the run's: twice the standard error in its summary, twice the
+        // budget's.
+        let summary = exp.join("000").join("summary.json");
+        let text = std::fs::read_to_string(&summary).unwrap();
+        let budget_of = |dir: &str| -> f64 {
+            let out = exp.join(dir);
+            breakage_ok(
+                &["budget", exp.join("000").to_str().unwrap(), "--out"],
+                &out,
+            );
+            let b: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(out.join("budget.json")).unwrap())
+                    .unwrap();
+            b["lines"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|l| l["figure"] == "moment")
+                .unwrap()["sampling"]
+                .as_f64()
+                .unwrap()
+        };
+        let once = budget_of("budget_sampling_1");
+        let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+        for e in v["sampling_error"].as_array_mut().unwrap() {
+            let se = e["standard_error"].as_f64().unwrap();
+            e["standard_error"] = serde_json::json!(2.0 * se);
+        }
+        std::fs::write(&summary, serde_json::to_string(&v).unwrap()).unwrap();
+        let twice = budget_of("budget_sampling_2");
+        assert!((twice / once - 2.0).abs() < 1e-12, "{once} {twice}");
+
+        let no_covariance = dir.join("fit_without_covariance.json");
+        std::fs::write(
+            &no_covariance,
+            r#"{"free": ["K"], "parameters": {"K": {"value": 3e8, "std_error": 1e6}}}"#,
+        )
+        .unwrap();
+        let no_covariance = no_covariance.to_str().unwrap();
+        for (bad, expect) in [
+            (
+                &["--params", "K", "--fit", no_covariance][..],
+                "no correlation matrix",
+            ),
+            (&["--params", "friction", "--step", "0"][..], "--step 0"),
+            (&["--params", "mill.nonsense"][..], "mill.nonsense"),
+            (&["--params", "friction,friction"][..], "twice"),
+        ] {
+            let out = Command::new(env!("CARGO_BIN_EXE_breakage"))
+                .arg("sensitivity")
+                .args(bad)
+                .args(["--out", dir.join("bad").to_str().unwrap()])
+                .output()
+                .unwrap();
+            assert!(!out.status.success(), "{bad:?}");
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(err.contains(expect), "{bad:?}: {err}");
+            assert!(!dir.join("bad").exists(), "{bad:?} ran");
+        }
     }
 }

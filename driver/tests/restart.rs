@@ -174,46 +174,6 @@ fn same(a: &Path, b: &Path) {
     }
 }
 
-#[test]
-fn an_interrupted_run_restarted_writes_the_uninterrupted_runs_files() {
-    for threads in [1, 2] {
-        let whole = out_dir(&format!("restart-whole-{threads}"));
-        let (code, err) = run(&args(threads, &whole));
-        assert_eq!(code, 0, "{err}");
-        assert!(
-            !whole.join("checkpoint.bin").exists(),
-            "a complete run keeps no checkpoint"
-        );
-        assert!(whole.join("vtk/mill.pvd").exists());
-
-        // SIGTERM after the second checkpoint: a clean stop, status 75, a checkpoint, and
-        // a report of the run so far that says so.
-        let stopped = out_dir(&format!("restart-term-{threads}"));
-        let err = interrupt(&args(threads, &stopped), &stopped, 2, libc::SIGTERM);
-        assert!(err.contains("--restart"), "{err}");
-        let summary = std::fs::read_to_string(stopped.join("summary.json")).unwrap();
-        assert!(summary.contains("\"interrupted_at_s\""), "{summary}");
-        let report = std::fs::read_to_string(stopped.join("report.txt")).unwrap();
-        assert!(report.contains("interrupted at t = "), "{report}");
-        restarted(&stopped);
-        same(&whole, &stopped);
-
-        // SIGKILL between checkpoints: the last one whole, the run continued from it.
-        let killed = out_dir(&format!("restart-kill-{threads}"));
-        let mut child = spawn(&args(threads, &killed));
-        assert!(
-            wait_for_checkpoints(&mut child, &killed, 3),
-            "the run ended first"
-        );
-        std::thread::sleep(Duration::from_millis(30));
-        signal(&child, libc::SIGKILL);
-        child.wait().unwrap();
-        assert!(!killed.join("summary.json").exists());
-        restarted(&killed);
-        same(&whole, &killed);
-    }
-}
-
 /// The ALE window continues as the Lagrangian column does: interrupted after its second
 /// checkpoint and restarted, it writes the uninterrupted run's files (its remaps' counts
 /// and the mesh's places are in the checkpoint).
@@ -445,71 +405,117 @@ fn a_requeued_slurm_task_continues_from_its_checkpoint() {
     );
 }
 
-/// `breakage sweep` run here resumes too: SIGTERM ends every run with its checkpoint
-/// (status 75); the same command again continues the interrupted runs, skips the complete
-/// ones, and gives the uninterrupted sweep's table and every run's files.
-#[test]
-fn an_interrupted_sweep_run_again_continues_and_skips_what_is_complete() {
-    let sweep = |dir: &Path| -> Vec<String> {
-        let mut a = vec!["sweep".to_string(), "--values".into(), "1e-3,1.2e-3".into()];
-        a.extend(scene_sets());
-        a.extend([
-            "--no-plots".into(),
-            "--out".into(),
-            dir.display().to_string(),
-        ]);
-        a
-    };
-    let whole = out_dir("restart-sweep-whole");
-    let (code, err) = run(&sweep(&whole));
-    assert_eq!(code, 0, "{err}");
-    let stopped = out_dir("restart-sweep-stopped");
-    let err = interrupt(
-        &sweep(&stopped),
-        &stopped.join("gap_1e-3"),
-        2,
-        libc::SIGTERM,
-    );
-    assert!(err.contains("interrupted"), "{err}");
-    let table = std::fs::read_to_string(stopped.join("sweep.csv")).unwrap();
-    assert!(table.contains("interrupted at t = "), "{table}");
-    let (code, err) = run(&sweep(&stopped));
-    assert_eq!(code, 0, "{err}");
-    for run in ["gap_1e-3", "gap_1.2e-3"] {
-        same(&whole.join(run), &stopped.join(run));
+/// The tests that take more than a few seconds (steady states, whole studies, every thread
+/// count): `cargo test-fast` skips this module, the full suite runs it.
+mod slow {
+    use super::*;
+
+    #[test]
+    fn an_interrupted_run_restarted_writes_the_uninterrupted_runs_files() {
+        for threads in [1, 2] {
+            let whole = out_dir(&format!("restart-whole-{threads}"));
+            let (code, err) = run(&args(threads, &whole));
+            assert_eq!(code, 0, "{err}");
+            assert!(
+                !whole.join("checkpoint.bin").exists(),
+                "a complete run keeps no checkpoint"
+            );
+            assert!(whole.join("vtk/mill.pvd").exists());
+
+            // SIGTERM after the second checkpoint: a clean stop, status 75, a checkpoint, and
+            // a report of the run so far that says so.
+            let stopped = out_dir(&format!("restart-term-{threads}"));
+            let err = interrupt(&args(threads, &stopped), &stopped, 2, libc::SIGTERM);
+            assert!(err.contains("--restart"), "{err}");
+            let summary = std::fs::read_to_string(stopped.join("summary.json")).unwrap();
+            assert!(summary.contains("\"interrupted_at_s\""), "{summary}");
+            let report = std::fs::read_to_string(stopped.join("report.txt")).unwrap();
+            assert!(report.contains("interrupted at t = "), "{report}");
+            restarted(&stopped);
+            same(&whole, &stopped);
+
+            // SIGKILL between checkpoints: the last one whole, the run continued from it.
+            let killed = out_dir(&format!("restart-kill-{threads}"));
+            let mut child = spawn(&args(threads, &killed));
+            assert!(
+                wait_for_checkpoints(&mut child, &killed, 3),
+                "the run ended first"
+            );
+            std::thread::sleep(Duration::from_millis(30));
+            signal(&child, libc::SIGKILL);
+            child.wait().unwrap();
+            assert!(!killed.join("summary.json").exists());
+            restarted(&killed);
+            same(&whole, &killed);
+        }
     }
-    let without_wall = |d: &Path| -> Vec<String> {
-        std::fs::read_to_string(d.join("sweep.csv"))
-            .unwrap()
-            .lines()
-            .map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string())
-            .collect()
-    };
-    assert_eq!(without_wall(&whole), without_wall(&stopped));
-    // Once more: nothing runs, the same table.
-    let modified = |run: &str| {
-        std::fs::metadata(stopped.join(run).join("summary.json"))
-            .and_then(|m| m.modified())
-            .unwrap()
-    };
-    let before = [modified("gap_1e-3"), modified("gap_1.2e-3")];
-    let (code, err) = run(&sweep(&stopped));
-    assert_eq!(code, 0, "{err}");
-    assert_eq!(
-        [modified("gap_1e-3"), modified("gap_1.2e-3")],
-        before,
-        "a complete run was run again"
-    );
-    assert_eq!(without_wall(&whole), without_wall(&stopped));
-    // Another scene into the same directory runs again: a complete run of another scene is
-    // not taken for this one's.
-    let mut other = sweep(&stopped);
-    other.extend(["--set".into(), "mill.friction=0.25".into()]);
-    let (code, err) = run(&other);
-    assert_eq!(code, 0, "{err}");
-    assert_ne!(
-        modified("gap_1e-3"),
-        before[0],
-        "another scene's run was skipped"
-    );
+
+    /// `breakage sweep` run here resumes too: SIGTERM ends every run with its checkpoint
+    /// (status 75); the same command again continues the interrupted runs, skips the complete
+    /// ones, and gives the uninterrupted sweep's table and every run's files.
+    #[test]
+    fn an_interrupted_sweep_run_again_continues_and_skips_what_is_complete() {
+        let sweep = |dir: &Path| -> Vec<String> {
+            let mut a = vec!["sweep".to_string(), "--values".into(), "1e-3,1.2e-3".into()];
+            a.extend(scene_sets());
+            a.extend([
+                "--no-plots".into(),
+                "--out".into(),
+                dir.display().to_string(),
+            ]);
+            a
+        };
+        let whole = out_dir("restart-sweep-whole");
+        let (code, err) = run(&sweep(&whole));
+        assert_eq!(code, 0, "{err}");
+        let stopped = out_dir("restart-sweep-stopped");
+        let err = interrupt(
+            &sweep(&stopped),
+            &stopped.join("gap_1e-3"),
+            2,
+            libc::SIGTERM,
+        );
+        assert!(err.contains("interrupted"), "{err}");
+        let table = std::fs::read_to_string(stopped.join("sweep.csv")).unwrap();
+        assert!(table.contains("interrupted at t = "), "{table}");
+        let (code, err) = run(&sweep(&stopped));
+        assert_eq!(code, 0, "{err}");
+        for run in ["gap_1e-3", "gap_1.2e-3"] {
+            same(&whole.join(run), &stopped.join(run));
+        }
+        let without_wall = |d: &Path| -> Vec<String> {
+            std::fs::read_to_string(d.join("sweep.csv"))
+                .unwrap()
+                .lines()
+                .map(|l| l.rsplit_once(',').map_or(l, |(head, _)| head).to_string())
+                .collect()
+        };
+        assert_eq!(without_wall(&whole), without_wall(&stopped));
+        // Once more: nothing runs, the same table.
+        let modified = |run: &str| {
+            std::fs::metadata(stopped.join(run).join("summary.json"))
+                .and_then(|m| m.modified())
+                .unwrap()
+        };
+        let before = [modified("gap_1e-3"), modified("gap_1.2e-3")];
+        let (code, err) = run(&sweep(&stopped));
+        assert_eq!(code, 0, "{err}");
+        assert_eq!(
+            [modified("gap_1e-3"), modified("gap_1.2e-3")],
+            before,
+            "a complete run was run again"
+        );
+        assert_eq!(without_wall(&whole), without_wall(&stopped));
+        // Another scene into the same directory runs again: a complete run of another scene is
+        // not taken for this one's.
+        let mut other = sweep(&stopped);
+        other.extend(["--set".into(), "mill.friction=0.25".into()]);
+        let (code, err) = run(&other);
+        assert_eq!(code, 0, "{err}");
+        assert_ne!(
+            modified("gap_1e-3"),
+            before[0],
+            "another scene's run was skipped"
+        );
+    }
 }

@@ -698,41 +698,6 @@ fn a_column_fed_at_its_top_runs_through_a_sink() {
     assert_eq!(s.x, x_before);
 }
 
-/// The threads share the element and nodal passes; any number of them gives the same run,
-/// bit for bit (each block's sums are added in block order). A plastic block on the turning
-/// roller, 40 x 10 elements in blocks of 16 (25 blocks, 2 blocks of nodes), 300 steps.
-#[test]
-fn any_number_of_threads_gives_the_same_run() {
-    let v = perfectly_plastic();
-    let r = 0.1;
-    let run = |threads: usize, tech| {
-        let mesh = Mesh::rectangle(-2e-3, 2e-3, r, r + 1e-3, 40, 10);
-        let mut p = problem(mesh.clone(), plastic(&v, 1.0e6));
-        press_on_roller(&mut p, &mesh, 3e6, 1e-4, r, 0.5);
-        p.params.block = 16;
-        p.params.threads = threads;
-        let mut s = Solver::new(with_element(p, tech)).unwrap();
-        // 300 steps: the fully integrated block's corner at the roller inverts at 0.19 ms
-        // whatever the step (measured with safety 0.8 and 0.9), before the 400th.
-        for _ in 0..300 {
-            s.step().map_err(|e| format!("{tech:?}: {e}")).unwrap();
-        }
-        let stress: Vec<[f64; 4]> = (0..s.num_elements()).map(|e| s.stress(e)).collect();
-        let state: Vec<f64> = (0..s.num_elements())
-            .flat_map(|e| s.state(e).to_vec())
-            .collect();
-        (s.x.clone(), s.v.clone(), stress, state, s.energy, s.moment)
-    };
-    for tech in ELEMENTS {
-        let one = run(1, tech);
-        assert!(one.3.iter().any(|&p| p > 0.0), "{tech:?}: the block yields");
-        for threads in [2, 3] {
-            let other = run(threads, tech);
-            assert!(other == one, "{tech:?}: {threads} threads differ from one");
-        }
-    }
-}
-
 /// The stable step holds for every element technology on a distorted mesh with every mode
 /// excited: random initial velocities, no damping, the full stable step (safety 1). An
 /// unstable mode grows by 20 % or more a step, so 3000 steps would show it; the total energy
@@ -858,4 +823,45 @@ fn variable_mass_scaling_lifts_the_thin_elements_step_and_books_its_energy() {
         "added {added_on:e} kg/m, expected {expect:e}"
     );
     assert!(ke_on > 0.0, "the added mass moved with its nodes");
+}
+
+/// The tests that take more than a few seconds (steady states, whole studies, every thread
+/// count): `cargo test-fast` skips this module, the full suite runs it.
+mod slow {
+    use super::*;
+
+    /// The threads share the element and nodal passes; any number of them gives the same run,
+    /// bit for bit (each block's sums are added in block order). A plastic block on the turning
+    /// roller, 40 x 10 elements in blocks of 16 (25 blocks, 2 blocks of nodes), 300 steps.
+    #[test]
+    fn any_number_of_threads_gives_the_same_run() {
+        let v = perfectly_plastic();
+        let r = 0.1;
+        let run = |threads: usize, tech| {
+            let mesh = Mesh::rectangle(-2e-3, 2e-3, r, r + 1e-3, 40, 10);
+            let mut p = problem(mesh.clone(), plastic(&v, 1.0e6));
+            press_on_roller(&mut p, &mesh, 3e6, 1e-4, r, 0.5);
+            p.params.block = 16;
+            p.params.threads = threads;
+            let mut s = Solver::new(with_element(p, tech)).unwrap();
+            // 300 steps: the fully integrated block's corner at the roller inverts at 0.19 ms
+            // whatever the step (measured with safety 0.8 and 0.9), before the 400th.
+            for _ in 0..300 {
+                s.step().map_err(|e| format!("{tech:?}: {e}")).unwrap();
+            }
+            let stress: Vec<[f64; 4]> = (0..s.num_elements()).map(|e| s.stress(e)).collect();
+            let state: Vec<f64> = (0..s.num_elements())
+                .flat_map(|e| s.state(e).to_vec())
+                .collect();
+            (s.x.clone(), s.v.clone(), stress, state, s.energy, s.moment)
+        };
+        for tech in ELEMENTS {
+            let one = run(1, tech);
+            assert!(one.3.iter().any(|&p| p > 0.0), "{tech:?}: the block yields");
+            for threads in [2, 3] {
+                let other = run(threads, tech);
+                assert!(other == one, "{tech:?}: {threads} threads differ from one");
+            }
+        }
+    }
 }
