@@ -10,7 +10,7 @@ use breakage::ffi::{breakage_vumat_f32, umat_, vumat_};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use shared::{case, reference_library, vumat_case, NB, PROPS};
 use std::hint::black_box;
-use std::ptr::{null, null_mut};
+use std::ptr::null_mut;
 
 fn bench_umat(c: &mut Criterion) {
     // The driver tests' plain linear-elastic C UMAT (PROPS: E, nu).
@@ -154,7 +154,6 @@ fn bench_vumat(c: &mut Criterion) {
     let hooke: abaqus_host::VumatFn = unsafe { reference.function("vumat_") }.unwrap();
     let mut g = c.benchmark_group("vumat_136");
     g.throughput(Throughput::Elements(NB as u64));
-    let (nb, ndir, nshr, ns, nf, np, la) = (NB as i32, 3, 3, 9, 0, 6, 0);
     for crushing in [false, true] {
         let name = if crushing { "crushing" } else { "elastic" };
         let (mut block, dd) = vumat_case(crushing);
@@ -182,60 +181,27 @@ fn bench_vumat(c: &mut Criterion) {
         block.strain_inc.copy_from_slice(&dd);
         // SAFETY: as above.
         unsafe { block.call(vumat_ as abaqus_host::VumatFn) };
-        let (vn, ei, ed) = (block.state_new.clone(), vec![0.0; NB], vec![0.0; NB]);
+        let vn = block.state_new.clone();
+        // The same block in single precision, as an ABAQUS/Explicit single-precision build
+        // passes it to the library's f32 entry.
         let f = |x: &[f64]| x.iter().map(|&v| v as f32).collect::<Vec<f32>>();
-        let (so32, vo32, dd32, rho32, ei32, ed32) =
-            (f(&so), f(&vo), f(&dd), f(&rho), f(&ei), f(&ed));
-        let props32: Vec<f32> = PROPS.iter().map(|&v| v as f32).collect();
-        let (mut sn32, mut vn32, mut ein32, mut edn32) = (
-            vec![0f32; 6 * NB],
-            vec![0f32; 9 * NB],
-            vec![0f32; NB],
-            vec![0f32; NB],
+        let mut block32 = abaqus_host::VumatBlock::<f32>::new(block.shape(), f(&PROPS), "SAND");
+        (block32.step_time, block32.total_time, block32.dt) = (
+            block.step_time as f32,
+            block.total_time as f32,
+            block.dt as f32,
         );
-        let mut inc32 = dd32.clone();
-        let t32 = 1.0f32;
+        block32.stress_old.copy_from_slice(&f(&so));
+        block32.state_old.copy_from_slice(&f(&vo));
+        block32.density.copy_from_slice(&f(&rho));
+        let dd32 = f(&dd);
         g.bench_function(BenchmarkId::new("f32", name), |b| {
             b.iter(|| unsafe {
-                inc32.copy_from_slice(&dd32);
-                let st = breakage_vumat_f32(
-                    &nb,
-                    &ndir,
-                    &nshr,
-                    &ns,
-                    &nf,
-                    &np,
-                    &la,
-                    &t32,
-                    &t32,
-                    &t32,
-                    null(),
-                    null(),
-                    null(),
-                    props32.as_ptr(),
-                    rho32.as_ptr(),
-                    inc32.as_mut_ptr(),
-                    null(),
-                    null(),
-                    null(),
-                    null(),
-                    null(),
-                    so32.as_ptr(),
-                    vo32.as_ptr(),
-                    ei32.as_ptr(),
-                    ed32.as_ptr(),
-                    null(),
-                    null(),
-                    null(),
-                    null(),
-                    sn32.as_mut_ptr(),
-                    vn32.as_mut_ptr(),
-                    ein32.as_mut_ptr(),
-                    edn32.as_mut_ptr(),
-                    null_mut(),
-                    0,
-                );
-                black_box((st, &sn32));
+                block32.strain_inc.copy_from_slice(&dd32);
+                // SAFETY: the single-precision status entry; the block's arrays have the
+                // sizes of its shape; a null message buffer of length 0 is allowed.
+                let st = abaqus_host::call_vumat!(breakage_vumat_f32, &mut block32, null_mut(), 0);
+                black_box((st, &block32.stress_new));
             })
         });
         // Sanity: the crushing block really crushes, the elastic one does not.

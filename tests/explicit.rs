@@ -272,7 +272,6 @@ fn many_threads_give_bit_identical_results() {
 /// and state, and the call reports it.
 #[test]
 fn overflowing_points_keep_their_state_and_outputs_stay_finite() {
-    use std::ptr::null;
     // f64: a stress near the top of the range and a large increment.
     let mut b = VumatBlock::new(2, 6);
     b.stress = vec![
@@ -298,61 +297,39 @@ fn overflowing_points_keep_their_state_and_outputs_stay_finite() {
         "the overflowing point must keep its stress"
     );
     // f32: a stress that is finite in f32, whose update is not.
-    let (nb, ndir, nshr, ns, nf, np, la) = (1, 3, 3, 9, 0, 6, 0);
     let p32: Vec<f32> = PROPS.iter().map(|&v| v as f32).collect();
-    let (t, rho) = (1.0f32, 1590.0f32);
+    let mut b32 =
+        abaqus_host::VumatBlock::<f32>::new(abaqus_host::BlockShape::three_d(1, 9), p32, "SAND");
+    (b32.step_time, b32.total_time, b32.dt) = (1.0, 1.0, 1.0);
+    b32.density[0] = 1590.0;
     let so = [-3.0e38f32, -3.0e38, -3.0e38, 0.0, 0.0, 0.0];
-    let mut inc = [-0.5f32, -0.5, -0.5, 0.0, 0.0, 0.0];
-    let (vo, ei, ed) = ([0f32; 9], 0f32, 0f32);
-    let (mut sn, mut vn, mut ein, mut edn) = ([0f32; 6], [0f32; 9], 0f32, 0f32);
+    b32.stress_old.copy_from_slice(&so);
+    b32.strain_inc
+        .copy_from_slice(&[-0.5f32, -0.5, -0.5, 0.0, 0.0, 0.0]);
     let mut msg = [0 as std::ffi::c_char; 256];
-    // SAFETY: arrays sized for one point.
+    // SAFETY: breakage_vumat_f32 is the single-precision status entry; the block's arrays
+    // have the sizes of its shape, the message buffer its length.
     let st = unsafe {
-        breakage::ffi::breakage_vumat_f32(
-            &nb,
-            &ndir,
-            &nshr,
-            &ns,
-            &nf,
-            &np,
-            &la,
-            &t,
-            &t,
-            &t,
-            null(),
-            null(),
-            null(),
-            p32.as_ptr(),
-            &rho,
-            inc.as_mut_ptr(),
-            null(),
-            null(),
-            null(),
-            null(),
-            null(),
-            so.as_ptr(),
-            vo.as_ptr(),
-            &ei,
-            &ed,
-            null(),
-            null(),
-            null(),
-            null(),
-            sn.as_mut_ptr(),
-            vn.as_mut_ptr(),
-            &mut ein,
-            &mut edn,
+        abaqus_host::call_vumat!(
+            breakage::ffi::breakage_vumat_f32,
+            &mut b32,
             msg.as_mut_ptr(),
-            msg.len() as i32,
+            msg.len() as i32
         )
     };
+    let (sn, vn, ein, edn) = (
+        &b32.stress_new,
+        &b32.state_new,
+        b32.ener_intern_new[0],
+        b32.ener_inelas_new[0],
+    );
     assert!(
         sn.iter()
-            .chain(&vn)
+            .chain(vn)
             .chain([&ein, &edn])
             .all(|v| v.is_finite()),
         "{sn:?} {ein} {edn}"
     );
     assert_eq!(st, breakage::ffi::BreakageStatus::BreakageCutBack);
-    assert_eq!(sn, so);
+    assert_eq!(sn[..], so);
 }

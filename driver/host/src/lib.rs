@@ -13,7 +13,8 @@
 //! - [`UmatCall`]: every argument of one UMAT call, preallocated, for a material point.
 //! - [`VumatBlock`]: every array of one VUMAT call for a block of points, column-major
 //!   `(nblock, ncomp)` as ABAQUS/Explicit lays them out, preallocated and resizable within
-//!   its capacity without allocating, with the packaging call.
+//!   its capacity without allocating, with the packaging call; in double precision or, as
+//!   `VumatBlock<f32>` ([`Real`]), in single.
 //! - [`call_vumat!`]: the 33-argument call of a block, plus whatever trailing arguments an
 //!   entry point adds (a status entry's message buffer).
 //!
@@ -27,4 +28,4 @@ mod vumat;
 pub use abi::{cmname, UmatFn, VumatFn, CMNAME_LEN};
 pub use library::Library;
 pub use umat::UmatCall;
-pub use vumat::{BlockShape, VumatBlock};
+pub use vumat::{BlockShape, Real, VumatBlock};

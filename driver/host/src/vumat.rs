@@ -1,4 +1,5 @@
-//! One VUMAT call for a block of points, every array preallocated.
+//! One VUMAT call for a block of points, every array preallocated, in double or single
+//! precision.
 
 use crate::abi::{cmname, VumatFn, CMNAME_LEN};
 use std::ffi::{c_char, c_int};
@@ -48,89 +49,111 @@ impl BlockShape {
 /// strided by the points in use, as ABAQUS passes them. Order 11, 22, 33, 12 (2D) or 11,
 /// 22, 33, 12, 23, 31 (3D); tensor (not engineering) shear; `defgrad` 11, 22, 33, 12, (23,
 /// 31,) 21, (32, 13).
+///
+/// The block is in double precision (`VumatBlock`, ABAQUS/Explicit's `vumat_`) or single
+/// (`VumatBlock<f32>`, what an ABAQUS/Explicit single-precision build passes: the library's
+/// `breakage_vumat_f32`); [`call_vumat!`](crate::call_vumat) calls either.
 #[derive(Debug, Clone)]
-pub struct VumatBlock {
+pub struct VumatBlock<R: Real = f64> {
     shape: BlockShape,
     nblock: usize,
     /// PROPS.
-    pub props: Vec<f64>,
+    pub props: Vec<R>,
     /// cmname, 80 characters, blank padded.
     pub cmname: [c_char; CMNAME_LEN],
     /// lanneal (1 during annealing).
     pub lanneal: c_int,
     /// stepTime, totalTime and dt (s).
-    pub step_time: f64,
+    pub step_time: R,
     /// See `step_time`.
-    pub total_time: f64,
+    pub total_time: R,
     /// See `step_time`.
-    pub dt: f64,
+    pub dt: R,
     /// coordMp (nblock, 3) (m).
-    pub coord_mp: Vec<f64>,
+    pub coord_mp: Vec<R>,
     /// charLength (nblock) (m).
-    pub char_length: Vec<f64>,
+    pub char_length: Vec<R>,
     /// density (nblock) at mid-increment (kg/m³).
-    pub density: Vec<f64>,
+    pub density: Vec<R>,
     /// strainInc (nblock, ndir + nshr); a plane-stress material writes its 33 component.
-    pub strain_inc: Vec<f64>,
+    pub strain_inc: Vec<R>,
     /// relSpinInc (nblock, nshr).
-    pub rel_spin_inc: Vec<f64>,
+    pub rel_spin_inc: Vec<R>,
     /// tempOld and tempNew (nblock) (K).
-    pub temp_old: Vec<f64>,
+    pub temp_old: Vec<R>,
     /// See `temp_old`.
-    pub temp_new: Vec<f64>,
+    pub temp_new: Vec<R>,
     /// stretchOld and stretchNew (nblock, ndir + nshr).
-    pub stretch_old: Vec<f64>,
+    pub stretch_old: Vec<R>,
     /// See `stretch_old`.
-    pub stretch_new: Vec<f64>,
+    pub stretch_new: Vec<R>,
     /// defgradOld and defgradNew (nblock, ndir + 2 nshr).
-    pub defgrad_old: Vec<f64>,
+    pub defgrad_old: Vec<R>,
     /// See `defgrad_old`.
-    pub defgrad_new: Vec<f64>,
+    pub defgrad_new: Vec<R>,
     /// fieldOld and fieldNew (nblock, nfieldv).
-    pub field_old: Vec<f64>,
+    pub field_old: Vec<R>,
     /// See `field_old`.
-    pub field_new: Vec<f64>,
+    pub field_new: Vec<R>,
     /// stressOld and stressNew (nblock, ndir + nshr) (Pa, corotational).
-    pub stress_old: Vec<f64>,
+    pub stress_old: Vec<R>,
     /// See `stress_old`.
-    pub stress_new: Vec<f64>,
+    pub stress_new: Vec<R>,
     /// stateOld and stateNew (nblock, nstatev).
-    pub state_old: Vec<f64>,
+    pub state_old: Vec<R>,
     /// See `state_old`.
-    pub state_new: Vec<f64>,
+    pub state_new: Vec<R>,
     /// enerInternOld and enerInternNew (nblock): internal energy per unit mass (J/kg).
-    pub ener_intern_old: Vec<f64>,
+    pub ener_intern_old: Vec<R>,
     /// See `ener_intern_old`.
-    pub ener_intern_new: Vec<f64>,
+    pub ener_intern_new: Vec<R>,
     /// enerInelasOld and enerInelasNew (nblock): dissipated energy per unit mass (J/kg).
-    pub ener_inelas_old: Vec<f64>,
+    pub ener_inelas_old: Vec<R>,
     /// See `ener_inelas_old`.
-    pub ener_inelas_new: Vec<f64>,
+    pub ener_inelas_new: Vec<R>,
 }
 
-impl VumatBlock {
+/// The real type of a VUMAT's arrays: `f64` (double precision) or `f32` (single).
+pub trait Real: Copy + PartialEq + std::fmt::Debug + Send + Sync + 'static {
+    /// `x` in this precision (rounded to nearest).
+    fn of(x: f64) -> Self;
+}
+
+impl Real for f64 {
+    fn of(x: f64) -> Self {
+        x
+    }
+}
+
+impl Real for f32 {
+    fn of(x: f64) -> Self {
+        x as f32
+    }
+}
+
+impl<R: Real> VumatBlock<R> {
     /// A block of `shape.capacity` points (all in use), material `name` with `props`, every
     /// array zero but the stretches and deformation gradients (identity), the temperature
     /// (293.15 K) and the density (1 kg/m³).
-    pub fn new(shape: BlockShape, props: Vec<f64>, name: &str) -> Self {
+    pub fn new(shape: BlockShape, props: Vec<R>, name: &str) -> Self {
         let n = shape.capacity;
-        let z = |k: usize| vec![0.0; n * k];
+        let z = |k: usize| vec![R::of(0.0); n * k];
         let mut b = VumatBlock {
             shape,
             nblock: n,
             props,
             cmname: cmname(name),
             lanneal: 0,
-            step_time: 0.0,
-            total_time: 0.0,
-            dt: 0.0,
+            step_time: R::of(0.0),
+            total_time: R::of(0.0),
+            dt: R::of(0.0),
             coord_mp: z(3),
             char_length: z(1),
-            density: vec![1.0; n],
+            density: vec![R::of(1.0); n],
             strain_inc: z(shape.ncomp()),
             rel_spin_inc: z(shape.nshr),
-            temp_old: vec![293.15; n],
-            temp_new: vec![293.15; n],
+            temp_old: vec![R::of(293.15); n],
+            temp_new: vec![R::of(293.15); n],
             stretch_old: z(shape.ncomp()),
             stretch_new: z(shape.ncomp()),
             defgrad_old: z(shape.ndir + 2 * shape.nshr),
@@ -148,10 +171,10 @@ impl VumatBlock {
         };
         for i in 0..n {
             for c in 0..shape.ndir {
-                b.stretch_old[i + c * n] = 1.0;
-                b.stretch_new[i + c * n] = 1.0;
-                b.defgrad_old[i + c * n] = 1.0;
-                b.defgrad_new[i + c * n] = 1.0;
+                b.stretch_old[i + c * n] = R::of(1.0);
+                b.stretch_new[i + c * n] = R::of(1.0);
+                b.defgrad_old[i + c * n] = R::of(1.0);
+                b.defgrad_new[i + c * n] = R::of(1.0);
             }
         }
         b
@@ -188,17 +211,7 @@ impl VumatBlock {
 
     /// Whether the next call is ABAQUS's packaging call (stepTime = totalTime = 0).
     pub fn is_packaging(&self) -> bool {
-        self.step_time == 0.0 && self.total_time == 0.0
-    }
-
-    /// Calls `f` once for the points in use, with cmname's length (80) as the hidden
-    /// trailing argument.
-    ///
-    /// # Safety
-    /// `f` must be a double-precision VUMAT: it may write only within the sizes the
-    /// arguments declare.
-    pub unsafe fn call(&mut self, f: VumatFn) {
-        crate::call_vumat!(f, self, CMNAME_LEN);
+        self.step_time == R::of(0.0) && self.total_time == R::of(0.0)
     }
 
     /// Copies the new values to the old ones (stress, state, energies) for the points in
@@ -214,6 +227,18 @@ impl VumatBlock {
     }
 }
 
+impl VumatBlock {
+    /// Calls `f` once for the points in use, with cmname's length (80) as the hidden
+    /// trailing argument.
+    ///
+    /// # Safety
+    /// `f` must be a double-precision VUMAT: it may write only within the sizes the
+    /// arguments declare.
+    pub unsafe fn call(&mut self, f: VumatFn) {
+        crate::call_vumat!(f, self, CMNAME_LEN);
+    }
+}
+
 /// Calls a VUMAT-like entry `f` with the 33 arguments of the block `b` (a
 /// [`VumatBlock`]), then any `extra` trailing arguments: `call_vumat!(f, b, 80)` for a
 /// plain VUMAT with the hidden length, `call_vumat!(f, b, msg_ptr, msg_len)` for an entry
@@ -221,7 +246,7 @@ impl VumatBlock {
 #[macro_export]
 macro_rules! call_vumat {
     ($f:expr, $b:expr $(, $extra:expr)*) => {{
-        let b: &mut $crate::VumatBlock = $b;
+        let b: &mut $crate::VumatBlock<_> = $b;
         let s = b.shape();
         let nblock = b.len() as ::std::ffi::c_int;
         let (ndir, nshr) = (s.ndir as ::std::ffi::c_int, s.nshr as ::std::ffi::c_int);
