@@ -21,8 +21,8 @@ use crate::element::{
 };
 use crate::material::MAX_INTEGRATED;
 use crate::pass::{
-    active, call_material, element_rates, point_inputs, shown_modulus, write_fields, Ctx, Elem,
-    Kin, PassStats, PointKin, PointMotion, Scratch, IMPLAUSIBLE_STRESS, NCOMP,
+    active, call_material, element_rates, point_inputs, shown_modulus, stress_step, write_fields,
+    Ctx, Elem, Kin, PassStats, PointKin, PointMotion, Scratch, IMPLAUSIBLE_STRESS, NCOMP,
 };
 use abaqus_host::VumatBlock;
 
@@ -207,13 +207,7 @@ pub(crate) fn element_block(
             let pk = &s.pkin[slot];
             let pt = &mut e.pts[g];
             let sig: [f64; NCOMP] = std::array::from_fn(|comp| sig_cols[comp][slot]);
-            let mut dsig = [0.0; NCOMP];
-            let mut work = 0.0;
-            for comp in 0..NCOMP {
-                dsig[comp] = sig[comp] - pt.stress[comp];
-                let w = if comp == 3 { 2.0 } else { 1.0 };
-                work += w * 0.5 * (pt.stress[comp] + sig[comp]) * pk.rot.deps[comp];
-            }
+            let (dsig, work) = stress_step(&pt.stress, &sig, &pk.rot.deps);
             internal += work * pk.det_mid;
             let state = &mut e.pts_state[g * nsv..(g + 1) * nsv];
             for (acc, &v) in integrals.iter_mut().zip(integrated) {

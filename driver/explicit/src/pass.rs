@@ -387,6 +387,25 @@ pub(crate) fn element_rates(
     (rho, cw, sbv)
 }
 
+/// A point's stress change from `old` to `new` over the corotational strain increment
+/// `deps`, and the work per unit volume the material did on it by the midpoint rule (the
+/// tensor shear counted twice): what every element type books after a material call.
+#[inline(always)]
+pub(crate) fn stress_step(
+    old: &[f64; NCOMP],
+    new: &[f64; NCOMP],
+    deps: &[f64; NCOMP],
+) -> ([f64; NCOMP], f64) {
+    let mut dsig = [0.0; NCOMP];
+    let mut work = 0.0;
+    for comp in 0..NCOMP {
+        dsig[comp] = new[comp] - old[comp];
+        let w = if comp == 3 { 2.0 } else { 1.0 };
+        work += w * 0.5 * (old[comp] + new[comp]) * deps[comp];
+    }
+    (dsig, work)
+}
+
 /// Keeps in `modulus` the dilatational modulus (Pa) that one point's increment showed, if
 /// it showed one and it is the stiffest yet (`measured`: whether `modulus` is one already):
 /// its stiffness along the increment's direction relative to the first elastic one, times
@@ -508,15 +527,8 @@ pub(crate) fn element_block(
     for (j, &k) in s.idx.iter().enumerate() {
         let kin = &s.kin[j];
         let e = &mut elems[k];
-        let mut sig = [0.0; NCOMP];
-        let mut dsig = [0.0; NCOMP];
-        let mut work = 0.0;
-        for comp in 0..NCOMP {
-            sig[comp] = b.stress_new[b.at(j, comp)];
-            dsig[comp] = sig[comp] - e.stress[comp];
-            let w = if comp == 3 { 2.0 } else { 1.0 };
-            work += w * 0.5 * (e.stress[comp] + sig[comp]) * kin.deps[comp];
-        }
+        let sig: [f64; NCOMP] = std::array::from_fn(|comp| b.stress_new[b.at(j, comp)]);
+        let (dsig, work) = stress_step(&e.stress, &sig, &kin.deps);
         if sig
             .iter()
             .any(|v| v.is_nan() || v.abs() > IMPLAUSIBLE_STRESS)
