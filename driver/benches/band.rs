@@ -1,5 +1,5 @@
 //! The band study of non-local breakage: `cargo bench -p breakage-driver --bench band`, on
-//! the specimen of `breakage_driver::band`.
+//! the specimen of `driver/tests/studies/band.rs`.
 //!
 //! A plane-strain oedometric specimen of the built-in sand (4 x 8 mm, frictionless rigid
 //! walls and base, the top platen at 0.5 m/s to 20 % axial strain, mass scaling 100, the
@@ -21,10 +21,13 @@
 //! Arguments: `--meshes 12,24,48` (elements across), `--radii 0,0.84e-3` (m), `--m 1`,
 //! `--interval 1` (steps between averagings), `--threads 1`, `--per-element true` (average
 //! element by element), `--safety 0.6` and `--bulk-linear 0.06` (the solver's stable-step
-//! safety factor and linear bulk viscosity: [`breakage_driver::band::solver_default`]), `--out DIR` (default `target/band`): the
+//! safety factor and linear bulk viscosity: `band::solver_default`), `--out DIR` (default `target/band`): the
 //! defaults are the table of docs/nonlocal.md.
 
-use breakage_driver::band::{oedometer, Averaged, W};
+#[path = "../tests/studies/band.rs"]
+mod band;
+
+use band::{oedometer, Averaged, W};
 use breakage_driver::convergence::three_grids;
 use std::fmt::Write;
 
@@ -44,7 +47,7 @@ fn parse() -> Settings {
             interval: 1,
             threads: 1,
             per_element: true,
-            solver: breakage_driver::band::solver_default(),
+            solver: band::solver_default(),
         },
         out: std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/band"),
     };

@@ -13,11 +13,11 @@
 //! overlaid.
 
 use breakage_driver::convergence::three_grids;
+use breakage_driver::mill::material::Vumat;
 use breakage_driver::mill::plots::profiles_chart;
 use breakage_driver::mill::report::summarize;
 use breakage_driver::mill::run::{run, Profile};
 use breakage_driver::mill::scene::MillScene;
-use breakage_driver::mill::vumat::Vumat;
 use serde_json::Value;
 use std::fmt::Write;
 

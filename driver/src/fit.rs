@@ -12,9 +12,9 @@
 //! carry a GSD measured after it (`gsd_file`, CSV `size_m, passing`), fitted through the
 //! breakage material's B at the test's end.
 
-use crate::run::{run, RunOptions};
-use crate::scene::Scene;
-use crate::umat::Umat;
+use crate::point::material::Umat;
+use crate::point::run::{run, RunOptions};
+use crate::point::scene::Scene;
 use breakage::model::ParamId;
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra34::{DMatrix as LmMatrix, DVector as LmVector, Dyn, Owned};
@@ -555,7 +555,7 @@ fn simulate_test(
             stage += 1;
         }
     }
-    let d = |k: usize| crate::output::derived(&rows[k]);
+    let d = |k: usize| crate::point::output::derived(&rows[k]);
     let ev0 = d(start).eps_v;
     let gsd_model = |_: ()| -> Result<Vec<f64>, String> {
         let l = umat

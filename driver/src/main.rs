@@ -1,9 +1,9 @@
 //! `breakage`: the command-line driver of the breakage-mechanics material.
 
 use breakage_driver::mill;
-use breakage_driver::run::RunOptions;
-use breakage_driver::scene::{Convention, Scene};
-use breakage_driver::umat::Umat;
+use breakage_driver::point::material::Umat;
+use breakage_driver::point::run::RunOptions;
+use breakage_driver::point::scene::{Convention, Scene};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -194,7 +194,7 @@ enum Command {
         #[arg(long)]
         check_tangent: bool,
         /// The tangent check's tolerance, relative to max |DDSDDE|.
-        #[arg(long, default_value_t = breakage_driver::run::TANGENT_TOLERANCE)]
+        #[arg(long, default_value_t = breakage_driver::point::run::TANGENT_TOLERANCE)]
         tangent_tolerance: f64,
         /// Write strains and stresses compression positive (soil notation), whatever the
         /// scene says.
@@ -328,7 +328,7 @@ fn main() {
             print_default,
         } => {
             if print_default {
-                print!("{}", breakage_driver::scene::DEFAULT_SCENE);
+                print!("{}", breakage_driver::point::scene::DEFAULT_SCENE);
                 return;
             }
             let opts = RunOptions {
@@ -400,7 +400,7 @@ fn point(
             opts.tangent_tolerance
         ));
     }
-    let result = breakage_driver::run_point(&scene, &umat, &opts, &dir, plots)?;
+    let result = breakage_driver::point::run_point(&scene, &umat, &opts, &dir, plots)?;
     print!("{}", result.report);
     println!("wrote {}", result.csv.display());
     for p in &result.plots {
@@ -448,13 +448,13 @@ fn piston_die_series(
     let (scene, _) = load_point_scene(&scene_path)?;
     let umat = load_umat(&umat, symbol)?;
     let peaks = if peaks.is_empty() {
-        breakage_driver::piston::PEAKS.to_vec()
+        breakage_driver::point::piston::PEAKS.to_vec()
     } else {
         peaks
     };
     let dir = out.unwrap_or_else(|| PathBuf::from("out").join("piston_die"));
-    let tests = breakage_driver::piston::series(&scene, &umat, &peaks, density, 400)?;
-    let (files, text) = breakage_driver::piston::write(&dir, &scene, &tests)?;
+    let tests = breakage_driver::point::piston::series(&scene, &umat, &peaks, density, 400)?;
+    let (files, text) = breakage_driver::point::piston::write(&dir, &scene, &tests)?;
     print_written(&text, &files);
     Ok(())
 }
@@ -504,10 +504,10 @@ fn bar(len: u64) -> indicatif::ProgressBar {
     pb
 }
 
-fn load_vumat(vumat: Option<PathBuf>, symbol: &str) -> Result<mill::vumat::Vumat, String> {
+fn load_vumat(vumat: Option<PathBuf>, symbol: &str) -> Result<mill::material::Vumat, String> {
     match &vumat {
-        Some(p) => mill::vumat::Vumat::load(p, symbol),
-        None => Ok(mill::vumat::Vumat::builtin()),
+        Some(p) => mill::material::Vumat::load(p, symbol),
+        None => Ok(mill::material::Vumat::builtin()),
     }
 }
 
@@ -546,7 +546,7 @@ fn restart_from(
     dir: &std::path::Path,
     scene: &Option<PathBuf>,
     set: &[String],
-    vumat: &mill::vumat::Vumat,
+    vumat: &mill::material::Vumat,
     plots: bool,
 ) -> Result<(mill::scene::MillScene, bool, Vec<u8>), String> {
     let path = dir.join(mill::checkpoint::FILE);
@@ -758,7 +758,7 @@ fn run_study(
     for d in dirs.iter().filter_map(|d| d.parent()) {
         std::fs::create_dir_all(d).map_err(|e| format!("cannot create {}: {e}", d.display()))?;
     }
-    let vumat = mill::vumat::Vumat::builtin();
+    let vumat = mill::material::Vumat::builtin();
     let multi = indicatif::MultiProgress::new();
     let bars: Vec<_> = prefixes
         .iter()

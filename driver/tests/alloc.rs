@@ -4,9 +4,9 @@
 //! (`harness = false`): the harness's own threads allocate when they print, for instance
 //! its notice that a test has run for over 60 seconds, which a loaded machine reaches.
 
+use breakage_driver::mill::material::Vumat;
 use breakage_driver::mill::run::problem;
 use breakage_driver::mill::scene::MillScene;
-use breakage_driver::mill::vumat::Vumat;
 use explicit_fe::Solver;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -1,5 +1,5 @@
 //! The band test of non-local breakage (docs/nonlocal.md): the oedometric
-//! specimen of `breakage_driver::band` through the breakage VUMAT, local and non-local
+//! specimen of `driver/tests/studies/band.rs` through the breakage VUMAT, local and non-local
 //! (R = 0.84 mm = 1 d50 of the mill's feed, m = 1, EB averaged every step element by
 //! element, the stable step's safety factor 0.6: `band::solver_default`), the band's width
 //! measured as the microscale of the plastic shear strain field (see the module). The criterion: on the two finest meshes the non-local band's
@@ -7,7 +7,10 @@
 //! it. The study with its three-grid estimate is `cargo bench -p breakage-driver --bench
 //! band` (docs/nonlocal.md).
 
-use breakage_driver::band::{oedometer, Averaged, Outcome};
+#[path = "studies/band.rs"]
+mod band;
+
+use band::{oedometer, Averaged, Outcome};
 
 /// Relative difference of `f` between the finer run `b` and the coarser `a`.
 fn change(a: &Outcome, b: &Outcome, f: impl Fn(&Outcome) -> f64) -> f64 {
@@ -17,6 +20,21 @@ fn change(a: &Outcome, b: &Outcome, f: impl Fn(&Outcome) -> f64) -> f64 {
 /// The criterion on a coarse and a fine run: width and dissipation within 2 %.
 fn converged(coarse: &Outcome, fine: &Outcome) -> bool {
     change(coarse, fine, |o| o.microscale) < 0.02 && change(coarse, fine, |o| o.dissipation) < 0.02
+}
+
+/// The weaker zone is the same square on every mesh.
+#[test]
+fn the_weak_zone_is_one_square_on_every_mesh() {
+    for (n, want) in [(12, 1), (24, 4), (48, 16), (6, 1)] {
+        let v = band::weak_elements(n, 2 * n);
+        assert_eq!(v.len(), want, "{n}");
+        let area = v.len() as f64 * (band::W / n as f64).powi(2);
+        if n >= 12 {
+            assert!((area - band::WEAK * band::WEAK).abs() < 1e-12 * area);
+        }
+        // Left column first, at mid-height.
+        assert_eq!(v[0], n * n);
+    }
 }
 
 /// The tests that take more than a few seconds (steady states, whole studies, every thread
@@ -31,7 +49,7 @@ mod slow {
             interval: 1,
             threads: 0,
             per_element: true,
-            solver: breakage_driver::band::solver_default(),
+            solver: band::solver_default(),
         };
         let local = [24, 48].map(|n| oedometer(n, 0.0, &set));
         let nonlocal = [24, 48].map(|n| oedometer(n, 0.84e-3, &set));

@@ -5,8 +5,8 @@
 mod common;
 
 use breakage_driver::fit::{fit, parse_csv, Fit, Kind, TestData};
-use breakage_driver::scene::Scene;
-use breakage_driver::umat::Umat;
+use breakage_driver::point::material::Umat;
+use breakage_driver::point::scene::Scene;
 use common::c_library;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -490,7 +490,7 @@ fn a_gsd_measured_after_a_test_is_fitted_through_b() {
     .unwrap();
     // The GSD after the oedometric test to 15 %, from the model's own B there.
     let (rows, _) =
-        breakage_driver::run::run(&scene, &umat, &Default::default(), |_, _| {}).unwrap();
+        breakage_driver::point::run::run(&scene, &umat, &Default::default(), |_, _| {}).unwrap();
     let b = rows.last().unwrap().statev[0];
     let g = &scene.gsd.as_ref().unwrap().grading;
     let d = dir("fit_gsd");

@@ -8,12 +8,12 @@
 mod common;
 use common::cli;
 
+use breakage_driver::mill::material::Vumat;
 use breakage_driver::mill::report::summarize;
 use breakage_driver::mill::scene::MillScene;
-use breakage_driver::mill::vumat::Vumat;
-use breakage_driver::run::{run, RunOptions};
-use breakage_driver::scene::Scene;
-use breakage_driver::umat::Umat;
+use breakage_driver::point::material::Umat;
+use breakage_driver::point::run::{run, RunOptions};
+use breakage_driver::point::scene::Scene;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -74,7 +74,7 @@ fn a_j2_umat_with_an_assumed_length_name_runs_as_itself() {
         "LEN(CMNAME) != 80"
     );
     let last = rows.last().unwrap();
-    let q = breakage_driver::output::derived(last).q;
+    let q = breakage_driver::point::output::derived(last).q;
     let expect = sy0 + h * last.statev[0];
     assert!(last.statev[0] > 0.01, "no plastic flow: {:?}", last.statev);
     assert!((q - expect).abs() < 1e-6 * expect, "q {q} vs {expect}");
@@ -85,7 +85,7 @@ fn a_j2_umat_with_an_assumed_length_name_runs_as_itself() {
     assert_eq!(stats.secant_increments, 0);
     // Written out as itself: STATEV columns, no breakage checks, its SSE/SPD balance.
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("foreign_j2");
-    let out = breakage_driver::run_point(&scene, &umat, &opts(false), &dir, true).unwrap();
+    let out = breakage_driver::point::run_point(&scene, &umat, &opts(false), &dir, true).unwrap();
     let csv = std::fs::read_to_string(&out.csv).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let col = header.iter().position(|h| *h == "statev_8").unwrap();
@@ -126,7 +126,7 @@ fn a_too_stiff_tangent_converges_at_once_and_is_reported() {
     let axial = last.strain[0] - iso;
     assert!((last.stress[0] - (-1e5 + e * axial)).abs() < 1e-2);
     assert!((last.stress[1] + 1e5).abs() < 1e-2);
-    let report = breakage_driver::output::report(&scene, &rows, &stats, &umat, seconds);
+    let report = breakage_driver::point::output::report(&scene, &rows, &stats, &umat, seconds);
     assert!(
         report.contains("inconsistent with the stress update"),
         "{report}"
@@ -264,7 +264,7 @@ fn breakage_like_props_do_not_make_a_foreign_umat_the_breakage_material() {
     );
     assert!(umat.breakage_layout(&scene).is_none());
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("foreign_breakage_like");
-    let out = breakage_driver::run_point(&scene, &umat, &opts(false), &dir, true).unwrap();
+    let out = breakage_driver::point::run_point(&scene, &umat, &opts(false), &dir, true).unwrap();
     assert!(
         !out.report.contains("B = ") && !out.report.contains("VIOLATED"),
         "{}",

@@ -4,10 +4,10 @@
 mod common;
 use common::{built_library, c_library};
 
+use breakage_driver::mill::material::Vumat;
 use breakage_driver::mill::report::{self, summarize};
 use breakage_driver::mill::run::run;
 use breakage_driver::mill::scene::MillScene;
-use breakage_driver::mill::vumat::Vumat;
 use std::path::PathBuf;
 use std::process::Command;
 

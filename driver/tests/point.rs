@@ -4,10 +4,10 @@
 mod common;
 use common::{built_library, c_library, cli};
 
-use breakage_driver::output::derived;
-use breakage_driver::run::{run, Row, RunOptions};
-use breakage_driver::scene::Scene;
-use breakage_driver::umat::Umat;
+use breakage_driver::point::material::Umat;
+use breakage_driver::point::output::derived;
+use breakage_driver::point::run::{run, Row, RunOptions};
+use breakage_driver::point::scene::Scene;
 use std::path::{Path, PathBuf};
 
 fn example(name: &str) -> Scene {
@@ -17,7 +17,11 @@ fn example(name: &str) -> Scene {
     Scene::from_toml(&std::fs::read_to_string(&path).unwrap()).unwrap()
 }
 
-fn rows_of(scene: &Scene, umat: &Umat, check: bool) -> (Vec<Row>, breakage_driver::run::RunStats) {
+fn rows_of(
+    scene: &Scene,
+    umat: &Umat,
+    check: bool,
+) -> (Vec<Row>, breakage_driver::point::run::RunStats) {
     run(
         scene,
         umat,
@@ -44,7 +48,7 @@ fn every_example_scene_runs_admissibly() {
             let (rows, stats) = rows_of(&scene, &Umat::builtin(), true);
             let umat = Umat::builtin();
             let layout = umat.breakage_layout(&scene);
-            let c = breakage_driver::output::checks(&scene, &rows, layout).unwrap();
+            let c = breakage_driver::point::output::checks(&scene, &rows, layout).unwrap();
             let name = path.display();
             assert!(c.breakage_ok && c.dissipation_ok, "{name}");
             assert!(c.worst_yield < 1e-8, "{name}: y = {}", c.worst_yield);
@@ -196,7 +200,7 @@ fn foreign_umat_with_pnewdt_cutbacks_matches_linear_elasticity() {
         layout.is_none(),
         "a foreign UMAT is never read as the breakage material"
     );
-    assert!(breakage_driver::output::checks(&scene, &rows, layout).is_none());
+    assert!(breakage_driver::point::output::checks(&scene, &rows, layout).is_none());
 }
 
 #[test]
@@ -310,7 +314,7 @@ fn default_scene_writes_the_csv_and_the_plots() {
 #[test]
 fn the_piston_die_series_is_the_oedometric_test_to_each_peak() {
     use breakage_driver::energy_size::Law;
-    use breakage_driver::piston::{series, write};
+    use breakage_driver::point::piston::{series, write};
     let scene = Scene::builtin_default();
     let umat = Umat::builtin();
     let peaks = [14e6, 16e6, 18e6];

@@ -4,7 +4,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use breakage_driver::mill::vumat::Vumat;
+use breakage_driver::mill::material::Vumat;
 use explicit_fe::{Material, Mesh, Problem, Solver};
 
 const K: f64 = 3.0e8;
@@ -20,8 +20,8 @@ fn problem(mesh: Mesh, material: Material<'_>) -> Problem<'_> {
 /// UMAT, small increments): axial and lateral stresses and B agree.
 #[test]
 fn oedometric_block_matches_the_material_point_driver() {
-    use breakage_driver::scene::Scene;
-    use breakage_driver::umat::Umat;
+    use breakage_driver::point::material::Umat;
+    use breakage_driver::point::scene::Scene;
     let v = Vumat::builtin();
     let grading = breakage::gsd::Grading::mill_feed();
     let theta = grading.grading_index();
@@ -54,7 +54,7 @@ fn oedometric_block_matches_the_material_point_driver() {
     ))
     .unwrap();
     let (rows, _) =
-        breakage_driver::run::run(&scene, &Umat::builtin(), &Default::default(), |_, _| {})
+        breakage_driver::point::run::run(&scene, &Umat::builtin(), &Default::default(), |_, _| {})
             .unwrap();
     let curve: Vec<(f64, [f64; 3])> = rows
         .iter()

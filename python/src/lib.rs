@@ -11,7 +11,7 @@ use breakage::abaqus::standard::{self, check_sizes, Failure, Fields, Where};
 use breakage::gsd::{Fractal, Grading as RustGrading, SieveTable};
 use breakage::model::Settings;
 use breakage_driver::mill::{self, scene::MillScene};
-use breakage_driver::scene::Scene as PointScene;
+use breakage_driver::point::scene::Scene as PointScene;
 use numpy::ndarray::{Array1, Array2, Array3, ArrayView1, ArrayView2, Axis};
 use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
@@ -436,7 +436,7 @@ fn run_mill(
         s.run.snapshots.clear();
     }
     py.detach(move || {
-        let vumat = mill::vumat::Vumat::builtin();
+        let vumat = mill::material::Vumat::builtin();
         let r = mill::run::run(&s, &vumat, &mut |_| {}).map_err(PyRuntimeError::new_err)?;
         let w = mill::outputs::write_outputs(&out, &r, plots).map_err(PyRuntimeError::new_err)?;
         match &r.failure {
@@ -461,12 +461,12 @@ fn run_point(py: Python<'_>, out: PathBuf, scene: Option<String>, plots: bool) -
         None => PointScene::builtin_default(),
     };
     py.detach(move || {
-        let umat = breakage_driver::umat::Umat::builtin();
-        let opts = breakage_driver::run::RunOptions {
+        let umat = breakage_driver::point::material::Umat::builtin();
+        let opts = breakage_driver::point::run::RunOptions {
             check_tangent: false,
-            tangent_tolerance: breakage_driver::run::TANGENT_TOLERANCE,
+            tangent_tolerance: breakage_driver::point::run::TANGENT_TOLERANCE,
         };
-        breakage_driver::run_point(&s, &umat, &opts, &out, plots)
+        breakage_driver::point::run_point(&s, &umat, &opts, &out, plots)
             .map(|r| r.report)
             .map_err(PyRuntimeError::new_err)
     })
@@ -480,7 +480,7 @@ fn run_point(py: Python<'_>, out: PathBuf, scene: Option<String>, plots: bool) -
 fn run_fit(py: Python<'_>, config: String, base: PathBuf, out: PathBuf) -> PyResult<String> {
     let f = breakage_driver::fit::Fit::from_toml(&config, &base).map_err(PyValueError::new_err)?;
     py.detach(move || {
-        let umat = breakage_driver::umat::Umat::builtin();
+        let umat = breakage_driver::point::material::Umat::builtin();
         let r = breakage_driver::fit::fit(&f, &umat, &|_| {}).map_err(PyRuntimeError::new_err)?;
         breakage_driver::fit::write(&out, &f, &r)
             .map(|(text, _)| text)
@@ -493,7 +493,7 @@ fn run_fit(py: Python<'_>, config: String, base: PathBuf, out: PathBuf) -> PyRes
 fn default_scene(which: &str) -> PyResult<&'static str> {
     match which {
         "mill" => Ok(mill::scene::DEFAULT_SCENE),
-        "point" => Ok(breakage_driver::scene::DEFAULT_SCENE),
+        "point" => Ok(breakage_driver::point::scene::DEFAULT_SCENE),
         _ => Err(PyValueError::new_err(format!(
             "no built-in scene {which:?}: \"mill\" or \"point\""
         ))),

@@ -2,9 +2,9 @@
 //! field snapshots.
 
 use super::fields::eps_v;
+use super::material::Vumat;
 use super::scene::{Frame, MillScene};
 use super::series::Row;
-use super::vumat::Vumat;
 use super::window::Window;
 use crate::library::BreakageLayout;
 use explicit_fe::{

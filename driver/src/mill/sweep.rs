@@ -1,9 +1,9 @@
 //! Parameter studies: one scene run for several values of one key, in parallel.
 
+use super::material::Vumat;
 use super::outcome::Figures;
 use super::run::Progress;
 use super::scene::MillScene;
-use super::vumat::Vumat;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};

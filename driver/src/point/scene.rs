@@ -350,7 +350,7 @@ impl Scene {
 }
 
 /// The built-in default scene (also `examples/point_oedometric.toml`).
-pub const DEFAULT_SCENE: &str = include_str!("../../examples/point_oedometric.toml");
+pub const DEFAULT_SCENE: &str = include_str!("../../../examples/point_oedometric.toml");
 
 const PRESETS: [&str; 6] = [
     "isotropic",

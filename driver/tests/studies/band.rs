@@ -1,5 +1,5 @@
-//! The band test of non-local breakage (`driver/tests/band.rs`, and the study `cargo bench
-//! -p breakage-driver --bench band`).
+//! The band problem of non-local breakage, shared by the band test (`driver/tests/band.rs`)
+//! and the study `cargo bench -p breakage-driver --bench band`, which include this file.
 //!
 //! A plane-strain oedometric specimen of the built-in sand (4 x 8 mm, frictionless rigid
 //! walls and base, the top platen at 0.5 m/s to 20 % axial strain, mass scaling 100, the
@@ -16,7 +16,9 @@
 //! DV + DQ over the volume, J/m).
 //!
 
-use crate::mill::vumat::Vumat;
+#![allow(dead_code)] // each of the band test and the band bench uses part of it
+
+use breakage_driver::mill::material::Vumat;
 use explicit_fe::{Averaging, Formulation, Material, Mesh, Problem, Solver, SolverParams};
 
 /// Specimen width (m).
@@ -193,25 +195,5 @@ pub fn oedometer(n: usize, radius: f64, set: &Averaged) -> Outcome {
         failures: s.material_failures,
         wall: t0.elapsed().as_secs_f64(),
         steps: s.steps,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The weaker zone is the same square on every mesh.
-    #[test]
-    fn the_weak_zone_is_one_square_on_every_mesh() {
-        for (n, want) in [(12, 1), (24, 4), (48, 16), (6, 1)] {
-            let v = weak_elements(n, 2 * n);
-            assert_eq!(v.len(), want, "{n}");
-            let area = v.len() as f64 * (W / n as f64).powi(2);
-            if n >= 12 {
-                assert!((area - WEAK * WEAK).abs() < 1e-12 * area);
-            }
-            // Left column first, at mid-height.
-            assert_eq!(v[0], n * n);
-        }
     }
 }

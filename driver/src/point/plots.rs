@@ -2,9 +2,9 @@
 
 use crate::charts::{line_chart, log_x_chart, Series};
 use crate::library::BreakageLayout;
-use crate::output::derived;
-use crate::run::Row;
-use crate::scene::Scene;
+use crate::point::output::derived;
+use crate::point::run::Row;
+use crate::point::scene::Scene;
 use std::path::{Path, PathBuf};
 
 /// Writes the plots next to the CSV; returns their paths.

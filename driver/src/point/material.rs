@@ -2,7 +2,7 @@
 //! `umat_`, or any ABAQUS UMAT shared library loaded at run time.
 
 use crate::library::{BreakageInfo, BreakageLayout};
-use crate::scene::Scene;
+use crate::point::scene::Scene;
 use abaqus_host::{Library, UmatCall, UmatFn};
 use std::path::Path;
 

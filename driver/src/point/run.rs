@@ -1,8 +1,8 @@
 //! Driving a material point through a scene: mixed strain/stress control, PNEWDT
 //! cut-backs, and the optional tangent check.
 
-use crate::scene::{Control, Scene, Stage};
-use crate::umat::{MaterialPoint, Trial, Umat};
+use crate::point::material::{MaterialPoint, Trial, Umat};
+use crate::point::scene::{Control, Scene, Stage};
 use nalgebra::{DMatrix, DVector};
 
 /// One accepted (sub-)increment.

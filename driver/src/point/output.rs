@@ -1,9 +1,9 @@
 //! What a material-point run writes: the CSV table, the admissibility and energy report.
 
 use crate::library::BreakageLayout;
-use crate::run::{Row, RunStats};
-use crate::scene::{Convention, Scene};
-use crate::umat::Umat;
+use crate::point::material::Umat;
+use crate::point::run::{Row, RunStats};
+use crate::point::scene::{Convention, Scene};
 use breakage::abaqus::convert::stress_from_host;
 use breakage::abaqus::Hypothesis;
 use std::fmt::Write as _;

@@ -3,9 +3,9 @@
 //! UMAT), and the energy-size charts of its products.
 
 use crate::energy_size::{write_charts, EnergySize, Law};
-use crate::run::{run, RunOptions};
-use crate::scene::Scene;
-use crate::umat::Umat;
+use crate::point::material::Umat;
+use crate::point::run::{run, RunOptions};
+use crate::point::scene::Scene;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
