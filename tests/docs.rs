@@ -1,7 +1,8 @@
 //! The documentation holds together: every relative link and picture in the repository's
 //! Markdown files resolves (the file exists, and an anchor names a heading of it, as GitHub
-//! makes them), no page points outside the repository for its specification, and the licence
-//! and citation files are there.
+//! makes them), no page points outside the repository for its specification, the licence
+//! and citation files are there, and a figure several pages quote is the one the generated
+//! docs/figures.json holds.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -244,4 +245,80 @@ fn the_licence_and_the_citation_are_there() {
         cff.contains(&format!("version: {version}")),
         "CITATION.cff's version is not the crate's {version}"
     );
+}
+
+/// Every `<!--fig:KEY-->VALUE` of every page: the page, KEY, VALUE as written.
+fn quoted_figures() -> Vec<(PathBuf, String, String)> {
+    let mut out = Vec::new();
+    for f in markdown() {
+        let text = std::fs::read_to_string(&f).unwrap();
+        let mut rest = text.as_str();
+        while let Some(i) = rest.find("<!--fig:") {
+            rest = &rest[i + "<!--fig:".len()..];
+            let Some(end) = rest.find("-->") else { break };
+            let key = rest[..end].trim().to_string();
+            let after = &rest[end + 3..];
+            let value: String = after
+                .chars()
+                .take_while(|c| c.is_ascii_digit() || matches!(c, '.' | ',' | '-' | 'e'))
+                .collect();
+            out.push((
+                f.clone(),
+                key,
+                value.trim_end_matches(['.', ',', '-', 'e']).to_string(),
+            ));
+        }
+    }
+    out
+}
+
+/// Whether `written` is `value` rounded as written (its decimals; thousands commas allowed).
+fn agrees(written: &str, value: f64) -> bool {
+    let plain = written.replace(',', "");
+    let Ok(w) = plain.parse::<f64>() else {
+        return false;
+    };
+    let decimals = plain.split_once('.').map_or(0, |(_, d)| d.len()) as i32;
+    (w - value).abs() <= 0.5 * 10f64.powi(-decimals) * (1.0 + 1e-9)
+}
+
+/// A figure several pages quote is the one docs/figures.json holds (written by
+/// scripts/figures.py from the runs' summary.json): each quote, `<!--fig:KEY-->VALUE`, is the
+/// file's value at KEY rounded as the page writes it.
+#[test]
+fn every_quoted_figure_is_the_generated_files() {
+    let path = root().join("docs/figures.json");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let quotes = quoted_figures();
+    assert!(
+        quotes.len() >= 10,
+        "only {} quoted figures found",
+        quotes.len()
+    );
+    let mut wrong = Vec::new();
+    for (page, key, written) in &quotes {
+        let v = key.split('.').fold(&doc, |v, k| &v[k]);
+        let page = page.strip_prefix(root()).unwrap().display();
+        match v.as_f64() {
+            Some(x) if agrees(written, x) => {}
+            Some(x) => wrong.push(format!(
+                "{page}: {key} is written {written}, the file has {x}"
+            )),
+            None => wrong.push(format!(
+                "{page}: {key} is not a number in docs/figures.json"
+            )),
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "pages that disagree with docs/figures.json:\n{}",
+        wrong.join("\n")
+    );
+}
+
+#[test]
+fn the_figure_check_rounds_as_the_page_writes() {
+    assert!(agrees("257", 256.6) && agrees("256.6", 256.61) && agrees("198,705", 198705.0));
+    assert!(!agrees("256", 256.6) && !agrees("1.55", 1.5449) && !agrees("x", 1.0));
 }

@@ -633,9 +633,21 @@ struct Carried {
     started: Option<Started>,
 }
 
-/// A checkpoint's payload: the solver's state, the run's, the wall time spent so far, the
-/// checkpoints written and their time (s).
-type Payload<S, C> = (S, C, f64, u64, f64);
+/// A checkpoint's payload (postcard writes a struct as the sequence of its fields, so the
+/// file is what the tuple of these five was before they had names).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Payload<S, C> {
+    /// The solver's state.
+    solver: S,
+    /// The run's own state: its series, snapshots, feed and what is due next.
+    run: C,
+    /// Wall time spent on the run so far (s).
+    wall_s: f64,
+    /// Checkpoints written so far.
+    checkpoints: u64,
+    /// Wall time spent writing them (s).
+    checkpoint_s: f64,
+}
 
 /// The header of a checkpoint of `scene` run with `vumat`, at the solver's state now.
 pub fn checkpoint_header(
@@ -793,12 +805,18 @@ pub fn run_kept(
     };
     let window = s.ale_count().is_some();
     let (mut c, wall_before, mut checkpoints, mut checkpoint_seconds) = match kept {
-        Some((solver, c, wall, n, seconds)) => {
+        Some(Payload {
+            solver,
+            run: c,
+            wall_s,
+            checkpoints,
+            checkpoint_s,
+        }) => {
             s.restore(solver).map_err(|e| fail(e, None))?;
             if c.feed.is_some() != fresh.feed.is_some() {
                 return Err("the checkpoint's feed is not this scene's".into());
             }
-            (c, wall, n, seconds)
+            (c, wall_s, checkpoints, checkpoint_s)
         }
         None => (fresh, 0.0, 0, 0.0),
     };
@@ -927,13 +945,13 @@ pub fn run_kept(
                         c.next_checkpoint += ck_every;
                     }
                     checkpoints += 1;
-                    let payload: Payload<_, &Carried> = (
-                        s.save(),
-                        &c,
-                        wall_before + t0.elapsed().as_secs_f64(),
+                    let payload: Payload<_, &Carried> = Payload {
+                        solver: s.save(),
+                        run: &c,
+                        wall_s: wall_before + t0.elapsed().as_secs_f64(),
                         checkpoints,
-                        checkpoint_seconds,
-                    );
+                        checkpoint_s: checkpoint_seconds,
+                    };
                     let bytes = postcard::to_stdvec(&payload).map_err(|e| e.to_string())?;
                     let mut header = checkpoint_header(scene, vumat, s.time, s.steps)?;
                     header.pictures = keeping.pictures;
