@@ -247,11 +247,12 @@ fn the_licence_and_the_citation_are_there() {
     );
 }
 
-/// Every `<!--fig:KEY-->VALUE` of every page: the page, KEY, VALUE as written.
+/// Every `<!--fig:KEY-->VALUE` of every page (outside code): the page, KEY, VALUE as written.
 fn quoted_figures() -> Vec<(PathBuf, String, String)> {
     let mut out = Vec::new();
     for f in markdown() {
-        let text = std::fs::read_to_string(&f).unwrap();
+        // A quote in a code span is the notation named, not a figure.
+        let text = prose(&std::fs::read_to_string(&f).unwrap());
         let mut rest = text.as_str();
         while let Some(i) = rest.find("<!--fig:") {
             rest = &rest[i + "<!--fig:".len()..];
