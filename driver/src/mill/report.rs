@@ -629,16 +629,20 @@ pub fn share_reference(e: &explicit_fe::Energy) -> (Option<f64>, &'static str) {
 
 /// The text report.
 pub fn text(r: &MillRun, s: &Summary) -> String {
-    let mm = |v: f64| v * 1e3;
-    let e = &s.energy;
-    let (reference, of) = share_reference(e);
-    let pc = |v: f64| match reference {
-        Some(r) => format!("{:>7.2} %", 100.0 * v / r),
-        None => format!("{:>7}  ", "-"),
-    };
-    let (stored, balance) = (s.stored_energy, s.energy_balance);
     let mut o = String::new();
+    heading(&mut o, r, s);
+    energy_account(&mut o, r, s);
+    throughput_and_steady_state(&mut o, r, s);
+    product(&mut o, r, s);
+    cost(&mut o, r, s);
+    warnings(&mut o, s);
+    o
+}
+
+/// The run's title, scene, material and mesh, how it ended, and where it started from.
+fn heading(o: &mut String, r: &MillRun, s: &Summary) {
     use std::fmt::Write;
+    let mm = |v: f64| v * 1e3;
     let _ = writeln!(o, "breakage mill: {}", s.title);
     let _ = writeln!(
         o,
@@ -718,6 +722,18 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
             100.0 * r.scene.run.steady_tolerance
         );
     }
+}
+
+/// The energy account, each term with its share.
+fn energy_account(o: &mut String, r: &MillRun, s: &Summary) {
+    use std::fmt::Write;
+    let e = &s.energy;
+    let (reference, of) = share_reference(&s.energy);
+    let pc = |v: f64| match reference {
+        Some(r) => format!("{:>7.2} %", 100.0 * v / r),
+        None => format!("{:>7}  ", "-"),
+    };
+    let (stored, balance) = (s.stored_energy, s.energy_balance);
     let _ = writeln!(o);
     let _ = writeln!(
         o,
@@ -769,6 +785,11 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
         "  balance error {:.3e} of the largest energy",
         s.balance_error
     );
+}
+
+/// Throughput, and the steady state with its figures, sampling errors and budget.
+fn throughput_and_steady_state(o: &mut String, r: &MillRun, s: &Summary) {
+    use std::fmt::Write;
     let _ = writeln!(o);
     let _ = writeln!(o, "Throughput (half model, per m of roller):");
     let _ = writeln!(
@@ -916,6 +937,12 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
             );
         }
     }
+}
+
+/// The product's GSD and the energy-size figures.
+fn product(o: &mut String, r: &MillRun, s: &Summary) {
+    use std::fmt::Write;
+    let (reference, of) = share_reference(&s.energy);
     let _ = writeln!(o);
     let whole = if r.scene.feed.inflow {
         " of the whole run (the start-up's column included; the steady product is above)"
@@ -1002,6 +1029,12 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
                 p.kick_constant_implied_j_per_kg
             );
     }
+}
+
+/// What the run cost: steps, wall time and where it went, the stable step and the settings.
+fn cost(o: &mut String, r: &MillRun, s: &Summary) {
+    use std::fmt::Write;
+    let mm = |v: f64| v * 1e3;
     let _ = writeln!(o);
     let _ = writeln!(
         o,
@@ -1136,6 +1169,11 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
         bd.b_mean_step,
         bd.b_oscillation
     );
+}
+
+/// The warnings, or that there are none.
+fn warnings(o: &mut String, s: &Summary) {
+    use std::fmt::Write;
     if s.warnings.is_empty() {
         let _ = writeln!(o, "No warnings.");
     } else {
@@ -1143,7 +1181,6 @@ pub fn text(r: &MillRun, s: &Summary) -> String {
             let _ = writeln!(o, "WARNING: {w}");
         }
     }
-    o
 }
 
 /// The time series as CSV (SI units in the header).
