@@ -720,7 +720,17 @@ impl MillScene {
         (r * r - d * d).max(0.0).sqrt()
     }
 
+    /// Every value in range, section by section: the first error found, naming its key.
     fn validate(&self) -> Result<(), String> {
+        self.check_rollers_and_feed()?;
+        self.check_material()?;
+        self.check_mesh()?;
+        self.check_run()?;
+        Ok(())
+    }
+
+    /// The rollers and the feed: sizes, speeds, friction, pressures, and a feed the rollers touch.
+    fn check_rollers_and_feed(&self) -> Result<(), String> {
         let (m, f) = (&self.mill, &self.feed);
         positive(m.radius, "mill.radius", "m")?;
         positive(m.gap, "mill.gap", "m")?;
@@ -762,6 +772,11 @@ impl MillScene {
         check(f.half_width - 0.5 * m.gap < 0.5 * m.radius, || {
             "feed.half_width - mill.gap/2 must be below half the roller radius".into()
         })?;
+        Ok(())
+    }
+
+    /// The material: its PROPS (the breakage material's from its keys and the GSDs, or given), state, non-local averaging and name.
+    fn check_material(&self) -> Result<(), String> {
         self.props()?;
         let mat = &self.material;
         positive(mat.K, "material.K", "Pa")?;
@@ -804,6 +819,11 @@ impl MillScene {
                 )
             },
         )?;
+        Ok(())
+    }
+
+    /// The column's mesh and the window.
+    fn check_mesh(&self) -> Result<(), String> {
         check(
             (1..=400).contains(&self.mesh.across) && (1..=4000).contains(&self.mesh.along),
             || {
@@ -866,6 +886,11 @@ impl MillScene {
                 self.column_height()
             )
         })?;
+        Ok(())
+    }
+
+    /// The mass scaling, the solver's settings and the run's: times, the steady-state search, a start from another run, pictures, checkpoints and frames.
+    fn check_run(&self) -> Result<(), String> {
         positive(self.mass_scaling.factor, "mass_scaling.factor", "-")?;
         check(
             self.mass_scaling.target_dt.is_finite() && self.mass_scaling.target_dt >= 0.0,
