@@ -15,9 +15,9 @@
 use breakage_driver::convergence::three_grids;
 use breakage_driver::mill::material::Vumat;
 use breakage_driver::mill::plots::profiles_chart;
-use breakage_driver::mill::report::summarize;
 use breakage_driver::mill::run::{run, Profile};
 use breakage_driver::mill::scene::MillScene;
+use breakage_driver::mill::summary::summarize;
 use serde_json::Value;
 use std::fmt::Write;
 

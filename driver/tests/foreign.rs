@@ -9,8 +9,8 @@ mod common;
 use common::cli;
 
 use breakage_driver::mill::material::Vumat;
-use breakage_driver::mill::report::summarize;
 use breakage_driver::mill::scene::MillScene;
+use breakage_driver::mill::summary::summarize;
 use breakage_driver::point::material::Umat;
 use breakage_driver::point::run::{run, RunOptions};
 use breakage_driver::point::scene::Scene;

@@ -5,9 +5,10 @@ mod common;
 use common::{built_library, c_library};
 
 use breakage_driver::mill::material::Vumat;
-use breakage_driver::mill::report::{self, summarize};
+use breakage_driver::mill::report;
 use breakage_driver::mill::run::run;
 use breakage_driver::mill::scene::MillScene;
+use breakage_driver::mill::summary::{self, summarize};
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -126,7 +127,7 @@ fn a_failed_run_writes_what_it_had_and_fails() {
 
 /// The energy account of a mill run closes: the balance, the nodal against the elements'
 /// internal work, the material's split against its enerInelas, the contact's own account.
-fn account_closes(e: &explicit_fe::Energy, s: &report::Summary) {
+fn account_closes(e: &explicit_fe::Energy, s: &summary::Summary) {
     assert!(s.balance_error < 1e-3, "balance {:?}", e);
     // The nodal work of the internal forces equals the elements' sum of sigma : d eps.
     assert!(

@@ -19,6 +19,7 @@ pub mod scene;
 pub mod sensitivity;
 pub mod series;
 pub mod steady;
+pub mod summary;
 pub mod sweep;
 pub mod vtk;
 pub mod window;

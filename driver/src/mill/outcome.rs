@@ -90,7 +90,7 @@ impl Figures {
             .copied()
     }
 
-    /// The figures of a run's summary ([`super::report::Summary`], as it serialises).
+    /// The figures of a run's summary ([`super::summary::Summary`], as it serialises).
     pub fn of(s: &impl Serialize) -> Figures {
         Self::from_json(&serde_json::to_value(s).expect("a summary serialises"))
             .expect("a summary has its figures")

@@ -2,13 +2,13 @@
 //! report.txt, scene.toml, and where asked for or made, the budget, the pictures, the end
 //! state and the VTK series.
 
-use super::{budget, checkpoint, plots, report, run, vtk};
+use super::{budget, checkpoint, plots, report, run, summary, vtk};
 use std::path::{Path, PathBuf};
 
 /// What `write_outputs` wrote.
 pub struct Written {
     /// The summary.
-    pub summary: report::Summary,
+    pub summary: summary::Summary,
     /// The text report (also in `report.txt`).
     pub report: String,
     /// Every file written.
@@ -21,7 +21,7 @@ pub struct Written {
 /// files) where the run kept any, into `dir`.
 pub fn write_outputs(dir: &Path, r: &run::MillRun, pictures: bool) -> Result<Written, String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let summary = report::summarize(r)?;
+    let summary = summary::summarize(r)?;
     let text = report::text(r, &summary);
     let mut files = Vec::new();
     for (name, body) in [

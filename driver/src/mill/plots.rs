@@ -1,8 +1,8 @@
 //! SVG pictures of a mill run, of a sweep and of a study's grid of values (plotters).
 
 use super::outcome::Figures;
-use super::report::Summary;
 use super::run::{MillRun, Profile, Snapshot};
+use super::summary::Summary;
 use crate::charts::{line_chart, log_x_chart, Series};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};

@@ -491,7 +491,7 @@ pub fn problem<'a>(
             state0: vec![0.0; m.nstatev()],
             density: f.density,
             moduli: (m.K, m.G),
-            // In the order DB, DV, DQ, DT of `report::DissipationSplit`.
+            // In the order DB, DV, DQ, DT of `summary::DissipationSplit`.
             integrated_state: layout(scene, vumat)
                 .map_or_else(Vec::new, |l| l.all_dissipations().collect()),
         },

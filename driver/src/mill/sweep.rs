@@ -165,7 +165,7 @@ pub fn table(key: &str, rows: &[Row]) -> String {
                     h.d50_m * 1e6,
                     h.d80_m * 1e6,
                     f.feed_d80_m / h.d80_m,
-                    h.specific_energy_kwh_per_t * super::report::J_PER_KG_PER_KWH_PER_T,
+                    h.specific_energy_kwh_per_t * super::figures::J_PER_KG_PER_KWH_PER_T,
                     h.specific_energy_kwh_per_t,
                     h.new_surface_m2_per_kg,
                     1e4 * h.new_surface_per_work_m2_per_j,

@@ -72,7 +72,7 @@ pub fn series(
                 point: EnergySize {
                     specific_energy_kwh_per_t: end.work
                         / density
-                        / crate::mill::report::J_PER_KG_PER_KWH_PER_T,
+                        / crate::mill::figures::J_PER_KG_PER_KWH_PER_T,
                     p80_m: size(80.0),
                     p50_m: size(50.0),
                     new_surface_m2_per_kg: g.grading.new_surface(b, g.solid_density),
