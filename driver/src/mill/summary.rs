@@ -444,94 +444,19 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
     };
     let peak = |f: &dyn Fn(&super::series::Row) -> f64| r.rows.iter().map(f).fold(0.0, f64::max);
     let max_pen = peak(&|row| row.penetration) / (0.5 * sc.mill.gap);
-    let mut warnings = sc.pre_run_warnings();
-    if let Some(t) = r.interrupted {
-        warnings.push(format!(
-            "the run was interrupted at t = {t:.4} s: these are the figures so far \
-             (`breakage mill --restart DIR` continues it)"
-        ));
-    }
-    if let Some(st) = &r.started {
-        let m = &st.report;
-        let outside = m.nearest as f64 / (m.located + m.nearest).max(1) as f64;
-        if outside > START_OUTSIDE_WARNING {
-            warnings.push(format!(
-                "{:.0} % of this window's points lay outside the mesh of the state it started from ({}) and took the nearest saved cell: the start is far from this scene's steady state",
-                100.0 * outside,
-                st.file
-            ));
-        }
-    }
-    if let Some(f) = r
-        .field_change
-        .filter(|f| !f.steady(sc.run.steady_tolerance, sc.run.steady_b_tolerance))
-    {
-        warnings.push(format!(
-            "the window's fields did not hold over the last transit ({:.2} of {:.2} g/m passed: B changed by {:.4}, the mean stress by {:.1} %): not steady",
-            1e3 * f.over_kg_per_m,
-            1e3 * f.transit_kg_per_m,
-            f.b_rms,
-            100.0 * f.p_rms
-        ));
-    }
-    if e.artificial > 0.05 * e.internal {
-        warnings.push(format!(
-            "artificial (hourglass) energy is {:.1} % of the internal energy (> 5 %): refine the mesh or raise solver.hourglass_stiffness",
-            100.0 * e.artificial / e.internal
-        ));
-    }
-    if sc.mass_scaling.factor > 1.0 || sc.mass_scaling.target_dt > 0.0 {
-        let ke_nip = mean(&|row| row.energy.kinetic);
-        let ie_nip = mean(&|row| row.energy.internal);
-        if ke_nip > 0.05 * ie_nip {
-            warnings.push(format!(
-                "kinetic energy while material is in the nip is {:.1} % of the internal energy (> 5 %) in a mass-scaled run: not quasi-static; lower mass_scaling.factor",
-                100.0 * ke_nip / ie_nip
-            ));
-        }
-    }
     let milled = w > e.external_work.abs();
-    if !milled {
-        warnings.push(format!(
-            "the rollers did less work ({:.3e} J/m) than the feed pressure and gravity ({:.3e} J/m): the material is pushed through, not milled",
-            w, e.external_work
-        ));
-    }
-    if r.material_failures > 0 {
-        warnings.push(format!(
-            "in {} VUMAT calls some point could not be integrated and kept its stress and state; first: {}",
-            r.material_failures,
-            r.material_message.as_deref().unwrap_or("?")
-        ));
-    }
-    if sc.feed.inflow {
-        if steady_state.steady.is_none() {
-            warnings.push(format!(
-                "the continuously fed mill did not reach steady state by t = {:.4} s ({:.2} g/m passed, {:.2} g/m of them the start-up's column): raise run.end_time",
-                r.rows.last().map_or(0.0, |row| row.time),
-                1e3 * mp,
-                1e3 * r.initial_mass
-            ));
-        }
-    } else if mp < 0.99 * sc.run.stop_fraction * feed_mass {
-        warnings.push(format!(
-            "only {:.1} % of the feed passed the gap by t = {:.4} s: raise run.end_time",
-            100.0 * mp / feed_mass,
-            last.time
-        ));
-    }
-    if e.balance_error() > 0.01 {
-        warnings.push(format!(
-            "energy balance error {:.2} % (> 1 %)",
-            100.0 * e.balance_error()
-        ));
-    }
-    if max_pen > 0.1 {
-        warnings.push(format!(
-            "contact penetration reached {:.1} % of the half gap: raise solver.contact_stiffness",
-            100.0 * max_pen
-        ));
-    }
+    let warnings = warnings(
+        r,
+        &Passed {
+            mass: mp,
+            feed: feed_mass,
+            steady: steady_state.steady.is_some(),
+            milled,
+            max_penetration: max_pen,
+            kinetic_in_nip: mean(&|row| row.energy.kinetic),
+            internal_in_nip: mean(&|row| row.energy.internal),
+        },
+    );
     let mut summary = Summary {
         title: sc.title.clone(),
         gap_m: sc.mill.gap,
@@ -608,4 +533,118 @@ pub fn summarize(r: &MillRun) -> Result<Summary, String> {
         }
     }
     Ok(summary)
+}
+
+/// What [`warnings`] reads of a finished run beyond the run itself.
+struct Passed {
+    /// Mass passed through the gap (kg/m).
+    mass: f64,
+    /// The feed's mass (kg/m).
+    feed: f64,
+    /// Whether the run reached steady state.
+    steady: bool,
+    /// Whether the rollers did more work than the feed pressure and gravity.
+    milled: bool,
+    /// The largest contact penetration over the half gap (-).
+    max_penetration: f64,
+    /// Mean kinetic and internal energy while material is in the nip (J/m).
+    kinetic_in_nip: f64,
+    /// See `kinetic_in_nip`.
+    internal_in_nip: f64,
+}
+
+/// What a finished run warns of, in the order the report lists them: the scene's own
+/// warnings, then the run's (interrupted, a far start, fields that did not hold, hourglass
+/// or kinetic energy too large, no milling, points not integrated, no steady state, the
+/// balance, the penetration).
+fn warnings(r: &MillRun, p: &Passed) -> Vec<String> {
+    let sc = &r.scene;
+    let e = &r.energy;
+    let mut warnings = sc.pre_run_warnings();
+    if let Some(t) = r.interrupted {
+        warnings.push(format!(
+            "the run was interrupted at t = {t:.4} s: these are the figures so far \
+             (`breakage mill --restart DIR` continues it)"
+        ));
+    }
+    if let Some(st) = &r.started {
+        let m = &st.report;
+        let outside = m.nearest as f64 / (m.located + m.nearest).max(1) as f64;
+        if outside > START_OUTSIDE_WARNING {
+            warnings.push(format!(
+                "{:.0} % of this window's points lay outside the mesh of the state it started from ({}) and took the nearest saved cell: the start is far from this scene's steady state",
+                100.0 * outside,
+                st.file
+            ));
+        }
+    }
+    if let Some(f) = r
+        .field_change
+        .filter(|f| !f.steady(sc.run.steady_tolerance, sc.run.steady_b_tolerance))
+    {
+        warnings.push(format!(
+            "the window's fields did not hold over the last transit ({:.2} of {:.2} g/m passed: B changed by {:.4}, the mean stress by {:.1} %): not steady",
+            1e3 * f.over_kg_per_m,
+            1e3 * f.transit_kg_per_m,
+            f.b_rms,
+            100.0 * f.p_rms
+        ));
+    }
+    if e.artificial > 0.05 * e.internal {
+        warnings.push(format!(
+            "artificial (hourglass) energy is {:.1} % of the internal energy (> 5 %): refine the mesh or raise solver.hourglass_stiffness",
+            100.0 * e.artificial / e.internal
+        ));
+    }
+    if sc.mass_scaling.factor > 1.0 || sc.mass_scaling.target_dt > 0.0 {
+        let (ke_nip, ie_nip) = (p.kinetic_in_nip, p.internal_in_nip);
+        if ke_nip > 0.05 * ie_nip {
+            warnings.push(format!(
+                "kinetic energy while material is in the nip is {:.1} % of the internal energy (> 5 %) in a mass-scaled run: not quasi-static; lower mass_scaling.factor",
+                100.0 * ke_nip / ie_nip
+            ));
+        }
+    }
+    if !p.milled {
+        warnings.push(format!(
+            "the rollers did less work ({:.3e} J/m) than the feed pressure and gravity ({:.3e} J/m): the material is pushed through, not milled",
+            e.roller_work, e.external_work
+        ));
+    }
+    if r.material_failures > 0 {
+        warnings.push(format!(
+            "in {} VUMAT calls some point could not be integrated and kept its stress and state; first: {}",
+            r.material_failures,
+            r.material_message.as_deref().unwrap_or("?")
+        ));
+    }
+    if sc.feed.inflow {
+        if !p.steady {
+            warnings.push(format!(
+                "the continuously fed mill did not reach steady state by t = {:.4} s ({:.2} g/m passed, {:.2} g/m of them the start-up's column): raise run.end_time",
+                r.rows.last().map_or(0.0, |row| row.time),
+                1e3 * p.mass,
+                1e3 * r.initial_mass
+            ));
+        }
+    } else if p.mass < 0.99 * sc.run.stop_fraction * p.feed {
+        warnings.push(format!(
+            "only {:.1} % of the feed passed the gap by t = {:.4} s: raise run.end_time",
+            100.0 * p.mass / p.feed,
+            r.rows.last().map_or(0.0, |row| row.time)
+        ));
+    }
+    if e.balance_error() > 0.01 {
+        warnings.push(format!(
+            "energy balance error {:.2} % (> 1 %)",
+            100.0 * e.balance_error()
+        ));
+    }
+    if p.max_penetration > 0.1 {
+        warnings.push(format!(
+            "contact penetration reached {:.1} % of the half gap: raise solver.contact_stiffness",
+            100.0 * p.max_penetration
+        ));
+    }
+    warnings
 }
