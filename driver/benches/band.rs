@@ -28,7 +28,10 @@
 mod band;
 
 use band::{oedometer, Averaged, W};
-use breakage_driver::convergence::three_grids;
+#[path = "../tests/studies/convergence.rs"]
+mod convergence;
+
+use convergence::three_grids;
 use std::fmt::Write;
 
 struct Settings {

@@ -12,12 +12,15 @@
 //! across the channel at the wedge, the nip, the gap line and in the flake, the meshes
 //! overlaid.
 
-use breakage_driver::convergence::three_grids;
+#[path = "../tests/studies/convergence.rs"]
+mod convergence;
+
 use breakage_driver::mill::material::Vumat;
 use breakage_driver::mill::plots::profiles_chart;
 use breakage_driver::mill::run::{run, Profile};
 use breakage_driver::mill::scene::MillScene;
 use breakage_driver::mill::summary::summarize;
+use convergence::three_grids;
 use serde_json::Value;
 use std::fmt::Write;
 

@@ -1,10 +1,10 @@
-//! The breakage driver: the roller-mill explicit finite-element solver (`mill`, any VUMAT)
-//! and a single-material-point driver for any ABAQUS UMAT (the built-in breakage material
-//! by default), both driven by TOML scenes.
+//! The breakage driver: the roller-mill explicit finite-element solver (`mill/`, any VUMAT)
+//! and the material-point driver for any ABAQUS UMAT (`point/`, the built-in breakage
+//! material by default), both driven by TOML scenes, and what both use (calibration,
+//! charts, the energy-size relations).
 
 pub mod calibration;
 pub mod charts;
-pub mod convergence;
 pub mod energy_size;
 pub mod files;
 pub mod fit;
