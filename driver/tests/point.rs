@@ -105,6 +105,44 @@ fn oedometric_preset_keeps_the_lateral_strain_zero() {
     assert!((rows[200].strain[0] + 0.2).abs() < 1e-12);
 }
 
+/// The report's and the pictures' axial strain is the loaded direction's: a raw stage that
+/// compresses along 22 (8 %, the others confined) reports e22, not the confined e11.
+#[test]
+fn the_axial_strain_is_the_loaded_directions() {
+    use breakage_driver::point::output::{axial_strain, loaded_axis, report};
+    let base = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/point_oedometric.toml"),
+    )
+    .unwrap();
+    let head = base[..base.find("[[stage]]").unwrap()].to_string();
+    let raw = |component: &str| {
+        let mut e = ["e11", "e22", "e33"].map(|c| format!("{c} = 0"));
+        e[["e11", "e22", "e33"]
+            .iter()
+            .position(|c| *c == component)
+            .unwrap()] = format!("{component} = -0.08");
+        format!(
+            "{head}[[stage]]\nincrements = 80\nstrain = {{ {}, e12 = 0, e13 = 0, e23 = 0 }}\n",
+            e.join(", ")
+        )
+    };
+    let umat = Umat::builtin();
+    for (component, axis) in [("e22", 1), ("e33", 2), ("e11", 0)] {
+        let scene = Scene::from_toml(&raw(component)).unwrap();
+        let (rows, stats) = rows_of(&scene, &umat, false);
+        assert_eq!(loaded_axis(&rows), axis, "{component}");
+        let last = rows.last().unwrap();
+        assert!((axial_strain(last, axis) - 0.08).abs() < 1e-12);
+        let text = report(&scene, &rows, &stats, &umat, 0.0);
+        assert!(
+            text.contains(&format!(
+                "axial strain = 0.08000 ({component}, the loaded direction"
+            )),
+            "{text}"
+        );
+    }
+}
+
 #[test]
 fn drained_triaxial_keeps_the_cell_pressure() {
     let scene = example("point_triaxial_drained.toml");

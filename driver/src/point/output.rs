@@ -19,8 +19,26 @@ pub struct Derived {
     pub eps_v: f64,
     /// Shear strain sqrt(2/3 e:e).
     pub eps_s: f64,
-    /// Axial strain, compression positive, -ε11.
-    pub axial: f64,
+}
+
+/// The loaded direction of a run (0, 1, 2 for 11, 22, 33): the direct strain that moved
+/// most over it, the first of equals (an isotropic path, 11). An oedometric or triaxial
+/// preset loads 11; a raw stage may load any.
+pub fn loaded_axis(rows: &[Row]) -> usize {
+    let most = |i: usize| rows.iter().map(|r| r.strain[i].abs()).fold(0.0, f64::max);
+    let m = [most(0), most(1), most(2)];
+    let top = m[0].max(m[1]).max(m[2]);
+    (0..3).find(|&i| m[i] >= top * (1.0 - 1e-9)).unwrap_or(0)
+}
+
+/// The axial strain of a row along `axis` ([`loaded_axis`]), compression positive.
+pub fn axial_strain(r: &Row, axis: usize) -> f64 {
+    -r.strain[axis]
+}
+
+/// The name of a direct component (0, 1, 2: `e11`, `e22`, `e33`).
+pub fn direct_name(axis: usize) -> &'static str {
+    ["e11", "e22", "e33"][axis.min(2)]
 }
 
 /// p, q, ε_v, ε_s of a row (ABAQUS-convention vectors, engineering shear strains).
@@ -42,7 +60,6 @@ pub fn derived(r: &Row) -> Derived {
         q,
         eps_v: -tr,
         eps_s: (2.0 / 3.0 * ee).sqrt(),
-        axial: -e[0],
     }
 }
 
@@ -228,6 +245,7 @@ pub fn report(scene: &Scene, rows: &[Row], stats: &RunStats, umat: &Umat, second
     let mut s = String::new();
     let last = &rows[rows.len() - 1];
     let d = derived(last);
+    let axis = loaded_axis(rows);
     let conv = match scene.convention {
         Convention::Abaqus => "ABAQUS (tension positive)",
         Convention::Soil => "soil mechanics (compression positive)",
@@ -272,8 +290,8 @@ pub fn report(scene: &Scene, rows: &[Row], stats: &RunStats, umat: &Umat, second
     }
     let _ = writeln!(
         s,
-        "end state: p = {:.6} MPa, q = {:.6} MPa, eps_v = {:.5}, axial strain = {:.5} (compression positive)",
-        d.p / 1e6, d.q / 1e6, d.eps_v, d.axial
+        "end state: p = {:.6} MPa, q = {:.6} MPa, eps_v = {:.5}, axial strain = {:.5} ({}, the loaded direction; compression positive)",
+        d.p / 1e6, d.q / 1e6, d.eps_v, axial_strain(last, axis), direct_name(axis)
     );
     if let Some(c) = checks(scene, rows, layout) {
         let l = layout.expect("checks need the layout");

@@ -2,7 +2,7 @@
 
 use crate::charts::{line_chart, log_x_chart, Series};
 use crate::library::BreakageLayout;
-use crate::point::output::derived;
+use crate::point::output::{axial_strain, derived, direct_name, loaded_axis};
 use crate::point::run::Row;
 use crate::point::scene::Scene;
 use std::path::{Path, PathBuf};
@@ -29,12 +29,19 @@ pub fn write_all(
         Ok(())
     };
     let pts = |f: &dyn Fn(usize) -> (f64, f64)| (0..rows.len()).map(f).collect::<Vec<_>>();
+    // The strain along the loaded direction, whichever a raw stage loads.
+    let axis = loaded_axis(rows);
+    let axial = |k: usize| axial_strain(&rows[k], axis);
+    let axial_label = format!(
+        "axial strain {} [%] (the loaded direction; compression positive)",
+        direct_name(axis)
+    );
     chart(
         "q_axial_strain.svg",
         &format!("{}: deviator stress", scene.title),
-        "axial strain [%] (compression positive)",
+        &axial_label,
         "q [MPa]",
-        vec![("q".into(), pts(&|k| (100.0 * d[k].axial, d[k].q / 1e6)))],
+        vec![("q".into(), pts(&|k| (100.0 * axial(k), d[k].q / 1e6)))],
         false,
     )?;
     chart(
@@ -55,11 +62,11 @@ pub fn write_all(
             false,
         )?;
         let sv = |k: usize, i: usize| rows[k].statev.get(i).copied().unwrap_or(0.0) / 1e3;
-        let x = |k: usize| 100.0 * d[k].axial;
+        let x = |k: usize| 100.0 * axial(k);
         chart(
             "energy_split.svg",
             &format!("{}: where the work goes", scene.title),
-            "axial strain [%] (compression positive)",
+            &axial_label,
             "energy per unit volume [kJ/m3]",
             vec![
                 ("external work".into(), pts(&|k| (x(k), rows[k].work / 1e3))),
