@@ -17,8 +17,10 @@ import argparse
 import datetime
 import json
 import os
-import subprocess
 import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from pairs import commit, machine  # noqa: E402  (the same machine and commit lines as the pair tables)
 
 # The eight steady figures (summary.json's sampling_error, over the steady stretch), with the
 # whole run's where a run has no steady stretch, in the units the pages write them.
@@ -75,19 +77,6 @@ def percent_off(run, reference):
     return {"min": min(offs.values()), "max": max(offs.values()), **offs}
 
 
-def machine():
-    model = "?"
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    model = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return f"{model}, {os.cpu_count()} cores"
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("runs", help="directory holding default/, coarse/ and window/ run directories")
@@ -108,15 +97,12 @@ def main():
         "default_over_window_wall": d["wall_s"] / runs["window"]["wall_s"],
         "default_over_coarse_wall": d["wall_s"] / runs["coarse"]["wall_s"],
     }
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
-    ).stdout.strip()
     doc = {
         "about": "The figures several pages quote, from the runs' summary.json by "
         "scripts/figures.py; do not edit (a page quotes one as <!--fig:KEY-->VALUE, "
         "checked by tests/docs.rs).",
         "date": datetime.date.today().isoformat(),
-        "commit": commit,
+        "commit": commit(),
         "machine": machine(),
         "runs": runs,
         "derived": derived,
