@@ -56,19 +56,115 @@ struct Material {
     params: breakage::model::Params,
 }
 
-/// What every call checks of PROPS, with the UMAT's messages; the model's parameters.
-fn check_props(props: &[f64]) -> Result<breakage::model::Params, String> {
-    let at = Where::default();
-    let fail = |f: Failure| f.message().to_string();
-    if props.len() < layout::NPROPS_REQUIRED {
-        return Err(check_sizes(3, 3, 6, 10, props.len() as i32, at)
-            .err()
-            .map_or_else(String::new, fail));
+/// The Python names of PROPS(1) to PROPS(10), as `Material(...)` takes them.
+const PROPS_NAMES: [&str; 10] = [
+    "K", "G", "Ec", "M", "omega", "theta", "accuracy", "radius", "m", "field",
+];
+
+/// A PROPS entry in Python's words: its keyword (`G`) where the material was made from
+/// keywords, else its place and name (`props[1] (G)`).
+fn prop_name(i: usize, named: bool) -> String {
+    let name = PROPS_NAMES.get(i).copied().unwrap_or("?");
+    if named {
+        name.to_string()
+    } else {
+        format!("props[{i}] ({name})")
     }
-    let params = standard::params_from_props(props, at).map_err(fail)?;
-    standard::settings_from_props(props, &Settings::default(), at).map_err(fail)?;
-    layout::nonlocal_from_props(props).map_err(|m| format!("breakage UMAT: {m} ({at})"))?;
+}
+
+/// A number as a Python user reads it: plain between 1e-3 and 1e6, else in e-notation.
+fn py_num(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-3..1e6).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// A library message in Python's words: without the UMAT's name and the element and point
+/// a host would fill in, and each `PROPS(n)` by its Python name.
+fn in_python_words(m: &str, named: bool) -> String {
+    let mut t = m
+        .trim_start_matches("breakage UMAT: ")
+        .replace(" (element ?, integration point ?)", "");
+    // `PROPS(8) = R (interaction radius) = v`: the keyword is the symbol's Python name.
+    t = t
+        .replace("PROPS(8) = R ", "PROPS(8) ")
+        .replace("PROPS(9) = m ", "PROPS(9) ");
+    for i in (0..PROPS_NAMES.len()).rev() {
+        t = t.replace(&format!("PROPS({})", i + 1), &prop_name(i, named));
+    }
+    t
+}
+
+/// What every call checks of PROPS, in Python's words (`G = -2e+08 must be > 0 (Pa)`); the
+/// model's parameters. The checks are the UMAT's own: only the words are the binding's.
+fn check_props(props: &[f64], named: bool) -> Result<breakage::model::Params, String> {
+    let at = Where::default();
+    if props.len() < layout::NPROPS_REQUIRED || props.len() > PROPS_NAMES.len() {
+        return Err(format!(
+            "props has {} values; the material takes {} to {}: {}",
+            props.len(),
+            layout::NPROPS_REQUIRED,
+            PROPS_NAMES.len(),
+            PROPS_NAMES.join(", ")
+        ));
+    }
+    let params = breakage::model::Params::from_slice(props).map_err(|e| {
+        let unit = e.param.unit();
+        format!(
+            "{} = {} must be {}{}",
+            prop_name(layout::props_index(e.param), named),
+            py_num(e.value),
+            e.param.valid_range(),
+            if unit.is_empty() || unit == "-" {
+                String::new()
+            } else {
+                format!(" ({unit})")
+            }
+        )
+    })?;
+    standard::settings_from_props(props, &Settings::default(), at)
+        .map_err(|f| in_python_words(f.message(), named))?;
+    layout::nonlocal_from_props(props).map_err(|m| in_python_words(&m, named))?;
     Ok(params)
+}
+
+/// Why point `k`'s inputs were refused, in Python's words: the array, the point and the
+/// component (`statev[1, 0] (B) = 1 must lie in [0, 1)`), found by the UMAT's own checks'
+/// order; otherwise the UMAT's reason, reworded.
+fn point_refusal(k: usize, stress: &[f64], statev: &[f64], dstrain: &[f64], m: &str) -> String {
+    let not_finite = |name: &str, a: &[f64]| {
+        a.iter()
+            .position(|v| !v.is_finite())
+            .map(|i| format!("{name}[{k}, {i}] = {} is not finite", py_num(a[i])))
+    };
+    let nstatv = statev.len().min(layout::STATEV.len());
+    not_finite("stress", stress)
+        .or_else(|| not_finite("statev", &statev[..nstatv]))
+        .or_else(|| {
+            statev.first().filter(|b| !(0.0..1.0).contains(*b)).map(|b| {
+                format!(
+                    "statev[{k}, 0] (B) = {} must lie in [0, 1): initialise it (0 for unbroken sand)",
+                    py_num(*b)
+                )
+            })
+        })
+        .or_else(|| {
+            dstrain.iter().position(|v| !v.is_finite()).map(|i| {
+                let v = dstrain[i];
+                let what = if v.is_nan() {
+                    "is NaN".to_string()
+                } else {
+                    format!("= {} is not finite", py_num(v))
+                };
+                format!(
+                    "dstrain[{k}, {i}] {what}: the point keeps its stress and state (an FE host \
+                     would take a smaller increment)"
+                )
+            })
+        })
+        .unwrap_or_else(|| format!("point {k}: {}", in_python_words(m, false)))
 }
 
 #[pymethods]
@@ -95,13 +191,14 @@ impl Material {
         if radius != 0.0 {
             props.extend([radius, m, field as f64]);
         }
-        Material::from_props(props)
+        let params = check_props(&props, true).map_err(PyValueError::new_err)?;
+        Ok(Material { props, params })
     }
 
     /// The material of a PROPS vector (6 to 10 values, as `*USER MATERIAL, CONSTANTS=`).
     #[staticmethod]
     fn from_props(props: Vec<f64>) -> PyResult<Self> {
-        let params = check_props(&props).map_err(PyValueError::new_err)?;
+        let params = check_props(&props, false).map_err(PyValueError::new_err)?;
         Ok(Material { props, params })
     }
 
@@ -219,7 +316,7 @@ impl Material {
             self.props.len() as i32,
             Where::default(),
         )
-        .map_err(|f| PyValueError::new_err(f.message().to_string()))?;
+        .map_err(|f| PyValueError::new_err(in_python_words(f.message(), false)))?;
         let props = &self.props;
         // The increments are read in place; the stress and state are copied once, into the
         // arrays returned.
@@ -317,10 +414,12 @@ fn run_points(
             }
             Err(Failure::CutBack(m)) => {
                 out.ok[k] = false;
-                out.messages[k] = Some(m);
+                out.messages[k] = Some(point_refusal(k, &s_in, &v_in, &d_in, &m));
             }
             Err(Failure::Fatal(m)) => {
-                return Err(PyValueError::new_err(format!("point {k}: {m}")));
+                return Err(PyValueError::new_err(point_refusal(
+                    k, &s_in, &v_in, &d_in, &m,
+                )));
             }
         }
     }

@@ -121,10 +121,15 @@ def test_the_non_local_material_is_the_c_api_bit_for_bit(lib):
      ({"omega": 95.0}, 4), ({"theta": 1.5}, 5), ({"accuracy": 0.5}, 6),
      ({"radius": -1e-3}, 7), ({"radius": 1e-3, "m": 3.0}, 8)],
 )
-def test_bad_props_raise_the_umats_message(lib, change, index):
+def test_bad_props_raise_in_pythons_words(lib, change, index):
     kw = dict(SAND, **change)
     with pytest.raises(ValueError) as e:
         breakage.Material(**kw)
+    name = ("K", "G", "Ec", "M", "omega", "theta", "accuracy", "radius", "m", "field")[index]
+    text = str(e.value)
+    # The keyword, not the host's PROPS(n), and no element or point a host would fill in.
+    assert text.startswith(f"{name} "), text
+    assert "PROPS" not in text and "element ?" not in text and "UMAT" not in text, text
     props = [kw[k] for k in ("K", "G", "Ec", "M", "omega", "theta")]
     props += [kw.get("accuracy") or 0.0, kw.get("radius", 0.0), kw.get("m", 1.0), 1.0]
     if "radius" not in change:
@@ -132,23 +137,31 @@ def test_bad_props_raise_the_umats_message(lib, change, index):
     st, *_, msg = c_integrate(
         lib, props, [0.0] * 6, [0.0] * 10, [0.0] * 6, average=0.0 if "radius" in change else None
     )
+    # The same check as the C API's, which names PROPS(n): only the words differ.
     assert st != 0
-    assert f"PROPS({index + 1})" in str(e.value)
-    # The C API names its own entry where the UMAT says "breakage UMAT": the text after is one.
-    assert str(e.value).split(": ", 1)[1] in msg
-    with pytest.raises(ValueError, match=r"PROPS\(2\)"):
+    assert f"PROPS({index + 1})" in msg
+    if index < 6:
+        valid = text.split(" must be ", 1)[1].split(" (", 1)[0]
+        assert f"valid is {valid}" in msg, (text, msg)
+    else:
+        assert text.split("out of range: ", 1)[1] in msg, (text, msg)
+    with pytest.raises(ValueError, match=r"^props\[1\] \(G\) = -2e8 must be > 0"):
         breakage.Material.from_props([3e8, -2e8, 3e5, 1.3, 70.0, 0.871])
+    with pytest.raises(ValueError, match=r"^G = -2e8 must be > 0 \(Pa\)"):
+        breakage.Material(**dict(SAND, G=-2e8))
+    with pytest.raises(ValueError, match="props has 5 values; the material takes 6 to 10"):
+        breakage.Material.from_props([3e8, 2e8, 3e5, 1.3, 70.0])
 
 
-def test_bad_state_raises_naming_the_point_and_nan_increments_fail_per_point():
+def test_bad_state_raises_naming_the_array_and_point_and_nan_increments_fail_per_point():
     sand = breakage.Material(**SAND)
     statev = np.zeros((3, 10))
     statev[2, 0] = 1.2
-    with pytest.raises(ValueError, match=r"point 2: .*STATEV\(1\) = B = 1.2 is outside"):
+    with pytest.raises(ValueError, match=r"^statev\[2, 0\] \(B\) = 1.2 must lie in \[0, 1\)"):
         sand.integrate(np.zeros((3, 6)), statev=statev)
     stress = np.zeros((3, 6))
     stress[1, 3] = np.inf
-    with pytest.raises(ValueError, match=r"point 1: .*STRESS\(4\) = inf is not finite"):
+    with pytest.raises(ValueError, match=r"^stress\[1, 3\] = inf is not finite"):
         sand.integrate(np.zeros((3, 6)), stress=stress)
     with pytest.raises(ValueError, match="components per point"):
         sand.integrate(np.zeros((3, 5)))
@@ -159,7 +172,10 @@ def test_bad_state_raises_naming_the_point_and_nan_increments_fail_per_point():
     start = np.full((3, 6), -1e4)
     out = sand.integrate(d, stress=start)
     assert out["ok"].tolist() == [True, False, True]
-    assert "DSTRAN(5) = NaN is not finite" in out["messages"][1]
+    assert out["messages"][1].startswith("dstrain[1, 4] is NaN: the point keeps its stress"), out[
+        "messages"
+    ][1]
+    assert "DSTRAN" not in out["messages"][1] and "element ?" not in out["messages"][1]
     assert out["messages"][0] is None
     # The failed point keeps its stress: never a NaN.
     assert np.isfinite(out["stress"]).all() and out["stress"][1].tolist() == start[1].tolist()
