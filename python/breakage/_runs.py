@@ -138,7 +138,8 @@ def mill(
 
 def point(scene: SceneLike = None, out: Optional[os.PathLike] = None, plots: bool = False) -> Run:
     """Runs a material-point scene as `breakage point` does (`scene` a TOML file, a dict, or
-    None for the built-in default), with the GIL released."""
+    None for the built-in default; `out` the output directory, default a new temporary one;
+    `plots` the SVG pictures), with the GIL released."""
     d = _out_dir(out, "point")
     report = _native.run_point(str(d), _scene_text(scene), plots)
     summary = json.loads((d / "summary.json").read_text())
