@@ -143,6 +143,44 @@ fn the_axial_strain_is_the_loaded_directions() {
     }
 }
 
+/// The plane-strain presets on a linear elastic UMAT: `biaxial` to p, then `plane_strain`
+/// by e at that lateral stress; e33 stays 0, s22 at -p, and s33 = nu (s11 + s22) (Hooke's
+/// plane strain) with s11 = -p - E e / (1 - nu^2) from the stage's start.
+#[test]
+fn the_plane_strain_presets_follow_hookes_plane_strain() {
+    let umat = Umat::load(&linear_umat(), "umat_").unwrap();
+    let (e, nu, p, ea) = (1.0e8, 0.25, 1.0e5, 0.01);
+    let scene = Scene::from_toml(&format!(
+        "[material]\nprops = [{e}, {nu}]\nnstatv = 1\n\
+         [[stage]]\npreset = \"biaxial\"\npressure = {p}\nincrements = 4\n\
+         [[stage]]\npreset = \"plane_strain\"\naxial_strain = {ea}\ncell_pressure = {p}\nincrements = 5\n"
+    ))
+    .unwrap();
+    let (rows, _) = rows_of(&scene, &umat, false);
+    let (mid, last) = (&rows[4], rows.last().unwrap());
+    for r in &rows {
+        assert_eq!(r.strain[2], 0.0);
+        assert!((r.stress[2] - nu * (r.stress[0] + r.stress[1])).abs() < 1e-6);
+    }
+    assert!((mid.stress[0] + p).abs() < 1e-6 && (mid.stress[1] + p).abs() < 1e-6);
+    assert!((last.stress[1] + p).abs() < 1e-6);
+    let ds11 = -e * ea / (1.0 - nu * nu);
+    assert!(
+        (last.stress[0] - (-p + ds11)).abs() < 1e-6,
+        "{}",
+        last.stress[0]
+    );
+    assert!((last.strain[0] - mid.strain[0] + ea).abs() < 1e-12);
+    let bad = Scene::from_toml(&format!(
+        "[material]\nprops = [{e}, {nu}]\nnstatv = 1\n[[stage]]\npreset = \"plane_strain\"\naxial_strain = 0.01\nincrements = 5\n"
+    ))
+    .unwrap_err();
+    assert!(
+        bad.contains("preset plane_strain needs cell_pressure"),
+        "{bad}"
+    );
+}
+
 #[test]
 fn drained_triaxial_keeps_the_cell_pressure() {
     let scene = example("point_triaxial_drained.toml");

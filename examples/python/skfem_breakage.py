@@ -1,18 +1,21 @@
 """The breakage material in a Python FE code: scikit-fem (PyPI), plane strain, Newton's
 method on the material's consistent tangent.
 
-Two problems:
+Three problems:
 
 1. An oedometric column (bilinear quads, rollers on three sides, the end pushed to 20 %
    axial strain in 200 increments). Homogeneous, so every point must follow the path of
    `breakage point`'s built-in oedometric scene: checked to 1e-8 of the largest stress.
-2. A strip footing on crushable sand (half model, 10 x 5 mm, isotropic initial stress
+2. One element in plane strain: in-plane isotropic compression to 2 MPa, then 10 % axial
+   strain at that lateral stress, against `breakage point`'s `biaxial` and `plane_strain`
+   presets of the same path (stress controlled where the element carries a traction).
+3. A strip footing on crushable sand (half model, 10 x 5 mm, isotropic initial stress
    p0 = 2 MPa held by a surcharge on the free surface, a rough rigid footing 2 mm wide
    pushed 0.2 mm down). Newton's residual per iteration is printed and written, and the
    breakage field B is drawn.
 
 Run: `python examples/python/skfem_breakage.py --out DIR` (writes oedometer.txt,
-footing_newton.csv, footing_load.csv and footing_B.png into DIR). Conventions are the
+plane_strain.txt, footing_newton.csv, footing_load.csv and footing_B.png into DIR). Conventions are the
 UMAT's: tension positive, components 11, 22, 33, 12, engineering shear, SI units.
 """
 
@@ -149,6 +152,76 @@ def oedometer(out: pathlib.Path) -> float:
     return rel
 
 
+# The point driver's plane-strain path that `plane_strain` solves as an FE problem: in-plane
+# isotropic compression to P (the `biaxial` preset), then compression along 11 by E at the
+# lateral stress P (the `plane_strain` preset), e33 = 0 throughout.
+PLANE_STRAIN_P, PLANE_STRAIN_E, PLANE_STRAIN_N = (2.0e6, 0.1, (20, 100))
+
+
+def plane_strain_scene() -> str:
+    """The built-in point scene's material with the two plane-strain preset stages."""
+    text = (pathlib.Path(__file__).parents[1] / "point_oedometric.toml").read_text()
+    n1, n2 = PLANE_STRAIN_N
+    return text[: text.index("[[stage]]")] + (
+        f'[[stage]]\npreset = "biaxial"\npressure = {PLANE_STRAIN_P}\nincrements = {n1}\n'
+        f'[[stage]]\npreset = "plane_strain"\naxial_strain = {PLANE_STRAIN_E}\n'
+        f"cell_pressure = {PLANE_STRAIN_P}\nincrements = {n2}\n"
+    )
+
+
+def plane_strain(out: pathlib.Path) -> float:
+    """One bilinear quad in plane strain (rollers on its left and bottom): the tractions on
+    its right and top raised to P, then its right end pushed to E axial strain at the top's
+    P, against the point driver's `biaxial` and `plane_strain` presets of the same path. The
+    largest difference in stress over the path, relative to the largest stress."""
+    side = 1e-3
+    mesh = MeshQuad.init_tensor(np.array([0.0, side]), np.array([0.0, side]))
+    body = Body(mesh)
+    b = body.basis
+    left_x = b.get_dofs(lambda x: np.isclose(x[0], 0.0)).nodal["u^1"]
+    bottom_y = b.get_dofs(lambda x: np.isclose(x[1], 0.0)).nodal["u^2"]
+    right_x = b.get_dofs(lambda x: np.isclose(x[0], side)).nodal["u^1"]
+    top_y = b.get_dofs(lambda x: np.isclose(x[1], side)).nodal["u^2"]
+    # A uniform pressure on an edge: half the edge's force on each of its two nodes.
+    def traction(p_right, p_top):
+        f = np.zeros(b.N)
+        f[right_x] = -p_right * side / 2.0
+        f[top_y] = -p_top * side / 2.0
+        return f
+
+    scene = out / "plane_strain_scene.toml"
+    scene.write_text(plane_strain_scene())
+    ref = breakage.point(scene, out=out / "plane_strain_point")
+    n1, n2 = PLANE_STRAIN_N
+    worst, smax, row = 0.0, 0.0, 0
+    for k in range(n1 + n2):
+        if k < n1:  # both tractions raised linearly, no dof prescribed but the rollers
+            fixed = np.unique(np.concatenate([left_x, bottom_y]))
+            p = PLANE_STRAIN_P * (k + 1) / n1
+            it = body.increment(fixed, np.zeros(len(fixed)), traction(p, p))
+        else:  # the right end pushed, the top held at P
+            fixed = np.unique(np.concatenate([left_x, bottom_y, right_x]))
+            du = np.zeros(b.N)
+            du[right_x] = -side * PLANE_STRAIN_E / n2
+            it = body.increment(fixed, du[fixed], traction(0.0, PLANE_STRAIN_P))
+        assert it is not None, f"increment {k}"
+        row += 1
+        want = np.array([ref.columns[c][row] for c in ("s11_Pa", "s22_Pa", "s33_Pa")])
+        smax = max(smax, np.abs(want).max())
+        worst = max(worst, np.abs(body.stress[:, :3] - want).max())
+    rel = worst / smax
+    text = (
+        f"plane strain, one bilinear quad: biaxial to {PLANE_STRAIN_P / 1e6:g} MPa in {n1} "
+        f"increments, then {100 * PLANE_STRAIN_E:g} % axial strain at that lateral stress in {n2}\n"
+        f"final B {body.statev[:, 0].mean():.6f} (breakage point: {ref.columns['B'][row]:.6f})\n"
+        f"final s11 {body.stress[:, 0].mean():.6e} Pa (breakage point: {ref.columns['s11_Pa'][row]:.6e} Pa)\n"
+        f"largest stress difference over the path, relative to the largest stress: {rel:.3e}\n"
+    )
+    (out / "plane_strain.txt").write_text(text)
+    print(text, end="")
+    return rel
+
+
 def footing(out: pathlib.Path, nx: int = 20, ny: int = 10, steps: int = 40):
     """The strip footing: Newton's residuals per iteration and the load-settlement curve
     written, the B field drawn. Returns the iterations per increment."""
@@ -244,9 +317,10 @@ def main(argv=None):
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rel = oedometer(out)
+    rel_ps = plane_strain(out)
     iters, body = footing(out)
-    print(f"wrote {out}/oedometer.txt, footing_newton.csv, footing_load.csv, footing_B.png")
-    return 0 if rel < 1e-8 and body.statev[:, 0].max() > 0 else 1
+    print(f"wrote {out}/oedometer.txt, plane_strain.txt, footing_newton.csv, footing_load.csv, footing_B.png")
+    return 0 if rel < 1e-8 and rel_ps < 1e-6 and body.statev[:, 0].max() > 0 else 1
 
 
 if __name__ == "__main__":

@@ -352,13 +352,15 @@ impl Scene {
 /// The built-in default scene (also `examples/point_oedometric.toml`).
 pub const DEFAULT_SCENE: &str = include_str!("../../../examples/point_oedometric.toml");
 
-const PRESETS: [&str; 6] = [
+const PRESETS: [&str; 8] = [
     "isotropic",
     "oedometric",
     "drained_triaxial",
     "undrained_triaxial",
     "simple_shear",
     "cyclic",
+    "plane_strain",
+    "biaxial",
 ];
 
 /// `[[stage]]` tables alone, for [`Scene::with_stages`].
@@ -473,6 +475,8 @@ fn expand(s: &StageSpec, k: usize, sign: f64) -> Result<Vec<Stage>, String> {
         "undrained_triaxial" => &["axial_strain"],
         "simple_shear" => &["shear_strain", "vertical_stress"],
         "cyclic" => &["amplitude", "cell_pressure"],
+        "plane_strain" => &["axial_strain", "cell_pressure"],
+        "biaxial" => &["volumetric_strain", "pressure"],
         other => {
             return err(format!(
                 "{at}: unknown preset \"{other}\"; the presets are {PRESETS:?}"
@@ -542,6 +546,29 @@ fn expand(s: &StageSpec, k: usize, sign: f64) -> Result<Vec<Stage>, String> {
             )?;
             one(with([Strain(-e), Stress(c), Stress(c)], zero_shear))
         }
+        // Plane strain (e33 = 0, the FE codes' CPE4 and the mill): compression along 11 at a
+        // lateral (22) stress, and the in-plane isotropic (biaxial) compression before it.
+        "plane_strain" => {
+            let e = need("axial_strain", s.axial_strain)?;
+            let c = -positive(
+                need("cell_pressure", s.cell_pressure)?,
+                &format!("{at}.cell_pressure"),
+            )?;
+            one(with([Strain(-e), Stress(c), Strain(0.0)], zero_shear))
+        }
+        "biaxial" => match (s.volumetric_strain, s.pressure) {
+            (Some(ev), None) => one(with(
+                [Strain(-ev / 2.0), Strain(-ev / 2.0), Strain(0.0)],
+                zero_shear,
+            )),
+            (None, Some(p)) => {
+                let p = -positive(p, &format!("{at}.pressure"))?;
+                one(with([Stress(p), Stress(p), Strain(0.0)], zero_shear))
+            }
+            _ => err(format!(
+                "{at}: preset biaxial needs exactly one of volumetric_strain, pressure"
+            )),
+        },
         "undrained_triaxial" => {
             let e = need("axial_strain", s.axial_strain)?;
             // Constant volume: the lateral strains take half the axial strain back each.
