@@ -11,3 +11,4 @@ pub mod fit;
 pub mod library;
 pub mod mill;
 pub mod point;
+pub mod progress;

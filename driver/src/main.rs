@@ -493,17 +493,6 @@ fn load_mill_scene(
     Ok((scene, stem))
 }
 
-fn bar(len: u64) -> indicatif::ProgressBar {
-    let pb = indicatif::ProgressBar::new(len);
-    pb.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{prefix} [{elapsed_precise}] {wide_bar} {percent:>3}% {msg} (eta {eta})",
-        )
-        .expect("valid template"),
-    );
-    pb
-}
-
 fn load_vumat(vumat: Option<PathBuf>, symbol: &str) -> Result<mill::material::Vumat, String> {
     match &vumat {
         Some(p) => mill::material::Vumat::load(p, symbol),
@@ -620,18 +609,20 @@ fn run_mill(
         resume,
         pictures: plots,
     };
-    let pb = bar(1000);
-    pb.set_prefix("mill");
+    let pb = breakage_driver::progress::RunProgress::new("breakage mill", scene.run.end_time, None);
     let r = mill::run::run_kept(
         &scene,
         &vumat,
         &mut |p| {
-            pb.set_position((p.fraction * 1000.0) as u64);
-            pb.set_message(format!("t = {:.2} ms", p.time * 1e3));
+            pb.update(breakage_driver::progress::At {
+                fraction: p.fraction,
+                time: p.time,
+                steps: p.steps,
+            })
         },
         &keeping,
     );
-    pb.finish_and_clear();
+    pb.finish();
     let r = r?;
     let w = mill::outputs::write_outputs(&dir, &r, plots)?;
     print!("{}", w.report);
@@ -762,11 +753,8 @@ fn run_study(
     let multi = indicatif::MultiProgress::new();
     let bars: Vec<_> = prefixes
         .iter()
-        .map(|p| {
-            let b = multi.add(bar(1000));
-            b.set_prefix(p.clone());
-            b
-        })
+        .zip(scenes)
+        .map(|(p, s)| breakage_driver::progress::RunProgress::new(p, s.run.end_time, Some(&multi)))
         .collect();
     let t0 = std::time::Instant::now();
     let stop = stop_flag()?;
@@ -774,15 +762,18 @@ fn run_study(
         scenes,
         &vumat,
         &|k, p| {
-            bars[k].set_position((p.fraction * 1000.0) as u64);
-            bars[k].set_message(format!("t = {:.2} ms", p.time * 1e3));
+            bars[k].update(breakage_driver::progress::At {
+                fraction: p.fraction,
+                time: p.time,
+                steps: p.steps,
+            })
         },
         dirs,
         Some(&stop),
         plots,
     );
     for b in &bars {
-        b.finish_and_clear();
+        b.finish();
     }
     println!(
         "{what} of {} runs in {:.1} s wall ({} threads)",

@@ -837,6 +837,46 @@ fn a_window_starts_from_another_runs_state() {
     assert!(e.contains("end_state.bin"), "{e}");
 }
 
+/// A run whose stderr is not a terminal (a script, a scheduler's log) says from its first
+/// second on where it is, in lines (simulated time, steps, the time left), and where it
+/// stopped.
+#[test]
+fn a_run_logged_to_a_file_prints_its_progress_lines() {
+    let dir = out_dir("progress_lines");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_breakage"))
+        .args([
+            "mill",
+            "--set",
+            "solver.element=reduced",
+            "--set",
+            "mesh.across=6",
+            "--set",
+            "mesh.along=48",
+            "--set",
+            "run.end_time=0.012",
+            "--no-plots",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| l.starts_with("breakage mill: t = "))
+        .collect();
+    let last = lines
+        .last()
+        .unwrap_or_else(|| panic!("no progress line in:\n{err}"));
+    assert!(
+        last.contains("of at most 12.0 ms (100.0 %)")
+            && last.contains(" steps, ")
+            && last.ends_with("elapsed (done)"),
+        "{last}"
+    );
+}
+
 /// The tests that take more than a few seconds (steady states, whole studies, every thread
 /// count): `cargo test-fast` skips this module, the full suite runs it.
 mod slow {

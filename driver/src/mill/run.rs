@@ -139,6 +139,8 @@ pub struct Progress {
     pub time: f64,
     /// Fraction done (0..1), the larger of time / end_time and the frozen fraction.
     pub fraction: f64,
+    /// Time steps taken.
+    pub steps: u64,
 }
 
 /// Everything a mill run produced.
@@ -914,6 +916,7 @@ pub fn run_kept(
                         (s.time / end).max(frozen)
                     }
                     .min(1.0),
+                    steps: s.steps,
                 });
             }
             if scene.run.stop_fraction < 1.0 && s.mass_marked >= scene.run.stop_fraction * feed_mass
@@ -1040,6 +1043,7 @@ pub fn run_kept(
     progress(Progress {
         time: s.time,
         fraction: 1.0,
+        steps: s.steps,
     });
     let births = feed.as_ref().map_or(0, |f| f.births);
     let mut elements = left.elements;

@@ -80,6 +80,7 @@ pub fn run_scenes(
                             Progress {
                                 time: v["time_s"].as_f64().unwrap_or(0.0),
                                 fraction: 1.0,
+                                steps: v["steps"].as_u64().unwrap_or(0),
                             },
                         );
                         return Figures::from_json(&v);
