@@ -140,14 +140,20 @@ def oedometer(out: pathlib.Path) -> float:
         want = np.array([ref.columns[c][k + 1] for c in ("s11_Pa", "s22_Pa", "s33_Pa")])
         smax = max(smax, np.abs(want).max())
         worst = max(worst, np.abs(s[:, :3] - want).max())
-    rel = worst / smax
+    title = "oedometric column, 4 x 2 bilinear quads, 200 increments to 20 % axial strain"
+    return compared(out / "oedometer.txt", title, body, ref, 200, worst / smax)
+
+
+def compared(path: pathlib.Path, title: str, body: Body, ref, row: int, rel: float) -> float:
+    """Writes (and prints) how an FE run ended against the point driver's row `row`, and the
+    largest relative stress difference `rel`; returns `rel`."""
     text = (
-        f"oedometric column, 4 x 2 bilinear quads, 200 increments to 20 % axial strain\n"
-        f"final B {body.statev[:, 0].mean():.6f} (breakage point: {ref.columns['B'][200]:.6f})\n"
-        f"final s11 {body.stress[:, 0].mean():.6e} Pa (breakage point: {ref.columns['s11_Pa'][200]:.6e} Pa)\n"
+        f"{title}\n"
+        f"final B {body.statev[:, 0].mean():.6f} (breakage point: {ref.columns['B'][row]:.6f})\n"
+        f"final s11 {body.stress[:, 0].mean():.6e} Pa (breakage point: {ref.columns['s11_Pa'][row]:.6e} Pa)\n"
         f"largest stress difference over the path, relative to the largest stress: {rel:.3e}\n"
     )
-    (out / "oedometer.txt").write_text(text)
+    path.write_text(text)
     print(text, end="")
     return rel
 
@@ -209,17 +215,11 @@ def plane_strain(out: pathlib.Path) -> float:
         want = np.array([ref.columns[c][row] for c in ("s11_Pa", "s22_Pa", "s33_Pa")])
         smax = max(smax, np.abs(want).max())
         worst = max(worst, np.abs(body.stress[:, :3] - want).max())
-    rel = worst / smax
-    text = (
+    title = (
         f"plane strain, one bilinear quad: biaxial to {PLANE_STRAIN_P / 1e6:g} MPa in {n1} "
-        f"increments, then {100 * PLANE_STRAIN_E:g} % axial strain at that lateral stress in {n2}\n"
-        f"final B {body.statev[:, 0].mean():.6f} (breakage point: {ref.columns['B'][row]:.6f})\n"
-        f"final s11 {body.stress[:, 0].mean():.6e} Pa (breakage point: {ref.columns['s11_Pa'][row]:.6e} Pa)\n"
-        f"largest stress difference over the path, relative to the largest stress: {rel:.3e}\n"
+        f"increments, then {100 * PLANE_STRAIN_E:g} % axial strain at that lateral stress in {n2}"
     )
-    (out / "plane_strain.txt").write_text(text)
-    print(text, end="")
-    return rel
+    return compared(out / "plane_strain.txt", title, body, ref, row, worst / smax)
 
 
 def footing(out: pathlib.Path, nx: int = 20, ny: int = 10, steps: int = 40):
