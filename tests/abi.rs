@@ -146,7 +146,7 @@ fn c_host_fatal_input_stops_with_a_message() {
     for (mode, expect) in [
         (
             "bad-props",
-            "PROPS(1) = K (bulk modulus) = -1e0 Pa is out of range: valid is > 0",
+            "PROPS(1) = K (bulk modulus) = -1e0 Pa is out of range: valid is 0 < K <= 1e12",
         ),
         ("bad-nstatv", "NSTATV = 4 is too small"),
         ("bad-ndi", "NDI = 1, NSHR = 0 is not supported"),

@@ -183,7 +183,8 @@ fn shim_umat_fatal_input_reaches_xit_with_the_message() {
     assert!(
         text.contains(
             "STDB_ABQERR -2 breakage UMAT: PROPS(1) = K (bulk modulus) = -1e0 Pa is out of range: \
-         valid is > 0 (element 7, integration point 3)"
+         valid is 0 < K <= 1e12 (no granular material is stiffer than diamond, K = 4.4e11 Pa) \
+         (element 7, integration point 3)"
         ),
         "{text}"
     );

@@ -111,17 +111,21 @@ fn check_props(props: &[f64], named: bool) -> Result<breakage::model::Params, St
         ));
     }
     let params = breakage::model::Params::from_slice(props).map_err(|e| {
-        let unit = e.param.unit();
+        let unit = match e.param.unit() {
+            "" | "-" => String::new(),
+            u => format!(" {u}"),
+        };
+        // `> 0` reads after "must be"; a range with its bounds after "must satisfy".
+        let range = e.param.valid_range();
+        let verb = if range.starts_with('>') {
+            "be"
+        } else {
+            "satisfy"
+        };
         format!(
-            "{} = {} must be {}{}",
+            "{} = {}{unit} must {verb} {range}",
             prop_name(layout::props_index(e.param), named),
             py_num(e.value),
-            e.param.valid_range(),
-            if unit.is_empty() || unit == "-" {
-                String::new()
-            } else {
-                format!(" ({unit})")
-            }
         )
     })?;
     standard::settings_from_props(props, &Settings::default(), at)

@@ -9,7 +9,9 @@ The library is found at $BREAKAGE_LIB, or at target/release/libbreakage.so of th
 import ctypes
 import os
 import pathlib
+import re
 import numpy as np
+
 import pytest
 
 import breakage
@@ -141,14 +143,16 @@ def test_bad_props_raise_in_pythons_words(lib, change, index):
     assert st != 0
     assert f"PROPS({index + 1})" in msg
     if index < 6:
-        valid = text.split(" must be ", 1)[1].split(" (", 1)[0]
+        valid = re.search(r" must (?:be|satisfy) (.*?)(?: \(|$)", text).group(1)
         assert f"valid is {valid}" in msg, (text, msg)
     else:
         assert text.split("out of range: ", 1)[1] in msg, (text, msg)
-    with pytest.raises(ValueError, match=r"^props\[1\] \(G\) = -2e8 must be > 0"):
+    with pytest.raises(ValueError, match=r"^props\[1\] \(G\) = -2e8 Pa must satisfy 0 < G <= 1e12"):
         breakage.Material.from_props([3e8, -2e8, 3e5, 1.3, 70.0, 0.871])
-    with pytest.raises(ValueError, match=r"^G = -2e8 must be > 0 \(Pa\)"):
+    with pytest.raises(ValueError, match=r"^G = -2e8 Pa must satisfy 0 < G <= 1e12 \(no granular"):
         breakage.Material(**dict(SAND, G=-2e8))
+    with pytest.raises(ValueError, match=r"^Ec = -1 J/m\^3 must be > 0$"):
+        breakage.Material(**dict(SAND, Ec=-1.0))
     with pytest.raises(ValueError, match="props has 5 values; the material takes 6 to 10"):
         breakage.Material.from_props([3e8, 2e8, 3e5, 1.3, 70.0])
 

@@ -76,7 +76,7 @@ pub mod state;
 pub mod tensor;
 
 pub use energy::{breakage_energy, elastic_moduli, elastic_strain, free_energy, yield_value};
-pub use params::{Drive, ParamError, ParamId, Params};
+pub use params::{Drive, ParamError, ParamId, Params, MAX_M, MAX_MODULUS};
 pub use return_map::{backward_euler, elastic_compliance, elastic_tangent, ElasticStep};
 pub use scheme::{integrate, integrate_split};
 pub use state::{

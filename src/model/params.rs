@@ -49,13 +49,13 @@ impl ParamId {
             "grading index",
         ][self as usize]
     }
-    /// Valid range, as text.
+    /// Valid range, as text, with the reason for a bound no granular material reaches.
     pub fn valid_range(self) -> &'static str {
         [
+            "0 < K <= 1e12 (no granular material is stiffer than diamond, K = 4.4e11 Pa)",
+            "0 < G <= 1e12 (no granular material is stiffer than diamond, G = 5.4e11 Pa)",
             "> 0",
-            "> 0",
-            "> 0",
-            "> 0",
+            "0 < M <= 3 (M = 6 sin(phi) / (3 - sin(phi)) is 3 at a friction angle of 90 degrees)",
             "0 <= omega < 90",
             "0 < theta < 1",
         ][self as usize]
@@ -63,12 +63,23 @@ impl ParamId {
     fn admits(self, v: f64) -> bool {
         v.is_finite()
             && match self {
+                ParamId::K | ParamId::G => v > 0.0 && v <= MAX_MODULUS,
+                ParamId::M => v > 0.0 && v <= MAX_M,
                 ParamId::Omega => (0.0..90.0).contains(&v),
                 ParamId::Theta => v > 0.0 && v < 1.0,
-                _ => v > 0.0,
+                ParamId::Ec => v > 0.0,
             }
     }
 }
+
+/// The largest bulk or shear modulus (Pa) a granular material can have: diamond's are
+/// 4.4e11 and 5.4e11 Pa. Beyond it a value is a unit error (GPa taken for Pa, say), and
+/// an explicit host's stable step would shrink to nothing.
+pub const MAX_MODULUS: f64 = 1e12;
+
+/// The largest critical state stress ratio: `M = 6 sin(phi) / (3 - sin(phi))` in triaxial
+/// compression is 3 at a friction angle of 90 degrees.
+pub const MAX_M: f64 = 3.0;
 
 /// A parameter outside its valid range.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -271,5 +282,27 @@ mod tests {
             ParamId::Theta
         );
         assert!(Params::new(1.0, 1.0, 1.0, 1.0, 0.0, 0.5).is_ok());
+    }
+
+    /// Values valid in form but no granular material's: moduli above diamond's (GPa taken
+    /// for Pa, say) and a stress ratio above a friction angle of 90 degrees, refused with
+    /// the bound's reason; the bounds themselves admitted.
+    #[test]
+    fn absurd_sizes_are_refused_with_the_reason() {
+        let good = Params::quartz_sand().to_array();
+        for (id, v, why) in [
+            (ParamId::K, 3e17, "diamond"),
+            (ParamId::G, 2e17, "diamond"),
+            (ParamId::M, 13.0, "friction angle of 90 degrees"),
+        ] {
+            let mut p = good;
+            p[id as usize] = v;
+            let err = Params::from_slice(&p).unwrap_err();
+            assert_eq!(err.param, id);
+            assert!(err.to_string().contains(why), "{err}");
+        }
+        let mut edge = good;
+        (edge[0], edge[1], edge[3]) = (MAX_MODULUS, MAX_MODULUS, MAX_M);
+        assert!(Params::from_slice(&edge).is_ok());
     }
 }
