@@ -22,7 +22,7 @@ class Material:
     0: the default scheme, (0, 0.1]: the error-controlled scheme's accuracy, < 0: plain
     backward Euler); PROPS(8) to PROPS(10) the non-local interaction radius R (m; 0: local),
     the over-non-local factor m and the field variable of the average. A value out of range
-    raises ``ValueError`` naming the keyword (``G = -2e8 must be > 0 (Pa)``).
+    raises ``ValueError`` naming the keyword (``G = -2e8 Pa must satisfy 0 < G <= 1e12 ...``).
     """
 
     def __init__(

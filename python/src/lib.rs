@@ -97,7 +97,7 @@ fn in_python_words(m: &str, named: bool) -> String {
     t
 }
 
-/// What every call checks of PROPS, in Python's words (`G = -2e+08 must be > 0 (Pa)`); the
+/// What every call checks of PROPS, in Python's words (`Ec = -1 J/m^3 must be > 0`); the
 /// model's parameters. The checks are the UMAT's own: only the words are the binding's.
 fn check_props(props: &[f64], named: bool) -> Result<breakage::model::Params, String> {
     let at = Where::default();
