@@ -7,7 +7,7 @@
 
 use breakage::abaqus::convert::Hypothesis;
 use breakage::abaqus::layout;
-use breakage::abaqus::standard::{self, check_sizes, Failure, Fields, Where};
+use breakage::abaqus::standard::{self, check_sizes, BadInput, Failure, Fields, Where};
 use breakage::gsd::{Fractal, Grading as RustGrading, SieveTable};
 use breakage::model::Settings;
 use breakage_driver::mill::{self, scene::MillScene};
@@ -87,10 +87,6 @@ fn in_python_words(m: &str, named: bool) -> String {
     let mut t = m
         .trim_start_matches("breakage UMAT: ")
         .replace(" (element ?, integration point ?)", "");
-    // `PROPS(8) = R (interaction radius) = v`: the keyword is the symbol's Python name.
-    t = t
-        .replace("PROPS(8) = R ", "PROPS(8) ")
-        .replace("PROPS(9) = m ", "PROPS(9) ");
     for i in (0..PROPS_NAMES.len()).rev() {
         t = t.replace(&format!("PROPS({})", i + 1), &prop_name(i, named));
     }
@@ -101,13 +97,13 @@ fn in_python_words(m: &str, named: bool) -> String {
 /// model's parameters. The checks are the UMAT's own: only the words are the binding's.
 fn check_props(props: &[f64], named: bool) -> Result<breakage::model::Params, String> {
     let at = Where::default();
-    if props.len() < layout::NPROPS_REQUIRED || props.len() > PROPS_NAMES.len() {
+    if props.len() < layout::NPROPS_REQUIRED {
         return Err(format!(
-            "props has {} values; the material takes {} to {}: {}",
+            "props has {} values; the material needs at least {}: {}, then optionally {}",
             props.len(),
             layout::NPROPS_REQUIRED,
-            PROPS_NAMES.len(),
-            PROPS_NAMES.join(", ")
+            PROPS_NAMES[..layout::NPROPS_REQUIRED].join(", "),
+            PROPS_NAMES[layout::NPROPS_REQUIRED..].join(", ")
         ));
     }
     let params = breakage::model::Params::from_slice(props).map_err(|e| {
@@ -135,40 +131,29 @@ fn check_props(props: &[f64], named: bool) -> Result<breakage::model::Params, St
 }
 
 /// Why point `k`'s inputs were refused, in Python's words: the array, the point and the
-/// component (`statev[1, 0] (B) = 1 must lie in [0, 1)`), found by the UMAT's own checks'
-/// order; otherwise the UMAT's reason, reworded.
+/// component (`statev[1, 0] (B) = 1 must lie in [0, 1)`) of the value the UMAT's own check
+/// ([`standard::bad_input`]) refused; otherwise the UMAT's reason, reworded.
 fn point_refusal(k: usize, stress: &[f64], statev: &[f64], dstrain: &[f64], m: &str) -> String {
-    let not_finite = |name: &str, a: &[f64]| {
-        a.iter()
-            .position(|v| !v.is_finite())
-            .map(|i| format!("{name}[{k}, {i}] = {} is not finite", py_num(a[i])))
-    };
-    let nstatv = statev.len().min(layout::STATEV.len());
-    not_finite("stress", stress)
-        .or_else(|| not_finite("statev", &statev[..nstatv]))
-        .or_else(|| {
-            statev.first().filter(|b| !(0.0..1.0).contains(*b)).map(|b| {
-                format!(
-                    "statev[{k}, 0] (B) = {} must lie in [0, 1): initialise it (0 for unbroken sand)",
-                    py_num(*b)
-                )
-            })
-        })
-        .or_else(|| {
-            dstrain.iter().position(|v| !v.is_finite()).map(|i| {
-                let v = dstrain[i];
-                let what = if v.is_nan() {
-                    "is NaN".to_string()
-                } else {
-                    format!("= {} is not finite", py_num(v))
-                };
-                format!(
-                    "dstrain[{k}, {i}] {what}: the point keeps its stress and state (an FE host \
-                     would take a smaller increment)"
-                )
-            })
-        })
-        .unwrap_or_else(|| format!("point {k}: {}", in_python_words(m, false)))
+    match standard::bad_input(stress, statev, dstrain) {
+        Some(BadInput::Stress(i, v)) => format!("stress[{k}, {i}] = {} is not finite", py_num(v)),
+        Some(BadInput::Statev(i, v)) => format!("statev[{k}, {i}] = {} is not finite", py_num(v)),
+        Some(BadInput::B(b)) => format!(
+            "statev[{k}, 0] (B) = {} must lie in [0, 1): initialise it (0 for unbroken sand)",
+            py_num(b)
+        ),
+        Some(BadInput::Dstran(i, v)) => {
+            let what = if v.is_nan() {
+                "is NaN".to_string()
+            } else {
+                format!("= {} is not finite", py_num(v))
+            };
+            format!(
+                "dstrain[{k}, {i}] {what}: the point keeps its stress and state (an FE host \
+                 would take a smaller increment)"
+            )
+        }
+        None => format!("point {k}: {}", in_python_words(m, false)),
+    }
 }
 
 #[pymethods]
@@ -306,9 +291,9 @@ impl Material {
         };
         if avg.is_none() && layout::asks_nonlocal(&self.props) {
             return Err(PyValueError::new_err(format!(
-                "PROPS(8) = R = {} makes the material non-local: pass average=, the averaged \
+                "radius = {} m makes the material non-local: pass average=, the averaged \
                  breakage energy of each point's neighbourhood (J/m^3)",
-                self.props[7]
+                py_num(self.props[7])
             )));
         }
         let (ndi, nshr) = ndi_nshr(h);

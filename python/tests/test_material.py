@@ -153,7 +153,7 @@ def test_bad_props_raise_in_pythons_words(lib, change, index):
         breakage.Material(**dict(SAND, G=-2e8))
     with pytest.raises(ValueError, match=r"^Ec = -1 J/m\^3 must be > 0$"):
         breakage.Material(**dict(SAND, Ec=-1.0))
-    with pytest.raises(ValueError, match="props has 5 values; the material takes 6 to 10"):
+    with pytest.raises(ValueError, match="props has 5 values; the material needs at least 6: K, G, Ec, M, omega, theta"):
         breakage.Material.from_props([3e8, 2e8, 3e5, 1.3, 70.0])
 
 

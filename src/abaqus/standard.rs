@@ -325,38 +325,52 @@ pub fn check_inputs(
             ),
         );
     }
-    if let Some(i) = stress.iter().position(|v| !v.is_finite()) {
-        return fatal(
+    match bad_input(stress, statev, dstran) {
+        None => Ok(settings),
+        Some(BadInput::Stress(i, v)) => fatal(at, format!("STRESS({}) = {v} is not finite", i + 1)),
+        Some(BadInput::Statev(i, v)) => fatal(at, format!("STATEV({}) = {v} is not finite", i + 1)),
+        Some(BadInput::B(b)) => fatal(
             at,
-            format!("STRESS({}) = {} is not finite", i + 1, stress[i]),
-        );
+            format!("STATEV(1) = B = {b} is outside [0, 1): initialise it (0 for unbroken sand)"),
+        ),
+        Some(BadInput::Dstran(i, v)) => Err(Failure::CutBack(format!(
+            "breakage UMAT: DSTRAN({}) = {v} is not finite; asking for a smaller increment ({at})",
+            i + 1
+        ))),
     }
-    if let Some(i) = statev[..NSTATV_REQUIRED]
-        .iter()
-        .position(|v| !v.is_finite())
-    {
-        return fatal(
-            at,
-            format!("STATEV({}) = {} is not finite", i + 1, statev[i]),
-        );
+}
+
+/// A point's input value the UMAT refuses, by array and (0-based) component: what
+/// [`check_inputs`] words in ABAQUS's names and another host (the Python module) in its own.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BadInput {
+    /// A stress component that is not finite (fatal).
+    Stress(usize, f64),
+    /// One of the first [`NSTATV_REQUIRED`] state variables that is not finite (fatal).
+    Statev(usize, f64),
+    /// B (STATEV(1)) outside [0, 1) (fatal).
+    B(f64),
+    /// A strain increment component that is not finite (a cut-back: a smaller increment).
+    Dstran(usize, f64),
+}
+
+/// The first input value the UMAT refuses, in the order it checks them: the stress, the
+/// state, B, the strain increment. `statev` holds at least [`NSTATV_REQUIRED`] values (the
+/// sizes are checked first).
+#[inline(always)]
+pub fn bad_input(stress: &[f64], statev: &[f64], dstran: &[f64]) -> Option<BadInput> {
+    let not_finite = |a: &[f64]| a.iter().position(|v| !v.is_finite()).map(|i| (i, a[i]));
+    let statev = &statev[..NSTATV_REQUIRED.min(statev.len())];
+    if let Some((i, v)) = not_finite(stress) {
+        return Some(BadInput::Stress(i, v));
     }
-    if !(0.0..1.0).contains(&statev[0]) {
-        return fatal(
-            at,
-            format!(
-                "STATEV(1) = B = {} is outside [0, 1): initialise it (0 for unbroken sand)",
-                statev[0]
-            ),
-        );
+    if let Some((i, v)) = not_finite(statev) {
+        return Some(BadInput::Statev(i, v));
     }
-    if let Some(i) = dstran.iter().position(|v| !v.is_finite()) {
-        return Err(Failure::CutBack(format!(
-            "breakage UMAT: DSTRAN({}) = {} is not finite; asking for a smaller increment ({at})",
-            i + 1,
-            dstran[i]
-        )));
+    if let Some(&b) = statev.first().filter(|b| !(0.0..1.0).contains(*b)) {
+        return Some(BadInput::B(b));
     }
-    Ok(settings)
+    not_finite(dstran).map(|(i, v)| BadInput::Dstran(i, v))
 }
 
 /// The elastic step of a call whose inputs passed [`check_inputs`] (its PROPS are not checked
